@@ -1,0 +1,31 @@
+#include "benchmarks/benchmarks.h"
+
+#include <stdexcept>
+
+namespace surgym::benchmarks {
+
+nlohmann::json run_env_overhead(const BenchOptions& options);
+nlohmann::json run_vector_scaling(const BenchOptions& options);
+nlohmann::json run_render(const BenchOptions& options);
+
+const std::vector<Benchmark>& all_benchmarks() {
+  static const std::vector<Benchmark> benchmarks = {
+      {"env-overhead", "env steps/s vs a raw mj_step loop on the same model (ratio = raw/env time)",
+       run_env_overhead},
+      {"vector-scaling", "VectorEnv steps/s with 2 threads vs 1 (ratio = T2/T1)",
+       run_vector_scaling},
+      {"render", "frames/s at 128 and 1024 px, with and without distance culling", run_render},
+  };
+  return benchmarks;
+}
+
+const Benchmark& find_benchmark(const std::string& name) {
+  std::string known;
+  for (const auto& b : all_benchmarks()) {
+    if (b.name == name) return b;
+    known += (known.empty() ? "" : ", ") + b.name;
+  }
+  throw std::invalid_argument("unknown benchmark '" + name + "'; available: " + known);
+}
+
+}  // namespace surgym::benchmarks

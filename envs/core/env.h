@@ -1,0 +1,104 @@
+// The environment interface: Gymnasium semantics in an EnvPool-like C++ shape.
+//
+//   reset(seed, options, obs, info)            -> writes the first observation and info
+//   step(action, obs, info) -> {reward, cost, terminated, truncated}, writes obs and info
+//
+// Observations and info are written into caller buffers so a VectorEnv's batch is one
+// contiguous array. Info is a fixed list of named doubles declared in the EnvSpec. The base
+// class owns what every env shares: argument checks, action validation (a rejected action
+// leaves the env untouched), the episode time limit, and the env's seeded RNG.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "envs/core/rng.h"
+#include "envs/core/space.h"
+
+namespace surgym::envs {
+
+// Reset options (Gymnasium's `options` dict), e.g. {"start_progress", "0.5"}.
+using Options = std::map<std::string, std::string>;
+
+// Thrown by step() for an action outside the action space; the env is unchanged.
+class InvalidAction : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct EnvSpec {
+  std::string id;
+  Space observation_space;
+  Space action_space;
+  std::vector<std::string> info_fields;  // names of the info entries, in buffer order
+  int max_episode_steps = 1000;          // truncated = true on this step
+  double fps = 30;                       // simulated steps per second, for videos
+  std::vector<std::string> cameras;      // cameras render() accepts; empty = none
+
+  // Index of info field `name`; throws std::invalid_argument listing the fields.
+  std::size_t info_index(const std::string& name) const;
+};
+
+struct StepResult {
+  double reward = 0;
+  double cost = 0;  // safety cost of this step (0 where the env defines none)
+  bool terminated = false;
+  bool truncated = false;
+};
+
+class Env {
+ public:
+  explicit Env(EnvSpec spec);
+  virtual ~Env() = default;
+  Env(const Env&) = delete;
+  Env& operator=(const Env&) = delete;
+
+  const EnvSpec& spec() const { return spec_; }
+
+  // Starts an episode. With a seed the env's RNG is reseeded (same seed => same episode,
+  // bitwise); without one the RNG stream continues. `obs` must hold
+  // observation_space.byte_size() bytes, `info` info_fields.size() doubles.
+  void reset(std::optional<std::uint64_t> seed, const Options& options, std::span<std::byte> obs,
+             std::span<double> info);
+  void reset(std::optional<std::uint64_t> seed, std::span<std::byte> obs, std::span<double> info) {
+    reset(seed, {}, obs, info);
+  }
+
+  // Advances one step. Throws InvalidAction (env unchanged) for an action outside the action
+  // space, std::logic_error when called before reset() or after the episode ended.
+  StepResult step(std::span<const double> action, std::span<std::byte> obs, std::span<double> info);
+
+  // Renders camera `camera` (one of spec().cameras) into `rgb` (height x width x 3).
+  virtual void render(const std::string& camera, int width, int height, std::uint8_t* rgb);
+
+  int elapsed_steps() const { return elapsed_steps_; }
+  bool episode_over() const { return episode_over_; }
+
+ protected:
+  // The env's own behaviour. `obs` and `info` are already size-checked; do_step gets a valid
+  // action and must not allocate. The time limit is applied by step().
+  virtual void do_reset(const Options& options, std::span<std::byte> obs,
+                        std::span<double> info) = 0;
+  virtual StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
+                             std::span<double> info) = 0;
+
+  Rng& rng() { return rng_; }
+  EnvSpec& mutable_spec() { return spec_; }
+
+ private:
+  void check_buffers(std::span<std::byte> obs, std::span<double> info) const;
+
+  EnvSpec spec_;
+  Rng rng_;
+  int elapsed_steps_ = 0;
+  bool started_ = false;
+  bool episode_over_ = false;
+};
+
+}  // namespace surgym::envs

@@ -1,0 +1,14 @@
+include(GoogleTest)
+
+# One test binary per source folder; each links what it tests.
+function(surgym_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  surgym_target(${name})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(envs/core)
+add_subdirectory(envs/render)
+add_subdirectory(tools)

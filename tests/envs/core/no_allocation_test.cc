@@ -1,0 +1,59 @@
+// Env::step and VectorEnv::step must not touch the heap: every operator new in this binary is
+// counted, and the counter must not move across the steps.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "envs/core/vector_env.h"
+#include "tests/fixture/fixture_env.h"
+
+namespace {
+std::atomic<long> allocations{0};
+}
+
+void* operator new(std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace surgym::envs {
+namespace {
+
+Registry& registry() {
+  static Registry r = [] {
+    Registry reg;
+    testing::register_fixture_env(reg);
+    return reg;
+  }();
+  return r;
+}
+
+TEST(NoAllocationTest, EnvStep) {
+  auto env = registry().make("Fixture-v0", {{"num_balls", "3"}, {"max_steps", "100000"}});
+  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
+  std::vector<double> info(env->spec().info_fields.size());
+  env->reset(1, obs, info);
+  const double action[2] = {0.3, -0.7};
+  env->step(action, obs, info);  // warm-up
+  const long before = allocations.load();
+  for (int t = 0; t < 500; ++t) env->step(action, obs, info);
+  EXPECT_EQ(allocations.load() - before, 0);
+}
+
+TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
+  VectorEnv vec(registry().factory("Fixture-v0", {{"max_steps", "20"}}), 4, 2);
+  vec.reset(3);
+  const std::vector<double> actions(8, 0.25);
+  vec.step(actions);
+  const long before = allocations.load();
+  for (int t = 0; t < 200; ++t) vec.step(actions);  // 10 autoresets per env
+  EXPECT_EQ(allocations.load() - before, 0);
+}
+
+}  // namespace
+}  // namespace surgym::envs

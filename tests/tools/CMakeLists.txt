@@ -1,0 +1,45 @@
+# Smoke runs of every CLI command with tiny budgets, and its bad-input errors.
+set(SURGYM $<TARGET_FILE:surgym>)
+set(TMP ${CMAKE_CURRENT_BINARY_DIR})
+
+function(cli_test name)
+  add_test(NAME cli.${name} COMMAND ${SURGYM} ${ARGN})
+endfunction()
+function(cli_error name pattern)
+  add_test(NAME cli.error.${name}
+           COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};${ARGN}" "-DPATTERN=${pattern}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+endfunction()
+
+cli_test(help --help)
+cli_test(list_envs list-envs)
+set_tests_properties(cli.list_envs PROPERTIES PASS_REGULAR_EXPRESSION "Fixture-v0")
+cli_test(describe_env describe-env Fixture-v0 --env-arg obs=pixels)
+set_tests_properties(cli.describe_env PROPERTIES PASS_REGULAR_EXPRESSION "uint8.*num_balls")
+cli_test(check_env check-env Fixture-v0 --env-arg max_steps=30 --steps 40)
+set_tests_properties(cli.check_env PROPERTIES PASS_REGULAR_EXPRESSION "passed all 7 checks")
+cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max-frames 20
+         --size 128 --metrics ${TMP}/cli_video.json)
+set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames")
+foreach(bench env-overhead vector-scaling render)
+  cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
+  set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
+endforeach()
+
+cli_error(unknown_env "unknown env id 'Nope-v0'; registered: .*Fixture-v0" check-env Nope-v0)
+cli_error(unknown_arg "unknown argument 'bogus'; known arguments: obs," check-env Fixture-v0
+          --env-arg bogus=1)
+cli_error(bad_value "bad value 'x' for 'num_balls': expected integer in" describe-env Fixture-v0
+          --env-arg num_balls=x)
+cli_error(not_key_value "expected key=value, got 'obs'" describe-env Fixture-v0 --env-arg obs)
+cli_error(repeated_arg "'obs' given twice" describe-env Fixture-v0 --env-arg obs=state
+          --env-arg obs=pixels)
+cli_error(unknown_policy "unknown policy 'expert'; available: random" video Fixture-v0
+          --policy expert --out ${TMP}/never.mp4)
+cli_error(unknown_camera "has no camera 'front'; it has: top, side" video Fixture-v0
+          --camera front --out ${TMP}/never.mp4)
+cli_error(unwritable_video "/nonexistent_dir_surgym/x.mp4" video Fixture-v0
+          --out /proc/x/nonexistent_dir_surgym/x.mp4)
+cli_error(unknown_bench "unknown benchmark 'speed'; available: env-overhead" bench speed)
+cli_error(unknown_command "unknown command .fly.; commands: list-envs, describe-env" fly)
+cli_error(missing_id "surgym: error: .*id" check-env)

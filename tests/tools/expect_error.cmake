@@ -1,0 +1,16 @@
+# Runs a surgym command that must fail: non-zero exit, no crash, exactly one line on stderr
+# that matches PATTERN. Usage: cmake -DCOMMAND="a;b;c" -DPATTERN=regex -P expect_error.cmake
+execute_process(COMMAND ${COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "expected failure, got exit 0: ${COMMAND}")
+endif()
+if(NOT rc MATCHES "^[0-9]+$" OR rc GREATER 125)
+  message(FATAL_ERROR "crashed (${rc}): ${COMMAND}\n${err}")
+endif()
+string(REGEX REPLACE "\n$" "" err_trimmed "${err}")
+if(err_trimmed MATCHES "\n")
+  message(FATAL_ERROR "stderr has more than one line:\n${err}")
+endif()
+if(NOT err_trimmed MATCHES "${PATTERN}")
+  message(FATAL_ERROR "stderr '${err_trimmed}' does not match '${PATTERN}'")
+endif()

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every Debian package surgym needs to build, test and render. Idempotent: packages
+# already present are skipped, so every entry point can call it cheaply.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libmujoco-dev libqhull-dev   # physics (MuJoCo's CMake config names qhull's headers)
+  libeigen3-dev            # linear algebra for the learners
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri   # headless OpenGL through EGL
+  libcli11-dev             # command line parsing
+  nlohmann-json3-dev       # JSON output (benchmarks, metrics)
+  libspdlog-dev            # logging
+  libgtest-dev libgmock-dev libbenchmark-dev          # tests and microbenchmarks
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+if [ "$(id -u)" -ne 0 ]; then
+  echo "surgym: missing Debian packages: ${missing[*]}; run this script as root (or install them with apt-get)" >&2
+  exit 1
+fi
+echo "surgym: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

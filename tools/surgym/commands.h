@@ -1,0 +1,26 @@
+// The surgym subcommands. Each add_* function declares one subcommand on the app, with its
+// options, help text and the callback that runs it. Callbacks report errors by throwing; main
+// prints them as one line and exits non-zero.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "envs/core/config.h"
+
+namespace surgym::tools {
+
+void add_list_envs(CLI::App& app);
+void add_describe_env(CLI::App& app);
+void add_check_env(CLI::App& app);
+void add_video(CLI::App& app);
+void add_bench(CLI::App& app);
+
+// `--env-arg key=value` options to a KeyValues; a repeated key is an error.
+envs::KeyValues parse_env_args(const std::vector<std::string>& arguments);
+// Declares the repeatable `--env-arg key=value` option on a subcommand.
+void add_env_arg_option(CLI::App& command, std::vector<std::string>& target);
+
+}  // namespace surgym::tools

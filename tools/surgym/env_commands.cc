@@ -1,0 +1,99 @@
+// list-envs, describe-env, check-env: what a user asks of the env suite before training.
+#include <cstdio>
+#include <memory>
+
+#include "envs/core/env_checker.h"
+#include "tools/surgym/commands.h"
+#include "tools/surgym/env_suite.h"
+
+namespace surgym::tools {
+
+envs::KeyValues parse_env_args(const std::vector<std::string>& arguments) {
+  envs::KeyValues out;
+  for (const auto& a : arguments) {
+    auto [key, value] = envs::split_key_value(a);
+    if (!out.emplace(key, value).second)
+      throw envs::ConfigError("--env-arg '" + key + "' given twice");
+  }
+  return out;
+}
+
+void add_env_arg_option(CLI::App& command, std::vector<std::string>& target) {
+  command.add_option("--env-arg", target, "env argument key=value (repeatable); see describe-env")
+      ->type_name("KEY=VALUE")
+      ->take_all();
+}
+
+void add_list_envs(CLI::App& app) {
+  auto* cmd = app.add_subcommand("list-envs", "list the registered environments");
+  cmd->callback([] {
+    for (const auto& id : env_registry().ids())
+      std::printf("%-22s %s\n", id.c_str(), env_registry().entry(id).summary.c_str());
+  });
+}
+
+void add_describe_env(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "describe-env", "print an env's page: spaces, info fields, time limit and arguments");
+  auto id = std::make_shared<std::string>();
+  auto args = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("id", *id, "env id (see list-envs)")->required();
+  add_env_arg_option(*cmd, *args);
+  cmd->callback([id, args] {
+    const auto& entry = env_registry().entry(*id);
+    const auto env = entry.make(parse_env_args(*args));
+    const envs::EnvSpec& s = env->spec();
+    std::printf("%s: %s\n\n", s.id.c_str(), entry.summary.c_str());
+    std::printf("observation space  %s\n", s.observation_space.describe().c_str());
+    std::printf("action space       %s\n", s.action_space.describe().c_str());
+    std::printf("max episode steps  %d (then truncated)\n", s.max_episode_steps);
+    std::string info, cameras;
+    for (const auto& f : s.info_fields) info += (info.empty() ? "" : ", ") + f;
+    for (const auto& c : s.cameras) cameras += (cameras.empty() ? "" : ", ") + c;
+    std::printf("info fields        %s\n", info.c_str());
+    std::printf("cameras            %s\n\n", cameras.empty() ? "(none)" : cameras.c_str());
+    std::printf("%-16s %-12s %-26s %s\n", "argument", "default", "allowed", "meaning");
+    for (const auto& f : entry.arguments())
+      std::printf("%-16s %-12s %-26s %s\n", f.name.c_str(), f.default_value.c_str(),
+                  f.allowed.c_str(), f.doc.c_str());
+  });
+}
+
+void add_check_env(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "check-env",
+      "check an env against the API contract: determinism, spaces, finite values, bad actions "
+      "rejected, final obs on episode end, VectorEnv == independent envs (bitwise)");
+  struct Args {
+    std::string id;
+    std::vector<std::string> env_args;
+    envs::CheckOptions options;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("id", a->id, "env id (see list-envs)")->required();
+  add_env_arg_option(*cmd, a->env_args);
+  cmd->add_option("--seed", a->options.seed, "seed of the compared episodes")->capture_default_str();
+  cmd->add_option("--steps", a->options.trajectory_steps, "steps compared per check")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-episode-budget", a->options.max_steps_to_episode_end,
+                  "steps allowed for one episode to end")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->callback([a] {
+    const auto factory = env_registry().factory(a->id, parse_env_args(a->env_args));
+    const auto results = envs::check_env(factory, a->options);
+    int failed = 0;
+    for (const auto& r : results) {
+      std::printf("%-4s %-44s %s\n", r.passed ? "ok" : "FAIL", r.name.c_str(),
+                  r.passed ? "" : r.detail.c_str());
+      failed += !r.passed;
+    }
+    if (failed)
+      throw std::runtime_error(a->id + " failed " + std::to_string(failed) + " of " +
+                               std::to_string(results.size()) + " checks");
+    std::printf("%s passed all %zu checks\n", a->id.c_str(), results.size());
+  });
+}
+
+}  // namespace surgym::tools

@@ -1,0 +1,128 @@
+// video: roll a policy out in an env and write what a camera sees as an MP4, with overlays,
+// plus (optionally) the episodes' returns as JSON.
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "envs/render/video_writer.h"
+#include "tools/surgym/commands.h"
+#include "tools/surgym/env_suite.h"
+#include "tools/surgym/policy.h"
+
+namespace surgym::tools {
+namespace {
+
+struct VideoArgs {
+  std::string id;
+  std::vector<std::string> env_args;
+  std::string policy = "random";
+  std::string out;
+  std::string metrics;
+  std::string camera;
+  int episodes = 1;
+  int max_frames = 600;
+  int size = 512;
+  std::uint64_t seed = 0;
+};
+
+std::string fixed(double v, int digits) {
+  char s[64];
+  std::snprintf(s, sizeof s, "%.*f", digits, v);
+  return s;
+}
+
+void run_video(const VideoArgs& a) {
+  auto env = env_registry().make(a.id, parse_env_args(a.env_args));
+  const envs::EnvSpec& spec = env->spec();
+  if (spec.cameras.empty()) throw std::invalid_argument(a.id + " has no cameras to film");
+  const std::string camera = a.camera.empty() ? spec.cameras.front() : a.camera;
+  if (std::find(spec.cameras.begin(), spec.cameras.end(), camera) == spec.cameras.end()) {
+    std::string known;
+    for (const auto& c : spec.cameras) known += (known.empty() ? "" : ", ") + c;
+    throw std::invalid_argument(a.id + " has no camera '" + camera + "'; it has: " + known);
+  }
+  auto policy = make_policy(a.policy, spec, a.seed);
+  if (const auto dir = std::filesystem::path(a.out).parent_path(); !dir.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(dir, error);
+    if (error)
+      throw std::runtime_error("cannot create the folder of '" + a.out + "': " + error.message());
+  }
+  render::VideoWriter video(a.out, a.size, a.size, spec.fps);
+
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
+  std::vector<std::uint8_t> frame(static_cast<std::size_t>(a.size) * a.size * 3);
+  nlohmann::json episodes = nlohmann::json::array();
+  std::vector<std::string> overlay(4);
+  for (int e = 0; e < a.episodes && video.frames_written() < a.max_frames; ++e) {
+    env->reset(a.seed + e, obs, info);
+    double ret = 0, cost = 0;
+    int steps = 0;
+    bool ended = false;
+    while (!ended && video.frames_written() < a.max_frames) {
+      policy->act(obs, action);
+      const envs::StepResult r = env->step(action, obs, info);
+      ret += r.reward;
+      cost += r.cost;
+      ++steps;
+      ended = r.terminated || r.truncated;
+      env->render(camera, a.size, a.size, frame.data());
+      overlay[0] = a.id + "  policy: " + a.policy;
+      overlay[1] = "episode " + std::to_string(e + 1) + "  step " + std::to_string(steps);
+      overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(ret, 2);
+      overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
+                   (r.truncated ? "  truncated" : "");
+      video.write(frame.data(), overlay);
+      if (video.frames_written() % 100 == 0)
+        std::fprintf(stderr, "surgym video: %d frames\n", video.frames_written());
+    }
+    nlohmann::json ep = {{"episode", e}, {"seed", a.seed + e}, {"return", ret},
+                         {"cost", cost}, {"length", steps}, {"ended", ended}};
+    for (std::size_t k = 0; k < info.size(); ++k) ep["final_info"][spec.info_fields[k]] = info[k];
+    episodes.push_back(ep);
+  }
+  video.close();
+  std::printf("wrote %s: %d frames at %.0f fps, %zu episode(s), camera '%s'\n", a.out.c_str(),
+              video.frames_written(), spec.fps, episodes.size(), camera.c_str());
+  if (!a.metrics.empty()) {
+    const nlohmann::json metrics = {{"env", a.id},
+                                    {"env_args", parse_env_args(a.env_args)},
+                                    {"policy", a.policy},
+                                    {"video", a.out},
+                                    {"frames", video.frames_written()},
+                                    {"episodes", episodes}};
+    std::ofstream(a.metrics) << metrics.dump(2) << "\n";
+    std::printf("wrote %s\n", a.metrics.c_str());
+  }
+}
+
+}  // namespace
+
+void add_video(CLI::App& app) {
+  auto* cmd = app.add_subcommand("video", "render a policy's rollout to an MP4 (H.264) file");
+  auto a = std::make_shared<VideoArgs>();
+  cmd->add_option("id", a->id, "env id (see list-envs)")->required();
+  cmd->add_option("--policy", a->policy, "policy to roll out: random")->capture_default_str();
+  cmd->add_option("--out", a->out, "output video file (.mp4)")->required();
+  add_env_arg_option(*cmd, a->env_args);
+  cmd->add_option("--camera", a->camera, "camera to film (default: the env's first)");
+  cmd->add_option("--episodes", a->episodes, "episodes to film")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-frames", a->max_frames, "stop after this many frames")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--size", a->size, "frame width and height (even, pixels)")
+      ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
+      ->capture_default_str();
+  cmd->add_option("--metrics", a->metrics, "also write the episodes' returns as JSON here");
+  cmd->callback([a] { run_video(*a); });
+}
+
+}  // namespace surgym::tools
