@@ -19,7 +19,6 @@ if(SURGYM_SANITIZE)
 endif()
 
 find_package(mujoco REQUIRED)
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Debian ships OpenCVConfig.cmake only in the meta package libopencv-dev, which pulls in 115
 # packages (VTK, Qt, ...). We need four modules: import them from their own -dev packages.
 set(OpenCV_LIBS "")
@@ -33,7 +32,6 @@ endforeach()
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 

@@ -3,9 +3,8 @@
 // same process, interleaved with the measured code, so machine noise affects both alike.
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 

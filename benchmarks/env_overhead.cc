@@ -90,8 +90,10 @@ nlohmann::json run_env_overhead(const BenchOptions& options) {
                         {"env_steps_per_s", r.env_steps_per_s},
                         {"ratio", r.ratio}});
   }
-  std::printf("ratio = raw time / env time, median over %d interleaved rounds; target >= 0.95 "
-              "for the non-rendering env\n", rounds);
+  std::printf(
+      "ratio = raw time / env time, median over %d interleaved rounds; target >= 0.95 "
+      "for the non-rendering env\n",
+      rounds);
   return {{"name", "env-overhead"},
           {"ratio", rows[0].ratio},
           {"target", 0.95},

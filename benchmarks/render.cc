@@ -35,7 +35,8 @@ nlohmann::json run_render(const BenchOptions& options) {
       const int frames = options.quick ? 2 : (size == 128 ? 200 : 30);
       renderer.render(env.data(), camera, size, size, rgb.data());  // warm-up
       const double t = seconds([&] {
-        for (int f = 0; f < frames; ++f) renderer.render(env.data(), camera, size, size, rgb.data());
+        for (int f = 0; f < frames; ++f)
+          renderer.render(env.data(), camera, size, size, rgb.data());
       });
       rows.push_back({size, cull, frames / t, renderer.last_geom_count()});
     }

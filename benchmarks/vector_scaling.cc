@@ -44,8 +44,10 @@ nlohmann::json run_vector_scaling(const BenchOptions& options) {
   std::printf("%-8s %-8s %14s\n", "envs", "threads", "env steps/s");
   std::printf("%-8d %-8d %14.0f\n", num_envs, 1, env_steps / t1);
   std::printf("%-8d %-8d %14.0f\n", num_envs, 2, env_steps / t2);
-  std::printf("ratio T2/T1 = %.3f (median of %d interleaved rounds; %u hardware threads; "
-              "target >= 1.8 on 2 cores)\n", ratio, rounds, std::thread::hardware_concurrency());
+  std::printf(
+      "ratio T2/T1 = %.3f (median of %d interleaved rounds; %u hardware threads; "
+      "target >= 1.8 on 2 cores)\n",
+      ratio, rounds, std::thread::hardware_concurrency());
   return {{"name", "vector-scaling"},
           {"ratio", ratio},
           {"target", 1.8},

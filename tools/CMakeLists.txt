@@ -1,6 +1,7 @@
 # The CLI's pieces are a library so the CLI smoke tests can link them too.
 add_library(surgym_cli STATIC
-  surgym/bench_command.cc surgym/env_commands.cc surgym/env_suite.cc surgym/policy.cc
+  surgym/bench_command.cc surgym/env_commands.cc surgym/env_suite.cc surgym/interrupt.cc
+  surgym/policy.cc
   surgym/video_command.cc)
 surgym_target(surgym_cli)
 target_link_libraries(surgym_cli PUBLIC surgym_fixture surgym_benchmarks CLI11::CLI11

@@ -6,13 +6,12 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libmujoco-dev libqhull-dev   # physics (MuJoCo's CMake config names qhull's headers)
-  libeigen3-dev            # linear algebra for the learners
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri   # headless OpenGL through EGL
   libcli11-dev             # command line parsing
   nlohmann-json3-dev       # JSON output (benchmarks, metrics)
-  libspdlog-dev            # logging
-  libgtest-dev libgmock-dev libbenchmark-dev          # tests and microbenchmarks
+  libgtest-dev             # tests
+  clang-format             # style check in CI
 )
 
 missing=()

@@ -38,76 +38,81 @@ class ConfigSchema {
   explicit ConfigSchema(std::string owner) : owner_(std::move(owner)) {}
 
   ConfigSchema& integer(std::string name, int Config::*member, int low, int high, std::string doc) {
-    return add(std::move(name), range_text("integer", low, high), std::move(doc),
-               [=](Config& c, const std::string& v) {
-                 std::size_t end = 0;
-                 int parsed = 0;
-                 try {
-                   parsed = std::stoi(v, &end);
-                 } catch (const std::exception&) {
-                   return false;
-                 }
-                 if (end != v.size() || parsed < low || parsed > high) return false;
-                 c.*member = parsed;
-                 return true;
-               },
-               [=](const Config& c) { return std::to_string(c.*member); });
+    return add(
+        std::move(name), range_text("integer", low, high), std::move(doc),
+        [=](Config& c, const std::string& v) {
+          std::size_t end = 0;
+          int parsed = 0;
+          try {
+            parsed = std::stoi(v, &end);
+          } catch (const std::exception&) {
+            return false;
+          }
+          if (end != v.size() || parsed < low || parsed > high) return false;
+          c.*member = parsed;
+          return true;
+        },
+        [=](const Config& c) { return std::to_string(c.*member); });
   }
 
   ConfigSchema& real(std::string name, double Config::*member, double low, double high,
                      std::string doc) {
-    return add(std::move(name), range_text("number", low, high), std::move(doc),
-               [=](Config& c, const std::string& v) {
-                 std::size_t end = 0;
-                 double parsed = 0;
-                 try {
-                   parsed = std::stod(v, &end);
-                 } catch (const std::exception&) {
-                   return false;
-                 }
-                 // The negated comparison also rejects NaN.
-                 if (end != v.size() || !(parsed >= low && parsed <= high)) return false;
-                 c.*member = parsed;
-                 return true;
-               },
-               [=](const Config& c) { return number_text(c.*member); });
+    return add(
+        std::move(name), range_text("number", low, high), std::move(doc),
+        [=](Config& c, const std::string& v) {
+          std::size_t end = 0;
+          double parsed = 0;
+          try {
+            parsed = std::stod(v, &end);
+          } catch (const std::exception&) {
+            return false;
+          }
+          // The negated comparison also rejects NaN.
+          if (end != v.size() || !(parsed >= low && parsed <= high)) return false;
+          c.*member = parsed;
+          return true;
+        },
+        [=](const Config& c) { return number_text(c.*member); });
   }
 
   ConfigSchema& boolean(std::string name, bool Config::*member, std::string doc) {
-    return add(std::move(name), "true or false", std::move(doc),
-               [=](Config& c, const std::string& v) {
-                 if (v != "true" && v != "1" && v != "false" && v != "0") return false;
-                 c.*member = v == "true" || v == "1";
-                 return true;
-               },
-               [=](const Config& c) { return std::string(c.*member ? "true" : "false"); });
+    return add(
+        std::move(name), "true or false", std::move(doc),
+        [=](Config& c, const std::string& v) {
+          if (v != "true" && v != "1" && v != "false" && v != "0") return false;
+          c.*member = v == "true" || v == "1";
+          return true;
+        },
+        [=](const Config& c) { return std::string(c.*member ? "true" : "false"); });
   }
 
   ConfigSchema& choice(std::string name, std::string Config::*member,
                        std::vector<std::string> values, std::string doc) {
     std::string allowed = "one of: ";
     for (std::size_t i = 0; i < values.size(); ++i) allowed += (i ? ", " : "") + values[i];
-    return add(std::move(name), allowed, std::move(doc),
-               [=](Config& c, const std::string& v) {
-                 for (const auto& value : values)
-                   if (value == v) {
-                     c.*member = v;
-                     return true;
-                   }
-                 return false;
-               },
-               [=](const Config& c) { return c.*member; });
+    return add(
+        std::move(name), allowed, std::move(doc),
+        [=](Config& c, const std::string& v) {
+          for (const auto& value : values)
+            if (value == v) {
+              c.*member = v;
+              return true;
+            }
+          return false;
+        },
+        [=](const Config& c) { return c.*member; });
   }
 
   // A free-form string (a path, a preset name checked later by the env).
   ConfigSchema& text(std::string name, std::string Config::*member, std::string allowed,
                      std::string doc) {
-    return add(std::move(name), std::move(allowed), std::move(doc),
-               [=](Config& c, const std::string& v) {
-                 c.*member = v;
-                 return true;
-               },
-               [=](const Config& c) { return c.*member; });
+    return add(
+        std::move(name), std::move(allowed), std::move(doc),
+        [=](Config& c, const std::string& v) {
+          c.*member = v;
+          return true;
+        },
+        [=](const Config& c) { return c.*member; });
   }
 
   // Defaults overridden by `args`; throws ConfigError on an unknown key or a bad value.

@@ -15,8 +15,8 @@ Env::Env(EnvSpec spec) : spec_(std::move(spec)) {}
 
 void Env::check_buffers(std::span<std::byte> obs, std::span<double> info) const {
   if (obs.size() != spec_.observation_space.byte_size())
-    throw std::invalid_argument(spec_.id + ": observation buffer has " + std::to_string(obs.size()) +
-                                " bytes, needs " +
+    throw std::invalid_argument(spec_.id + ": observation buffer has " +
+                                std::to_string(obs.size()) + " bytes, needs " +
                                 std::to_string(spec_.observation_space.byte_size()));
   if (info.size() != spec_.info_fields.size())
     throw std::invalid_argument(spec_.id + ": info buffer has " + std::to_string(info.size()) +
@@ -50,7 +50,8 @@ StepResult Env::step(std::span<const double> action, std::span<std::byte> obs,
 }
 
 void Env::render(const std::string& camera, int, int, std::uint8_t*) {
-  throw std::invalid_argument(spec_.id + " cannot render camera '" + camera + "': it has no cameras");
+  throw std::invalid_argument(spec_.id + " cannot render camera '" + camera +
+                              "': it has no cameras");
 }
 
 }  // namespace surgym::envs

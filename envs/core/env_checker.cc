@@ -193,9 +193,9 @@ void check_episode_end(const EnvFactory& factory, const CheckOptions& o) {
             "after autoreset the observation is not the new episode's first");
     return;
   }
-  throw CheckFailed("no episode ended within " + std::to_string(o.max_steps_to_episode_end) +
-                    " steps (max_episode_steps = " +
-                    std::to_string(plain.env->spec().max_episode_steps) + ")");
+  throw CheckFailed(
+      "no episode ended within " + std::to_string(o.max_steps_to_episode_end) +
+      " steps (max_episode_steps = " + std::to_string(plain.env->spec().max_episode_steps) + ")");
 }
 
 // A VectorEnv of N with T threads equals N independent envs seeded seed + i, bitwise.
@@ -209,8 +209,8 @@ void check_vector(const EnvFactory& factory, const CheckOptions& o, int threads)
   VectorEnv vec(factory, n, threads);
   vec.reset(o.seed);
   for (int i = 0; i < n; ++i)
-    require(same_bytes(vec.observation(i), plain[i]->obs), "reset observation of env " +
-                                                               std::to_string(i) + " differs");
+    require(same_bytes(vec.observation(i), plain[i]->obs),
+            "reset observation of env " + std::to_string(i) + " differs");
   const std::size_t act = vec.spec().action_space.size();
   std::vector<double> actions(n * act);
   Rng rng(o.seed);

@@ -12,7 +12,7 @@ namespace surgym::envs {
 
 struct CheckOptions {
   std::uint64_t seed = 7;
-  int trajectory_steps = 200;       // steps compared for determinism and vector equivalence
+  int trajectory_steps = 200;            // steps compared for determinism and vector equivalence
   int max_steps_to_episode_end = 20000;  // budget for reaching the end of one episode
   int vector_envs = 3;
   std::vector<int> thread_counts = {1, 2};

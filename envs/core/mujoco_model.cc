@@ -26,7 +26,8 @@ ModelPtr load_model_string(const std::string& xml, const std::string& name) {
   char error[1000] = "";
   mjModel* m = mj_loadXML(name.c_str(), vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
-  if (m == nullptr) throw ModelError(name + ": " + (error[0] ? error : "MuJoCo could not compile it"));
+  if (m == nullptr)
+    throw ModelError(name + ": " + (error[0] ? error : "MuJoCo could not compile it"));
   return ModelPtr(m);
 }
 

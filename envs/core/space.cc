@@ -11,7 +11,9 @@ namespace {
 
 constexpr std::size_t kDictAlignment = 8;
 
-std::size_t align_up(std::size_t n) { return (n + kDictAlignment - 1) / kDictAlignment * kDictAlignment; }
+std::size_t align_up(std::size_t n) {
+  return (n + kDictAlignment - 1) / kDictAlignment * kDictAlignment;
+}
 
 std::size_t product(const std::vector<int>& shape) {
   std::size_t n = 1;
@@ -51,18 +53,24 @@ std::string values_of(std::int64_t n) { return "{0, ..., " + std::to_string(n - 
 
 std::size_t dtype_size(DType dtype) {
   switch (dtype) {
-    case DType::kFloat32: return 4;
-    case DType::kUInt8: return 1;
-    case DType::kInt64: return 8;
+    case DType::kFloat32:
+      return 4;
+    case DType::kUInt8:
+      return 1;
+    case DType::kInt64:
+      return 8;
   }
   return 0;
 }
 
 const char* dtype_name(DType dtype) {
   switch (dtype) {
-    case DType::kFloat32: return "float32";
-    case DType::kUInt8: return "uint8";
-    case DType::kInt64: return "int64";
+    case DType::kFloat32:
+      return "float32";
+    case DType::kUInt8:
+      return "uint8";
+    case DType::kInt64:
+      return "int64";
   }
   return "?";
 }
@@ -116,7 +124,8 @@ Space Space::multi_discrete(std::vector<std::int64_t> nvec) {
 Space Space::dict(std::vector<std::pair<std::string, Space>> entries) {
   if (entries.empty()) throw std::invalid_argument("Dict: no entries");
   for (const auto& [name, space] : entries)
-    if (space.kind() == Kind::kDict) throw std::invalid_argument("Dict: nested Dict '" + name + "'");
+    if (space.kind() == Kind::kDict)
+      throw std::invalid_argument("Dict: nested Dict '" + name + "'");
   Space s;
   s.kind_ = Kind::kDict;
   s.entries_ = std::move(entries);
@@ -125,9 +134,12 @@ Space Space::dict(std::vector<std::pair<std::string, Space>> entries) {
 
 std::size_t Space::size() const {
   switch (kind_) {
-    case Kind::kBox: return product(shape_);
-    case Kind::kDiscrete: return 1;
-    case Kind::kMultiDiscrete: return nvec_.size();
+    case Kind::kBox:
+      return product(shape_);
+    case Kind::kDiscrete:
+      return 1;
+    case Kind::kMultiDiscrete:
+      return nvec_.size();
     case Kind::kDict: {
       std::size_t n = 0;
       for (const auto& e : entries_) n += e.second.size();
@@ -185,8 +197,8 @@ bool Space::contains(const std::byte* obs) const {
 std::string Space::check_action(std::span<const double> action) const {
   if (kind_ == Kind::kDict) return "Dict action spaces are not supported";
   if (action.size() != size())
-    return "action has " + std::to_string(action.size()) + " elements, " + describe() +
-           " needs " + std::to_string(size());
+    return "action has " + std::to_string(action.size()) + " elements, " + describe() + " needs " +
+           std::to_string(size());
   // Messages are built only on failure: this runs inside every step().
   auto at = [&](std::size_t i) {
     return "action[" + std::to_string(i) + "] = " + format_number(action[i]);
@@ -214,8 +226,9 @@ void Space::sample(Rng& rng, std::span<double> action) const {
       action[i] = rng.uniform(low_[i], high_[i]);
     } else {
       const double v = rng.normal();
-      action[i] = std::isfinite(low_[i]) ? low_[i] + std::abs(v)
-                  : std::isfinite(high_[i]) ? high_[i] - std::abs(v) : v;
+      action[i] = std::isfinite(low_[i])    ? low_[i] + std::abs(v)
+                  : std::isfinite(high_[i]) ? high_[i] - std::abs(v)
+                                            : v;
     }
   }
 }
@@ -224,17 +237,24 @@ std::string Space::describe() const {
   std::ostringstream s;
   switch (kind_) {
     case Kind::kBox: {
+      // One number when all elements share the bound, else the list (elided when long).
       auto bound = [](const std::vector<double>& b) {
-        for (double v : b)
-          if (v != b.front()) return std::string("[...]");
-        return b.empty() ? std::string("?") : format_number(b.front());
+        bool uniform = true;
+        for (double v : b) uniform = uniform && v == b.front();
+        if (uniform) return b.empty() ? std::string("?") : format_number(b.front());
+        if (b.size() > 8) return std::string("[...]");
+        std::string list = "[";
+        for (std::size_t i = 0; i < b.size(); ++i) list += (i ? ", " : "") + format_number(b[i]);
+        return list + "]";
       };
       s << "Box(" << bound(low_) << ", " << bound(high_) << ", (";
       for (std::size_t i = 0; i < shape_.size(); ++i) s << (i ? "," : "") << shape_[i];
       s << (shape_.size() == 1 ? ",), " : "), ") << dtype_name(dtype_) << ")";
       break;
     }
-    case Kind::kDiscrete: s << "Discrete(" << nvec_[0] << ")"; break;
+    case Kind::kDiscrete:
+      s << "Discrete(" << nvec_[0] << ")";
+      break;
     case Kind::kMultiDiscrete:
       s << "MultiDiscrete([";
       for (std::size_t i = 0; i < nvec_.size(); ++i) s << (i ? "," : "") << nvec_[i];

@@ -82,7 +82,8 @@ void VectorEnv::step(std::span<const double> actions) {
   for (int i = 0; i < num_envs_; ++i) {
     const std::string problem =
         spec().action_space.check_action(actions.subspan(i * action_size_, action_size_));
-    if (!problem.empty()) throw InvalidAction(spec().id + " env " + std::to_string(i) + ": " + problem);
+    if (!problem.empty())
+      throw InvalidAction(spec().id + " env " + std::to_string(i) + ": " + problem);
   }
   actions_ = actions;
   run(Job::kStep);

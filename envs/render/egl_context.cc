@@ -32,27 +32,31 @@ EGLContext create_context(EGLDisplay display, EGLConfig config) {
 }
 
 // Initialises `candidate` and checks that it has an RGBA8 / depth 24 desktop-GL config and can
-// create a context; on success fills `out` and returns true, otherwise terminates the candidate.
+// create a surfaceless context; on success fills `out` and returns true, else terminates it.
 bool try_display(EGLDisplay candidate, const std::string& platform, Display& out) {
   if (candidate == EGL_NO_DISPLAY) return false;
   EGLint major = 0, minor = 0;
   if (!eglInitialize(candidate, &major, &minor)) return false;
-  const EGLint attributes[] = {EGL_RED_SIZE,        8,
-                               EGL_GREEN_SIZE,      8,
-                               EGL_BLUE_SIZE,       8,
-                               EGL_ALPHA_SIZE,      8,
-                               EGL_DEPTH_SIZE,      24,
-                               EGL_SURFACE_TYPE,    EGL_PBUFFER_BIT,
+  // clang-format off
+  const EGLint attributes[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
+                               EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24,
+                               EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
                                EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
                                EGL_NONE};
+  // clang-format on
   EGLConfig config = nullptr;
   EGLint count = 0;
   bool usable = eglBindAPI(EGL_OPENGL_API) &&
                 eglChooseConfig(candidate, attributes, &config, 1, &count) && count > 0;
   if (usable) {
+    // A context must also become current without a surface, as every thread's will.
     EGLContext probe = create_context(candidate, config);
-    usable = probe != EGL_NO_CONTEXT;
-    if (usable) eglDestroyContext(candidate, probe);
+    usable =
+        probe != EGL_NO_CONTEXT && eglMakeCurrent(candidate, EGL_NO_SURFACE, EGL_NO_SURFACE, probe);
+    if (probe != EGL_NO_CONTEXT) {
+      eglMakeCurrent(candidate, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      eglDestroyContext(candidate, probe);
+    }
   }
   if (!usable) {
     eglTerminate(candidate);
@@ -73,8 +77,8 @@ Display open_display() {
   auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
       eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (get_platform_display == nullptr) {
-    display.error = std::string("EGL has no eglGetPlatformDisplayEXT (EGL_EXT_platform_base): ") +
-                    kInstallHint;
+    display.error =
+        std::string("EGL has no eglGetPlatformDisplayEXT (EGL_EXT_platform_base): ") + kInstallHint;
     return display;
   }
 
@@ -93,9 +97,9 @@ Display open_display() {
     for (EGLDeviceEXT device : devices) {
       const char* extensions =
           query_device_string ? query_device_string(device, EGL_EXTENSIONS) : nullptr;
-      bool is_software = extensions != nullptr &&
-                         std::string(extensions).find("EGL_MESA_device_software") !=
-                             std::string::npos;
+      bool is_software =
+          extensions != nullptr &&
+          std::string(extensions).find("EGL_MESA_device_software") != std::string::npos;
       (is_software ? software : hardware).push_back(device);
     }
     auto try_devices = [&](const std::vector<EGLDeviceEXT>& group, const char* name) {
@@ -110,13 +114,13 @@ Display open_display() {
     }
   }
 
-  if (try_display(get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY,
-                                       nullptr),
+  if (try_display(get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr),
                   "Mesa surfaceless", display)) {
     return display;
   }
-  display.error = std::string("no usable EGL display (tried EGL device platform and Mesa "
-                              "surfaceless): ") +
+  display.error = std::string(
+                      "no usable EGL display (tried EGL device platform and Mesa "
+                      "surfaceless): ") +
                   kInstallHint;
   return display;
 }
@@ -141,6 +145,7 @@ struct ThreadContext {
       eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     }
     eglDestroyContext(display, context);
+    context = EGL_NO_CONTEXT;
     eglReleaseThread();
   }
 };
@@ -164,8 +169,8 @@ void ensure_gl_context() {
   }
   const Display& display = shared_display();
   if (!eglBindAPI(EGL_OPENGL_API)) {
-    throw RenderError("eglBindAPI(EGL_OPENGL_API) failed on " + display.platform +
-                      " (EGL error " + egl_error_hex() + "): no desktop OpenGL; " + kInstallHint);
+    throw RenderError("eglBindAPI(EGL_OPENGL_API) failed on " + display.platform + " (EGL error " +
+                      egl_error_hex() + "): no desktop OpenGL; " + kInstallHint);
   }
   if (current.context == EGL_NO_CONTEXT) {
     current.context = create_context(display.handle, display.config);

@@ -1,9 +1,8 @@
 #include "envs/render/lens_effects.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 
@@ -47,7 +46,8 @@ LensEffects::LensEffects(int width, int height, LensParams params)
         row_y[x] = static_cast<float>(cy + (y - cy) * scale);
       }
     }
-    // Fixed-point maps remap about twice as fast as float ones.
+    // Fixed-point maps: remap's native format, 6 bytes a pixel instead of 8 (measured no faster
+    // here: OpenCV converts float maps block by block with SIMD).
     cv::convertMaps(map_x, map_y, map_fixed_[c], map_frac_[c], CV_16SC2);
   }
 
@@ -72,8 +72,8 @@ void LensEffects::apply(const std::uint8_t* in, std::uint8_t* out) const {
   const cv::Mat source(height_, width_, CV_8UC3, const_cast<std::uint8_t*>(in));
   cv::Mat target(height_, width_, CV_8UC3, out);
   if (params_.chromatic == 0) {
-    cv::remap(source, target, map_fixed_[0], map_frac_[0], cv::INTER_LINEAR,
-              cv::BORDER_CONSTANT, cv::Scalar());
+    cv::remap(source, target, map_fixed_[0], map_frac_[0], cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+              cv::Scalar());
   } else {
     cv::split(source, in_planes_);
     for (int c = 0; c < 3; ++c) {

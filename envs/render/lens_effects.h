@@ -2,19 +2,19 @@
 // precomputed OpenCV remap plus a multiplicative mask, applied to rendered frames.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
+#include <opencv2/core.hpp>
 
 namespace surgym::render {
 
 struct LensParams {
-  double barrel_k1 = 0.25;    // radial distortion r' = r (1 + k1 r^2), r normalised to the half-diagonal
-  double vignette = 0.65;     // brightness lost at the image corners (0 = none, 1 = black corners)
-  double chromatic = 0.0;     // extra radial scale of the red channel vs blue (e.g. 0.01)
+  double barrel_k1 = 0.25;  // radial distortion r' = r (1 + k1 r^2), r / half-diagonal
+  double vignette = 0.65;   // brightness lost at the image corners (0 = none, 1 = black corners)
+  double chromatic = 0.0;   // extra radial scale of the red channel vs blue (e.g. 0.01)
 };
 
-// Built once per image size; apply() allocates nothing.
+// Built once per image size. apply() allocates nothing itself (OpenCV's remap takes two small
+// block buffers per call and per row stripe).
 class LensEffects {
  public:
   LensEffects(int width, int height, LensParams params);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -23,9 +24,12 @@ std::string size_text(int width, int height) {
 
 }  // namespace
 
-Renderer::Renderer(mjModel* model, RenderSettings settings)
-    : model_(model), settings_(settings) {
+Renderer::Renderer(mjModel* model, RenderSettings settings) : model_(model), settings_(settings) {
   if (model_ == nullptr) throw std::invalid_argument("Renderer: model is null");
+  if (settings_.multisamples < 0 || settings_.multisamples > 16) {
+    throw std::invalid_argument("Renderer: multisamples " + std::to_string(settings_.multisamples) +
+                                " outside 0..16");
+  }
   if (settings_.max_width <= 0 || settings_.max_height <= 0) {
     throw std::invalid_argument("Renderer: max frame size " +
                                 size_text(settings_.max_width, settings_.max_height) +
@@ -39,6 +43,7 @@ Renderer::Renderer(mjModel* model, RenderSettings settings)
   // concurrently in several threads, and they must not all write the model.
   model_->vis.global.offwidth = std::max(model_->vis.global.offwidth, settings_.max_width);
   model_->vis.global.offheight = std::max(model_->vis.global.offheight, settings_.max_height);
+  model_->vis.quality.offsamples = settings_.multisamples;
 }
 
 Renderer::~Renderer() {
@@ -72,14 +77,16 @@ void Renderer::ensure_initialised() {
   while (glGetError() != GL_NO_ERROR) {
   }
   mjr_makeContext(model_, &context_, mjFONTSCALE_150);
-  int error = mjr_getError();
+  const int error = mjr_getError();
   if (error != GL_NO_ERROR || context_.offFBO == 0) {
+    char detail[64];
+    std::snprintf(detail, sizeof(detail), "GL error 0x%04x, offscreen framebuffer %u", error,
+                  context_.offFBO);
     mjr_freeContext(&context_);
     mjv_freeScene(&scene_);
-    throw RenderError("mjr_makeContext failed (GL error " + std::to_string(error) +
-                      ", offscreen framebuffer " + std::to_string(context_.offFBO) +
-                      "); the OpenGL driver cannot render offscreen: install "
-                      "libgl1-mesa-dri (Debian) or a GPU driver with EGL");
+    throw RenderError(std::string("mjr_makeContext failed (") + detail +
+                      "): the OpenGL driver cannot render offscreen; install libgl1-mesa-dri "
+                      "(Debian) or a GPU driver with EGL");
   }
   rgb_flipped_.resize(static_cast<size_t>(settings_.max_width) * settings_.max_height * 3);
   owner_ = std::this_thread::get_id();
@@ -105,8 +112,7 @@ void Renderer::render(mjData* data, int camera_id, int width, int height, std::u
 
 void Renderer::render(mjData* data, const mjvCamera& camera, int width, int height,
                       std::uint8_t* rgb) {
-  if (width <= 0 || height <= 0 || width > settings_.max_width ||
-      height > settings_.max_height) {
+  if (width <= 0 || height <= 0 || width > settings_.max_width || height > settings_.max_height) {
     throw std::invalid_argument("frame size " + size_text(width, height) +
                                 " outside this renderer's 1x1 .. " +
                                 size_text(settings_.max_width, settings_.max_height));

@@ -11,11 +11,13 @@
 namespace surgym::render {
 
 struct RenderSettings {
-  int max_width = 128;        // largest frame this renderer will be asked for
+  int max_width = 128;  // largest frame this renderer will be asked for
   int max_height = 128;
-  double cull_distance = 0;   // drop scene geoms farther than this from the camera (m); 0 = off
-  bool shadows = false;       // shadows cost ~10x on llvmpipe; off unless a video wants them
+  double cull_distance = 0;  // drop scene geoms farther than this from the camera (m); 0 = off
+  bool shadows = false;      // shadows cost ~10x on llvmpipe; off unless a video wants them
   bool reflections = false;
+  // Offscreen multisampling (MuJoCo's default is 4); 4x costs 3-10x per frame on llvmpipe.
+  int multisamples = 0;
 };
 
 // One renderer per (model, thread). The GL resources are created lazily on the first render()

@@ -1,9 +1,8 @@
 #include "envs/render/video_writer.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "envs/render/render_error.h"
@@ -17,7 +16,7 @@ constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 VideoWriter::VideoWriter(const std::string& path, int width, int height, double fps)
     : path_(path), width_(width), height_(height) {
-  // H.264 encodes whole 2x2 chroma blocks, so odd sizes fail inside the encoder.
+  // H.264 in yuv420p subsamples chroma 2x2: the encoder rejects odd sizes.
   if (width <= 0 || height <= 0 || width % 2 != 0 || height % 2 != 0) {
     throw std::invalid_argument("video frame size " + std::to_string(width) + "x" +
                                 std::to_string(height) + " must be positive and even (H.264)");
@@ -26,8 +25,7 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
     throw std::invalid_argument("video fps " + std::to_string(fps) + " must be positive");
   }
   const cv::Size size(width, height);
-  if (!writer_.open(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), fps,
-                    size)) {
+  if (!writer_.open(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), fps, size)) {
     writer_.open(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
   }
   if (!writer_.isOpened()) {

@@ -1,9 +1,8 @@
 // MP4 writer (OpenCV's video writer, ffmpeg backend, H.264 'avc1') with text overlays.
 #pragma once
 
-#include <opencv2/videoio.hpp>
-
 #include <cstdint>
+#include <opencv2/videoio.hpp>
 #include <span>
 #include <string>
 

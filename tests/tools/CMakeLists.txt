@@ -20,7 +20,8 @@ cli_test(check_env check-env Fixture-v0 --env-arg max_steps=30 --steps 40)
 set_tests_properties(cli.check_env PROPERTIES PASS_REGULAR_EXPRESSION "passed all 7 checks")
 cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max-frames 20
          --size 128 --metrics ${TMP}/cli_video.json)
-set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames")
+set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames"
+                     FIXTURES_SETUP cli_video)
 foreach(bench env-overhead vector-scaling render)
   cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
   set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
@@ -43,3 +44,16 @@ cli_error(unwritable_video "/nonexistent_dir_surgym/x.mp4" video Fixture-v0
 cli_error(unknown_bench "unknown benchmark 'speed'; available: env-overhead" bench speed)
 cli_error(unknown_command "unknown command .fly.; commands: list-envs, describe-env" fly)
 cli_error(missing_id "surgym: error: .*id" check-env)
+
+surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
+
+add_executable(count_video_frames count_video_frames.cc)
+surgym_target(count_video_frames)
+target_link_libraries(count_video_frames PRIVATE surgym_render)
+add_test(NAME cli.video_interrupted
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_video.sh ${SURGYM}
+                 $<TARGET_FILE:count_video_frames> ${TMP})
+# The MP4 the video smoke test wrote decodes to exactly its 20 frames.
+add_test(NAME cli.video_reads_back COMMAND count_video_frames ${TMP}/cli_video.mp4)
+set_tests_properties(cli.video_reads_back PROPERTIES PASS_REGULAR_EXPRESSION "^20\n$"
+                     FIXTURES_REQUIRED cli_video)

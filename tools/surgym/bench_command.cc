@@ -10,8 +10,7 @@ namespace surgym::tools {
 
 void add_bench(CLI::App& app) {
   std::string names;
-  for (const auto& b : benchmarks::all_benchmarks())
-    names += "\n  " + b.name + ": " + b.summary;
+  for (const auto& b : benchmarks::all_benchmarks()) names += "\n  " + b.name + ": " + b.summary;
   auto* cmd = app.add_subcommand("bench", "run a benchmark; available:" + names);
   struct Args {
     std::string name, json;

@@ -72,7 +72,8 @@ void add_check_env(CLI::App& app) {
   auto a = std::make_shared<Args>();
   cmd->add_option("id", a->id, "env id (see list-envs)")->required();
   add_env_arg_option(*cmd, a->env_args);
-  cmd->add_option("--seed", a->options.seed, "seed of the compared episodes")->capture_default_str();
+  cmd->add_option("--seed", a->options.seed, "seed of the compared episodes")
+      ->capture_default_str();
   cmd->add_option("--steps", a->options.trajectory_steps, "steps compared per check")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tools/surgym/commands.h"
+#include "tools/surgym/interrupt.h"
 
 namespace {
 
@@ -24,6 +25,7 @@ void mujoco_warning(const char* message) {
 int main(int argc, char** argv) {
   mju_user_error = mujoco_error;
   mju_user_warning = mujoco_warning;
+  surgym::tools::install_interrupt_handler();
 
   CLI::App app{"surgym: simulated surgical subtasks and the RL that learns them"};
   app.require_subcommand(1);
@@ -59,6 +61,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "surgym: error: %s (see surgym --help)\n", e.what());
     return 2;
+  } catch (const surgym::tools::Interrupted& e) {
+    std::fprintf(stderr, "surgym: %s\n", e.what());
+    return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "surgym: error: %s\n", e.what());
     return 1;

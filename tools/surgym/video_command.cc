@@ -1,15 +1,17 @@
 // video: roll a policy out in an env and write what a camera sees as an MP4, with overlays,
 // plus (optionally) the episodes' returns as JSON.
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "envs/render/video_writer.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/env_suite.h"
+#include "tools/surgym/interrupt.h"
 #include "tools/surgym/policy.h"
 
 namespace surgym::tools {
@@ -21,6 +23,8 @@ struct VideoArgs {
   std::string policy = "random";
   std::string out;
   std::string metrics;
+  std::string snapshot;
+  int snapshot_frame = 0;
   std::string camera;
   int episodes = 1;
   int max_frames = 600;
@@ -63,7 +67,7 @@ void run_video(const VideoArgs& a) {
     double ret = 0, cost = 0;
     int steps = 0;
     bool ended = false;
-    while (!ended && video.frames_written() < a.max_frames) {
+    while (!ended && video.frames_written() < a.max_frames && !interrupted()) {
       policy->act(obs, action);
       const envs::StepResult r = env->step(action, obs, info);
       ret += r.reward;
@@ -76,25 +80,31 @@ void run_video(const VideoArgs& a) {
       overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(ret, 2);
       overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
                    (r.truncated ? "  truncated" : "");
+      if (!a.snapshot.empty() && video.frames_written() == a.snapshot_frame) {
+        cv::Mat bgr;
+        cv::cvtColor(cv::Mat(a.size, a.size, CV_8UC3, frame.data()), bgr, cv::COLOR_RGB2BGR);
+        if (!cv::imwrite(a.snapshot, bgr))
+          throw std::runtime_error("cannot write snapshot '" + a.snapshot + "'");
+      }
       video.write(frame.data(), overlay);
       if (video.frames_written() % 100 == 0)
         std::fprintf(stderr, "surgym video: %d frames\n", video.frames_written());
     }
     nlohmann::json ep = {{"episode", e}, {"seed", a.seed + e}, {"return", ret},
-                         {"cost", cost}, {"length", steps}, {"ended", ended}};
+                         {"cost", cost}, {"length", steps},    {"ended", ended}};
     for (std::size_t k = 0; k < info.size(); ++k) ep["final_info"][spec.info_fields[k]] = info[k];
     episodes.push_back(ep);
   }
   video.close();
+  if (interrupted())
+    throw Interrupted("interrupted: " + a.out + " holds the " +
+                      std::to_string(video.frames_written()) + " frames written so far");
   std::printf("wrote %s: %d frames at %.0f fps, %zu episode(s), camera '%s'\n", a.out.c_str(),
               video.frames_written(), spec.fps, episodes.size(), camera.c_str());
   if (!a.metrics.empty()) {
-    const nlohmann::json metrics = {{"env", a.id},
-                                    {"env_args", parse_env_args(a.env_args)},
-                                    {"policy", a.policy},
-                                    {"video", a.out},
-                                    {"frames", video.frames_written()},
-                                    {"episodes", episodes}};
+    const nlohmann::json metrics = {
+        {"env", a.id},    {"env_args", parse_env_args(a.env_args)}, {"policy", a.policy},
+        {"video", a.out}, {"frames", video.frames_written()},       {"episodes", episodes}};
     std::ofstream(a.metrics) << metrics.dump(2) << "\n";
     std::printf("wrote %s\n", a.metrics.c_str());
   }
@@ -122,6 +132,10 @@ void add_video(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
       ->capture_default_str();
   cmd->add_option("--metrics", a->metrics, "also write the episodes' returns as JSON here");
+  cmd->add_option("--snapshot", a->snapshot, "also save one frame (no overlay) as a PNG here");
+  cmd->add_option("--snapshot-frame", a->snapshot_frame, "index of the frame --snapshot saves")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->callback([a] { run_video(*a); });
 }
 

@@ -112,6 +112,7 @@ TEST(EnvCheckerTest, FixturePassesThroughTheRegistry) {
       {{"max_steps", "40"}},
       {{"max_steps", "40"}, {"num_balls", "4"}},
       {{"max_steps", "15"}, {"obs", "pixels"}, {"image_size", "32"}},
+      {{"max_steps", "15"}, {"obs", "pixels"}, {"image_size", "32"}, {"lens", "true"}},
   };
   for (const auto& args : configs) {
     CheckOptions o;

@@ -30,8 +30,9 @@ TEST(MujocoModelTest, MalformedModelNamesFileAndMujocoMessage) {
   const std::string e = error_of([] { load_model_string("<mujoco><worldbody>", "broken.xml"); });
   EXPECT_EQ(e.rfind("broken.xml: ", 0), 0u) << e;
   EXPECT_GT(e.size(), std::string("broken.xml: ").size());
-  const std::string bad_attr = error_of(
-      [] { load_model_string("<mujoco><worldbody><geom size='x'/></worldbody></mujoco>", "a.xml"); });
+  const std::string bad_attr = error_of([] {
+    load_model_string("<mujoco><worldbody><geom size='x'/></worldbody></mujoco>", "a.xml");
+  });
   EXPECT_NE(bad_attr.find("a.xml"), std::string::npos);
 }
 

@@ -18,7 +18,9 @@ TEST(RegistryTest, MakesConfiguredEnvs) {
   EXPECT_EQ(r.ids(), std::vector<std::string>{"Fixture-v0"});
   auto env = r.make("Fixture-v0", {{"max_steps", "7"}});
   EXPECT_EQ(env->spec().max_episode_steps, 7);
-  EXPECT_EQ(env->spec().observation_space.describe(), "Box([...], [...], (6,), float32)");
+  EXPECT_EQ(
+      env->spec().observation_space.describe(),
+      "Box([-1.5, -1.5, -inf, -inf, -1.5, -1.5], [1.5, 1.5, inf, inf, 1.5, 1.5], (6,), float32)");
   auto pixels = r.make("Fixture-v0", {{"obs", "pixels"}, {"image_size", "32"}});
   EXPECT_EQ(pixels->spec().observation_space.describe(), "Box(0.0, 255.0, (32,32,3), uint8)");
 }

@@ -23,7 +23,11 @@ TEST(SpaceTest, BoxContainsChecksBoundsAndFiniteness) {
   EXPECT_FALSE(box.contains(floats({0.5f, 2.5f}).data()));
   EXPECT_FALSE(box.contains(floats({-1.5f, 1.0f}).data()));
   EXPECT_FALSE(box.contains(floats({NAN, 1.0f}).data()));
-  EXPECT_EQ(box.describe(), "Box([...], [...], (2,), float32)");
+  EXPECT_EQ(box.describe(), "Box([-1.0, 0.0], [1.0, 2.0], (2,), float32)");
+  EXPECT_EQ(
+      Space::box({9}, std::vector<double>(9, 0), std::vector<double>{1, 1, 1, 1, 1, 1, 1, 1, 2})
+          .describe(),
+      "Box(0.0, [...], (9,), float32)");
 }
 
 TEST(SpaceTest, UInt8ImageBox) {
@@ -75,8 +79,8 @@ TEST(SpaceTest, DiscreteObservationsAreInt64) {
 }
 
 TEST(SpaceTest, DictEntriesAreAlignedAndCheckedInOrder) {
-  const Space dict = Space::dict({{"image", Space::box({3}, 0, 255, DType::kUInt8)},
-                                  {"goal", Space::box({2}, -1, 1)}});
+  const Space dict = Space::dict(
+      {{"image", Space::box({3}, 0, 255, DType::kUInt8)}, {"goal", Space::box({2}, -1, 1)}});
   EXPECT_EQ(dict.entry_offset("image"), 0u);
   EXPECT_EQ(dict.entry_offset("goal"), 8u);
   EXPECT_EQ(dict.byte_size(), 16u);

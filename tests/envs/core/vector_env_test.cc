@@ -39,7 +39,8 @@ std::vector<std::byte> rollout(const EnvFactory& factory, int n, int threads, in
     append(vec.truncated().data(), n);
     append(vec.infos().data(), vec.infos().size() * sizeof(double));
     for (int i = 0; i < n; ++i)
-      if (vec.has_final(i)) append(vec.final_observation(i).data(), vec.final_observation(i).size());
+      if (vec.has_final(i))
+        append(vec.final_observation(i).data(), vec.final_observation(i).size());
   }
   return trace;
 }

@@ -3,6 +3,7 @@
 #include <EGL/egl.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <latch>
 #include <string>
 #include <thread>
@@ -14,6 +15,12 @@ TEST(EglContextTest, MakesAContextCurrentOnThisThread) {
   ASSERT_NO_THROW(ensure_gl_context());
   EXPECT_NE(eglGetCurrentContext(), EGL_NO_CONTEXT);
   EXPECT_EQ(eglQueryAPI(), static_cast<EGLenum>(EGL_OPENGL_API));
+}
+
+TEST(EglContextTest, KeepsLlvmpipeOnTheCallingThread) {
+  // Set (to 0) unless the user chose a value: llvmpipe's own threads fight our workers.
+  ensure_gl_context();
+  EXPECT_NE(std::getenv("LP_NUM_THREADS"), nullptr);
 }
 
 TEST(EglContextTest, ReusesTheThreadsContext) {

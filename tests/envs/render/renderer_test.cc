@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "envs/core/mujoco_model.h"
 #include "envs/render/render_error.h"
 
 namespace surgym::render {
@@ -36,30 +37,11 @@ constexpr char kSceneXml[] = R"(
 
 constexpr int kSize = 64;
 
-struct ModelDeleter {
-  void operator()(mjModel* model) const { mj_deleteModel(model); }
-};
-struct DataDeleter {
-  void operator()(mjData* data) const { mj_deleteData(data); }
-};
-using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
-using DataPtr = std::unique_ptr<mjData, DataDeleter>;
-
-ModelPtr load_model(const char* xml) {
-  auto vfs = std::make_unique<mjVFS>();  // ~2 MB: too big for the stack
-  mj_defaultVFS(vfs.get());
-  const int size = static_cast<int>(std::strlen(xml));
-  EXPECT_EQ(mj_makeEmptyFileVFS(vfs.get(), "scene.xml", size), 0);
-  std::memcpy(vfs->filedata[vfs->nfile - 1], xml, size);
-  char error[1000] = "";
-  ModelPtr model(mj_loadXML("scene.xml", vfs.get(), error, sizeof(error)));
-  mj_deleteVFS(vfs.get());
-  EXPECT_NE(model, nullptr) << error;
-  return model;
-}
+using envs::DataPtr;
+using envs::ModelPtr;
 
 DataPtr make_data(const mjModel* model) {
-  DataPtr data(mj_makeData(model));
+  DataPtr data = envs::make_data(model);
   mj_forward(model, data.get());
   return data;
 }
@@ -85,8 +67,7 @@ int differing_pixels(const Image& a, const Image& b) {
 class RendererTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    model_ = load_model(kSceneXml);
-    ASSERT_NE(model_, nullptr);
+    model_ = envs::load_model_string(kSceneXml, "scene.xml");
     data_ = make_data(model_.get());
   }
   RenderSettings settings() const {
@@ -195,6 +176,24 @@ TEST_F(RendererTest, CullingDropsFarGeomsAndTheirPixels) {
   EXPECT_EQ(renderer.last_geom_count(), 3);
 }
 
+TEST_F(RendererTest, RenderersSharingAThreadKeepTheirOwnBuffers) {
+  // Both use this thread's context; each frame must go to the renderer's own framebuffer
+  // (drawing into the other's would leave a stale image in its own).
+  Renderer a(model_.get(), settings());
+  const Image front = render(a, data_.get(), a.camera_id("front"));
+  RenderSettings small = settings();
+  small.max_width = small.max_height = 32;
+  Renderer b(model_.get(), small);
+  std::vector<std::uint8_t> other(32 * 32 * 3);
+  b.render(data_.get(), b.camera_id("front"), 32, 32, other.data());
+  const Image away = render(a, data_.get(), a.camera_id("away"));
+  EXPECT_GT(differing_pixels(away, front), kSize * kSize / 4);
+  b.render(data_.get(), b.camera_id("away"), 32, 32, other.data());
+  EXPECT_EQ(render(a, data_.get(), a.camera_id("front")), front);
+  const std::uint8_t* centre = &other[(16 * 32 + 16) * 3];
+  EXPECT_FALSE(centre[0] > 120 && centre[1] < 60) << "b shows the box behind the camera";
+}
+
 TEST_F(RendererTest, TwoThreadsRenderIdenticalFrames) {
   // Two renderers of one model, each with its own data in the same state.
   DataPtr other = make_data(model_.get());
@@ -232,8 +231,7 @@ TEST_F(RendererTest, CameraIdOutOfRangeThrows) {
   Renderer renderer(model_.get(), settings());
   Image rgb(kSize * kSize * 3);
   EXPECT_THROW(renderer.render(data_.get(), 2, kSize, kSize, rgb.data()), std::invalid_argument);
-  EXPECT_THROW(renderer.render(data_.get(), -2, kSize, kSize, rgb.data()),
-               std::invalid_argument);
+  EXPECT_THROW(renderer.render(data_.get(), -2, kSize, kSize, rgb.data()), std::invalid_argument);
 }
 
 TEST_F(RendererTest, RenderingFromAnotherThreadThrows) {
@@ -279,6 +277,18 @@ TEST_F(RendererTest, RaisesTheModelsOffscreenBuffer) {
   const std::uint8_t* centre = &rgb[(450 * 1000 + 500) * 3];
   EXPECT_GT(centre[0], 120);
   EXPECT_LT(centre[1], centre[0] / 2);
+}
+
+TEST_F(RendererTest, MultisamplesSetTheModelsOffscreenSamples) {
+  RenderSettings four = settings();
+  four.multisamples = 4;
+  Renderer renderer(model_.get(), four);
+  EXPECT_EQ(model_->vis.quality.offsamples, 4);
+  const Image rgb = render(renderer, data_.get(), renderer.camera_id("front"));
+  EXPECT_GT(pixel(rgb, kSize / 2, kSize / 2)[0], 120);
+  RenderSettings bad = settings();
+  bad.multisamples = 17;
+  EXPECT_THROW(Renderer(model_.get(), bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 #include "envs/render/video_writer.h"
 
 #include <gtest/gtest.h>
-#include <opencv2/videoio.hpp>
 #include <unistd.h>
 
 #include <cstdint>
 #include <filesystem>
+#include <opencv2/videoio.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>

@@ -1,0 +1,40 @@
+// Every env the CLI ships passes the env checker, with its quick-check arguments.
+#include "tools/surgym/env_suite.h"
+
+#include <gtest/gtest.h>
+
+#include "envs/core/env_checker.h"
+
+namespace surgym::tools {
+namespace {
+
+class EveryRegisteredEnv : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryRegisteredEnv, PassesTheEnvChecker) {
+  const auto& entry = env_registry().entry(GetParam());
+  envs::CheckOptions options;
+  options.trajectory_steps = 100;
+  for (const auto& r :
+       envs::check_env(env_registry().factory(entry.id, entry.quick_check_args), options))
+    EXPECT_TRUE(r.passed) << entry.id << " " << r.name << ": " << r.detail;
+}
+
+TEST_P(EveryRegisteredEnv, DocumentsEveryArgument) {
+  const auto& entry = env_registry().entry(GetParam());
+  EXPECT_FALSE(entry.summary.empty());
+  for (const auto& f : entry.arguments()) {
+    EXPECT_FALSE(f.doc.empty()) << entry.id << " argument " << f.name;
+    EXPECT_FALSE(f.allowed.empty()) << entry.id << " argument " << f.name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(env_registry().ids()),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param;
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace surgym::tools
