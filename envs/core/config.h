@@ -3,6 +3,7 @@
 // table and saving the config beside results all come from that one declaration.
 #pragma once
 
+#include <charconv>
 #include <functional>
 #include <iomanip>
 #include <map>
@@ -40,18 +41,7 @@ class ConfigSchema {
   ConfigSchema& integer(std::string name, int Config::*member, int low, int high, std::string doc) {
     return add(
         std::move(name), range_text("integer", low, high), std::move(doc),
-        [=](Config& c, const std::string& v) {
-          std::size_t end = 0;
-          int parsed = 0;
-          try {
-            parsed = std::stoi(v, &end);
-          } catch (const std::exception&) {
-            return false;
-          }
-          if (end != v.size() || parsed < low || parsed > high) return false;
-          c.*member = parsed;
-          return true;
-        },
+        [=](Config& c, const std::string& v) { return parse_in_range(v, low, high, c.*member); },
         [=](const Config& c) { return std::to_string(c.*member); });
   }
 
@@ -59,19 +49,7 @@ class ConfigSchema {
                      std::string doc) {
     return add(
         std::move(name), range_text("number", low, high), std::move(doc),
-        [=](Config& c, const std::string& v) {
-          std::size_t end = 0;
-          double parsed = 0;
-          try {
-            parsed = std::stod(v, &end);
-          } catch (const std::exception&) {
-            return false;
-          }
-          // The negated comparison also rejects NaN.
-          if (end != v.size() || !(parsed >= low && parsed <= high)) return false;
-          c.*member = parsed;
-          return true;
-        },
+        [=](Config& c, const std::string& v) { return parse_in_range(v, low, high, c.*member); },
         [=](const Config& c) { return number_text(c.*member); });
   }
 
@@ -164,6 +142,16 @@ class ConfigSchema {
     for (const auto& f : fields_)
       if (f.info.name == key) return &f;
     return nullptr;
+  }
+  // The whole string must be a number in [low, high]; the negated comparison rejects NaN.
+  template <class T>
+  static bool parse_in_range(const std::string& text, T low, T high, T& out) {
+    T parsed{};
+    const char* end = text.data() + text.size();
+    const auto [stop, error] = std::from_chars(text.data(), end, parsed);
+    if (error != std::errc() || stop != end || !(parsed >= low && parsed <= high)) return false;
+    out = parsed;
+    return true;
   }
   static std::string number_text(double v) {
     std::ostringstream s;

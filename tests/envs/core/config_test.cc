@@ -55,6 +55,11 @@ TEST(ConfigTest, BadValuesNameKeyAndAllowedValues) {
             "Demo-v0: bad value '5x' for 'steps': expected integer in [1, 100]");
   EXPECT_EQ(error_of({{"scale", "nan"}}),
             "Demo-v0: bad value 'nan' for 'scale': expected number in [0, 1]");
+  EXPECT_NE(error_of({{"scale", "inf"}}), "");
+  EXPECT_NE(error_of({{"scale", "1e400"}}), "");
+  EXPECT_NE(error_of({{"steps", " 5"}}), "");
+  EXPECT_NE(error_of({{"steps", "99999999999"}}), "");
+  EXPECT_NE(error_of({{"steps", ""}}), "");
   EXPECT_EQ(error_of({{"lens", "yes"}}),
             "Demo-v0: bad value 'yes' for 'lens': expected true or false");
   EXPECT_EQ(error_of({{"colon", "C9"}}),
