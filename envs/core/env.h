@@ -62,7 +62,8 @@ class Env {
   const EnvSpec& spec() const { return spec_; }
 
   // Starts an episode. With a seed the env's RNG is reseeded (same seed => same episode,
-  // bitwise); without one the RNG stream continues. `obs` must hold
+  // bitwise); without one the RNG stream continues (an env never given a seed starts from
+  // seed 0, so runs are reproducible by default). `obs` must hold
   // observation_space.byte_size() bytes, `info` info_fields.size() doubles.
   void reset(std::optional<std::uint64_t> seed, const Options& options, std::span<std::byte> obs,
              std::span<double> info);

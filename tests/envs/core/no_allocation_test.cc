@@ -13,6 +13,10 @@ namespace {
 std::atomic<long> allocations{0};
 }
 
+// The replaced new/delete pair is malloc/free; GCC's inlining-based check cannot see that the
+// two replacements match and warns about every delete.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t size) {
   allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size ? size : 1)) return p;
