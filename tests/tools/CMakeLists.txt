@@ -8,7 +8,7 @@ endfunction()
 function(cli_error name pattern)
   add_test(NAME cli.error.${name}
            COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};${ARGN}" "-DPATTERN=${pattern}"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+                   -DABSENT=${TMP}/${name}.mp4 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 endfunction()
 
 cli_test(help --help)
@@ -36,11 +36,16 @@ cli_error(not_key_value "expected key=value, got 'obs'" describe-env Fixture-v0 
 cli_error(repeated_arg "'obs' given twice" describe-env Fixture-v0 --env-arg obs=state
           --env-arg obs=pixels)
 cli_error(unknown_policy "unknown policy 'expert'; available: random" video Fixture-v0
-          --policy expert --out ${TMP}/never.mp4)
+          --policy expert --out ${TMP}/unknown_policy.mp4)
 cli_error(unknown_camera "has no camera 'front'; it has: top, side" video Fixture-v0
-          --camera front --out ${TMP}/never.mp4)
+          --camera front --out ${TMP}/unknown_camera.mp4)
 cli_error(unwritable_video "/nonexistent_dir_surgym/x.mp4" video Fixture-v0
           --out /proc/x/nonexistent_dir_surgym/x.mp4)
+cli_error(no_egl "no usable EGL display .*install libegl1 and libegl-mesa0" video Fixture-v0
+          --out ${TMP}/no_egl.mp4)
+# glvnd finds no EGL vendor library: what a machine without Mesa's EGL sees.
+set_tests_properties(cli.error.no_egl PROPERTIES
+                     ENVIRONMENT "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
 cli_error(unknown_bench "unknown benchmark 'speed'; available: env-overhead" bench speed)
 cli_error(unknown_command "unknown command .fly.; commands: list-envs, describe-env" fly)
 cli_error(missing_id "surgym: error: .*id" check-env)

@@ -1,5 +1,9 @@
 # Runs a surgym command that must fail: non-zero exit, no crash, exactly one line on stderr
-# that matches PATTERN. Usage: cmake -DCOMMAND="a;b;c" -DPATTERN=regex -P expect_error.cmake
+# that matches PATTERN; with -DABSENT=file, that file must not exist afterwards (a failed command
+# leaves no half-written output). Usage: cmake -DCOMMAND="a;b;c" -DPATTERN=regex -P expect_error.cmake
+if(DEFINED ABSENT)
+  file(REMOVE ${ABSENT})
+endif()
 execute_process(COMMAND ${COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(rc EQUAL 0)
   message(FATAL_ERROR "expected failure, got exit 0: ${COMMAND}")
@@ -13,4 +17,7 @@ if(err_trimmed MATCHES "\n")
 endif()
 if(NOT err_trimmed MATCHES "${PATTERN}")
   message(FATAL_ERROR "stderr '${err_trimmed}' does not match '${PATTERN}'")
+endif()
+if(DEFINED ABSENT AND EXISTS ${ABSENT})
+  message(FATAL_ERROR "the failed command left ${ABSENT} behind")
 endif()

@@ -49,6 +49,12 @@ void run_video(const VideoArgs& a) {
     throw std::invalid_argument(a.id + " has no camera '" + camera + "'; it has: " + known);
   }
   auto policy = make_policy(a.policy, spec, a.seed);
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
+  std::vector<std::uint8_t> frame(static_cast<std::size_t>(a.size) * a.size * 3);
+  // Render once before creating any file: a rendering failure then leaves nothing behind.
+  env->reset(a.seed, obs, info);
+  env->render(camera, a.size, a.size, frame.data());
   if (const auto dir = std::filesystem::path(a.out).parent_path(); !dir.empty()) {
     std::error_code error;
     std::filesystem::create_directories(dir, error);
@@ -57,9 +63,6 @@ void run_video(const VideoArgs& a) {
   }
   render::VideoWriter video(a.out, a.size, a.size, spec.fps);
 
-  std::vector<std::byte> obs(spec.observation_space.byte_size());
-  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
-  std::vector<std::uint8_t> frame(static_cast<std::size_t>(a.size) * a.size * 3);
   nlohmann::json episodes = nlohmann::json::array();
   std::vector<std::string> overlay(4);
   for (int e = 0; e < a.episodes && video.frames_written() < a.max_frames; ++e) {
@@ -105,7 +108,9 @@ void run_video(const VideoArgs& a) {
     const nlohmann::json metrics = {
         {"env", a.id},    {"env_args", parse_env_args(a.env_args)}, {"policy", a.policy},
         {"video", a.out}, {"frames", video.frames_written()},       {"episodes", episodes}};
-    std::ofstream(a.metrics) << metrics.dump(2) << "\n";
+    std::ofstream out(a.metrics);
+    out << metrics.dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write metrics file '" + a.metrics + "'");
     std::printf("wrote %s\n", a.metrics.c_str());
   }
 }
