@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libmujoco-dev libqhull-dev   # physics (MuJoCo's CMake config names qhull's headers)
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
-  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri   # headless OpenGL through EGL
+  libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri   # headless OpenGL through EGL
   libcli11-dev             # command line parsing
   nlohmann-json3-dev       # JSON output (benchmarks, metrics)
   libgtest-dev             # tests
