@@ -70,16 +70,20 @@ Row measure(const std::string& variant, const testing::FixtureConfig& config, in
 }  // namespace
 
 nlohmann::json run_env_overhead(const BenchOptions& options) {
-  testing::FixtureConfig state;
+  testing::FixtureConfig bare;
+  bare.max_steps = 1'000'000;  // no time-limit resets inside the timed loop
+  testing::FixtureConfig state = bare;
   state.num_balls = 8;
-  state.max_steps = 1'000'000;  // no time-limit resets inside the timed loop
   testing::FixtureConfig pixels = state;
   pixels.obs = "pixels";
   pixels.image_size = 128;
   const int rounds = options.quick ? 3 : 30;
 
-  const Row rows[] = {measure("Fixture-v0 state", state, rounds, options.quick ? 200 : 4000),
-                      measure("Fixture-v0 pixels 128", pixels, rounds, options.quick ? 10 : 150)};
+  // The bare arena is the harshest case: the least physics for the env layer to hide behind.
+  const Row rows[] = {
+      measure("Fixture-v0 state bare", bare, rounds, options.quick ? 200 : 20000),
+      measure("Fixture-v0 state 8 balls", state, rounds, options.quick ? 200 : 4000),
+      measure("Fixture-v0 pixels 128", pixels, rounds, options.quick ? 10 : 150)};
   std::printf("%-24s %14s %14s %8s\n", "env", "raw steps/s", "env steps/s", "ratio");
   nlohmann::json variants = nlohmann::json::array();
   for (const Row& r : rows) {
