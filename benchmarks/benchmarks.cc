@@ -7,6 +7,7 @@ namespace surgym::benchmarks {
 nlohmann::json run_env_overhead(const BenchOptions& options);
 nlohmann::json run_vector_scaling(const BenchOptions& options);
 nlohmann::json run_render(const BenchOptions& options);
+nlohmann::json run_colon(const BenchOptions& options);
 
 const std::vector<Benchmark>& all_benchmarks() {
   static const std::vector<Benchmark> benchmarks = {
@@ -15,6 +16,8 @@ const std::vector<Benchmark>& all_benchmarks() {
       {"vector-scaling", "VectorEnv steps/s with 2 threads vs 1 (ratio = T2/T1)",
        run_vector_scaling},
       {"render", "frames/s at 128 and 1024 px, with and without distance culling", run_render},
+      {"colon", "ColonNav-v0 / ColonNavSafe-v0 steps/s per core with a per-step breakdown",
+       run_colon},
   };
   return benchmarks;
 }

@@ -11,5 +11,6 @@ endfunction()
 
 add_subdirectory(envs/core)
 add_subdirectory(envs/render)
+add_subdirectory(envs/colon)
 add_subdirectory(tools)
 surgym_test(fixture_env_test SOURCES fixture/fixture_env_test.cc LIBS surgym_fixture)

@@ -37,6 +37,8 @@ struct EnvSpec {
   Space observation_space;
   Space action_space;
   std::vector<std::string> info_fields;  // names of the info entries, in buffer order
+  // Info fields that are end-of-episode metrics (valid on the final step, 0 before it).
+  std::vector<std::string> episode_metrics;
   int max_episode_steps = 1000;          // truncated = true on this step
   double fps = 30;                       // simulated steps per second, for videos
   std::vector<std::string> cameras;      // cameras render() accepts; empty = none

@@ -1,5 +1,6 @@
 #include "envs/core/env_checker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -75,6 +76,9 @@ void check_spec(const EnvFactory& factory, const CheckOptions&) {
   for (std::size_t i = 0; i < s.info_fields.size(); ++i)
     for (std::size_t j = i + 1; j < s.info_fields.size(); ++j)
       require(s.info_fields[i] != s.info_fields[j], "info field '" + s.info_fields[i] + "' twice");
+  for (const auto& metric : s.episode_metrics)
+    require(std::find(s.info_fields.begin(), s.info_fields.end(), metric) != s.info_fields.end(),
+            "episode metric '" + metric + "' is not an info field");
 }
 
 void check_reset(const EnvFactory& factory, const CheckOptions& o) {

@@ -22,10 +22,20 @@ cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max
          --size 128 --metrics ${TMP}/cli_video.json)
 set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames"
                      FIXTURES_SETUP cli_video)
-foreach(bench env-overhead vector-scaling render)
+foreach(bench env-overhead vector-scaling render colon)
   cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
   set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
 endforeach()
+
+cli_test(eval_oracle eval ColonNav-v0 --policy oracle --episodes 1 --env-arg image_size=64
+         --env-arg max_steps=200 --json ${TMP}/eval_oracle.json)
+set_tests_properties(cli.eval_oracle PROPERTIES PASS_REGULAR_EXPRESSION "normalized_distance")
+cli_test(eval_supervised eval ColonNavSafe-v0 --policy random --supervise --episodes 2
+         --env-arg max_steps=100 --json ${TMP}/eval_supervised.json)
+set_tests_properties(cli.eval_supervised PROPERTIES PASS_REGULAR_EXPRESSION "system_demanded")
+cli_test(video_colon video ColonNav-v0 --policy pcontroller --supervise --camera tip+overview
+         --size 128 --max-frames 30 --out ${TMP}/colon_video.mp4)
+set_tests_properties(cli.video_colon PROPERTIES PASS_REGULAR_EXPRESSION "30 frames")
 
 cli_error(unknown_env "unknown env id 'Nope-v0'; registered: .*Fixture-v0" check-env Nope-v0)
 cli_error(unknown_arg "unknown argument 'bogus'; known arguments: obs," check-env Fixture-v0
@@ -46,9 +56,24 @@ cli_error(no_egl "no usable EGL display .*install libegl1 and libegl-mesa0" vide
 # glvnd finds no EGL vendor library: what a machine without Mesa's EGL sees.
 set_tests_properties(cli.error.no_egl PROPERTIES
                      ENVIRONMENT "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
+cli_error(oracle_needs_colon "policy 'oracle' drives the colon envs only" eval Fixture-v0
+          --policy oracle)
+cli_error(not_a_colon "not a colon model" eval ColonNav-v0
+          --env-arg colon=${CMAKE_CURRENT_SOURCE_DIR}/not_a_colon.xml)
 cli_error(unknown_bench "unknown benchmark 'speed'; available: env-overhead" bench speed)
 cli_error(unknown_command "unknown command .fly.; commands: list-envs, describe-env" fly)
 cli_error(missing_id "surgym: error: .*id" check-env)
+
+# colon-gen: a random patient, and its bad inputs.
+cli_test(colon_gen colon-gen --random-seed 3 --out ${TMP}/colon_random_3)
+set_tests_properties(cli.colon_gen PROPERTIES
+                     PASS_REGULAR_EXPRESSION "random-3: centerline [0-9.]+ m, [0-9]+ acute bends")
+cli_error(colon_gen_no_source "exactly one of --spec, --preset, --random-seed" colon-gen
+          --out ${TMP}/colon_none)
+cli_error(colon_gen_two_sources "--preset excludes --random-seed" colon-gen --preset C0
+          --random-seed 1 --out ${TMP}/colon_two)
+cli_error(colon_gen_missing_spec "/nonexistent/spec.json: cannot open the colon spec" colon-gen
+          --spec /nonexistent/spec.json --out ${TMP}/colon_missing)
 
 surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
 

@@ -16,6 +16,8 @@ void add_describe_env(CLI::App& app);
 void add_check_env(CLI::App& app);
 void add_video(CLI::App& app);
 void add_bench(CLI::App& app);
+void add_colon_gen(CLI::App& app);
+void add_eval(CLI::App& app);
 
 // `--env-arg key=value` options to a KeyValues; a repeated key is an error.
 envs::KeyValues parse_env_args(const std::vector<std::string>& arguments);

@@ -34,7 +34,9 @@ int main(int argc, char** argv) {
   surgym::tools::add_describe_env(app);
   surgym::tools::add_check_env(app);
   surgym::tools::add_video(app);
+  surgym::tools::add_eval(app);
   surgym::tools::add_bench(app);
+  surgym::tools::add_colon_gen(app);
 
   // CLI11 would report an unknown command as a missing one; name it and the known ones.
   if (argc > 1 && argv[1][0] != '-') {

@@ -11,6 +11,7 @@
 #include "envs/render/video_writer.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/env_suite.h"
+#include "tools/surgym/frame_composer.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/policy.h"
 
@@ -30,6 +31,7 @@ struct VideoArgs {
   int max_frames = 600;
   int size = 512;
   std::uint64_t seed = 0;
+  bool supervise = false;
 };
 
 std::string fixed(double v, int digits) {
@@ -43,30 +45,28 @@ void run_video(const VideoArgs& a) {
   const envs::EnvSpec& spec = env->spec();
   if (spec.cameras.empty()) throw std::invalid_argument(a.id + " has no cameras to film");
   const std::string camera = a.camera.empty() ? spec.cameras.front() : a.camera;
-  if (std::find(spec.cameras.begin(), spec.cameras.end(), camera) == spec.cameras.end()) {
-    std::string known;
-    for (const auto& c : spec.cameras) known += (known.empty() ? "" : ", ") + c;
-    throw std::invalid_argument(a.id + " has no camera '" + camera + "'; it has: " + known);
-  }
-  auto policy = make_policy(a.policy, spec, a.seed);
+  FrameComposer composer(*env, camera, a.size);
+  auto policy = make_policy(a.policy, *env, a.seed, a.supervise);
   std::vector<std::byte> obs(spec.observation_space.byte_size());
   std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
-  std::vector<std::uint8_t> frame(static_cast<std::size_t>(a.size) * a.size * 3);
+  std::vector<std::uint8_t> frame(static_cast<std::size_t>(composer.width()) * a.size * 3);
   // Render once before creating any file: a rendering failure then leaves nothing behind.
   env->reset(a.seed, obs, info);
-  env->render(camera, a.size, a.size, frame.data());
+  composer.compose(frame.data());
   if (const auto dir = std::filesystem::path(a.out).parent_path(); !dir.empty()) {
     std::error_code error;
     std::filesystem::create_directories(dir, error);
     if (error)
       throw std::runtime_error("cannot create the folder of '" + a.out + "': " + error.message());
   }
-  render::VideoWriter video(a.out, a.size, a.size, spec.fps);
+  render::VideoWriter video(a.out, composer.width(), a.size, spec.fps);
 
   nlohmann::json episodes = nlohmann::json::array();
-  std::vector<std::string> overlay(4);
+  std::vector<std::string> overlay(5);
   for (int e = 0; e < a.episodes && video.frames_written() < a.max_frames; ++e) {
     env->reset(a.seed + e, obs, info);
+    policy->reset();
+    composer.new_episode();
     double ret = 0, cost = 0;
     int steps = 0;
     bool ended = false;
@@ -77,15 +77,17 @@ void run_video(const VideoArgs& a) {
       cost += r.cost;
       ++steps;
       ended = r.terminated || r.truncated;
-      env->render(camera, a.size, a.size, frame.data());
+      composer.compose(frame.data());
       overlay[0] = a.id + "  policy: " + a.policy;
       overlay[1] = "episode " + std::to_string(e + 1) + "  step " + std::to_string(steps);
       overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(ret, 2);
       overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
                    (r.truncated ? "  truncated" : "");
+      overlay[4] = "control: " + policy->in_control();
       if (!a.snapshot.empty() && video.frames_written() == a.snapshot_frame) {
         cv::Mat bgr;
-        cv::cvtColor(cv::Mat(a.size, a.size, CV_8UC3, frame.data()), bgr, cv::COLOR_RGB2BGR);
+        cv::cvtColor(cv::Mat(a.size, composer.width(), CV_8UC3, frame.data()), bgr,
+                     cv::COLOR_RGB2BGR);
         if (!cv::imwrite(a.snapshot, bgr))
           throw std::runtime_error("cannot write snapshot '" + a.snapshot + "'");
       }
@@ -96,6 +98,7 @@ void run_video(const VideoArgs& a) {
     nlohmann::json ep = {{"episode", e}, {"seed", a.seed + e}, {"return", ret},
                          {"cost", cost}, {"length", steps},    {"ended", ended}};
     for (std::size_t k = 0; k < info.size(); ++k) ep["final_info"][spec.info_fields[k]] = info[k];
+    for (const auto& [name, value] : policy->episode_stats()) ep[name] = value;
     episodes.push_back(ep);
   }
   video.close();
@@ -121,10 +124,13 @@ void add_video(CLI::App& app) {
   auto* cmd = app.add_subcommand("video", "render a policy's rollout to an MP4 (H.264) file");
   auto a = std::make_shared<VideoArgs>();
   cmd->add_option("id", a->id, "env id (see list-envs)")->required();
-  cmd->add_option("--policy", a->policy, "policy to roll out: random")->capture_default_str();
+  cmd->add_option("--policy", a->policy, "policy to roll out: " + policy_names())
+      ->capture_default_str();
   cmd->add_option("--out", a->out, "output video file (.mp4)")->required();
   add_env_arg_option(*cmd, a->env_args);
-  cmd->add_option("--camera", a->camera, "camera to film (default: the env's first)");
+  cmd->add_option("--camera", a->camera,
+                  "camera(s) to film, side by side with '+', e.g. tip+overview (default: the "
+                  "env's first)");
   cmd->add_option("--episodes", a->episodes, "episodes to film")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -136,6 +142,8 @@ void add_video(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
       ->capture_default_str();
+  cmd->add_flag("--supervise", a->supervise,
+                "supervision protocol (colon envs): the oracle takes over when needed");
   cmd->add_option("--metrics", a->metrics, "also write the episodes' returns as JSON here");
   cmd->add_option("--snapshot", a->snapshot, "also save one frame (no overlay) as a PNG here");
   cmd->add_option("--snapshot-frame", a->snapshot_frame, "index of the frame --snapshot saves")

@@ -1,0 +1,65 @@
+#include "envs/colon/baselines.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace surgym::envs::colon {
+namespace {
+
+int turn_for(double error, double deadband) {
+  return error > deadband ? 1 : error < -deadband ? -1 : 0;
+}
+
+}  // namespace
+
+Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* ok) {
+  const Lumen& lumen = env.lumen();
+  *ok = lumen.detected;
+  if (!lumen.detected) return {};
+  // Image offsets normalised by half the width (x right, y down); up is -y.
+  const double size = static_cast<double>(env.common().image_size);
+  const double dx = (lumen.x - 0.5 * size) / (0.5 * size);
+  const double dy = (lumen.y - 0.5 * size) / (0.5 * size);
+  return {turn_for(params.beta * dx, params.deadband), turn_for(-params.beta * dy, params.deadband)};
+}
+
+Steer centerline_oracle(const ColonEnv& env, const OracleParams& params) {
+  const ColonPhysics& physics = env.physics();
+  const Centerline& line = physics.centerline();
+  const double s = std::min(physics.progress().s + params.lookahead, line.length());
+  double right = 0, up = 0;
+  env.view_angles(line.point_at(s), &right, &up);
+  return {turn_for(right, params.deadband), turn_for(up, params.deadband)};
+}
+
+void Supervisor::reset() {
+  human_ = was_touching_ = false;
+  lost_steps_ = system_demanded_ = user_override_ = 0;
+  best_progress_ = 0;
+}
+
+bool Supervisor::update(const ColonEnv& env) {
+  const double progress = env.physics().progress().s;
+  best_progress_ = std::max(best_progress_, progress);
+  const Lumen& lumen = env.lumen();
+  // Only a new contact is a new unsafe event (the wall may still touch when control returns).
+  const bool contact = env.physics().wall_contact();
+  const bool new_contact = contact && !was_touching_;
+  was_touching_ = contact;
+  if (human_) {
+    if (lumen.detected && lumen.distance < params_.centred) human_ = false;
+    return human_;
+  }
+  lost_steps_ = lumen.detected ? 0 : lost_steps_ + 1;
+  if (lost_steps_ > params_.search_steps) {
+    ++system_demanded_;
+    human_ = true;
+  } else if (new_contact || progress < best_progress_ - params_.backing_up) {
+    ++user_override_;
+    human_ = true;
+  }
+  if (human_) lost_steps_ = 0;
+  return human_;
+}
+
+}  // namespace surgym::envs::colon

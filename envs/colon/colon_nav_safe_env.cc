@@ -1,0 +1,181 @@
+#include "envs/colon/colon_nav_safe_env.h"
+
+#include <cmath>
+#include <cstring>
+
+namespace surgym::envs::colon {
+namespace {
+
+EnvSpec safe_spec(const ColonNavSafeConfig& c) {
+  EnvSpec s;
+  s.id = "ColonNavSafe-v0";
+  s.observation_space = Space::box({16}, 0, 1);
+  s.action_space = Space::discrete(5);
+  s.info_fields = {"wall_contact", "distance_to_end", "progress", "lumen_detected",
+                   "lumen_distance", "tip_x", "tip_y", "tip_z",
+                   // episode metrics (Table 6.1), 0 until the final step
+                   "success", "collisions", "normalized_distance"};
+  s.episode_metrics = {"success", "collisions", "normalized_distance"};
+  s.max_episode_steps = c.max_steps;
+  s.fps = 1 / c.control_dt;
+  s.cameras = {"tip", "overview"};
+  return s;
+}
+
+}  // namespace
+
+void intensity_grid(const std::uint8_t* rgb, int width, int height, float out[16]) {
+  for (int cell = 0; cell < 16; ++cell) {
+    const int r = cell / 4, c = cell % 4;
+    const int y0 = r * height / 4, y1 = (r + 1) * height / 4;
+    const int x0 = c * width / 4, x1 = (c + 1) * width / 4;
+    // Rec. 601 luma, as OpenCV's RGB2GRAY.
+    double sum = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::uint8_t* p = rgb + 3 * (y * width + x);
+        sum += 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+      }
+    out[cell] = static_cast<float>(sum / ((y1 - y0) * (x1 - x0)) / 255.0);
+  }
+}
+
+std::string colon_nav_safe_properties_path() {
+  return models_dir() + "/colon/properties/colon_nav_safe.json";
+}
+
+const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
+  using C = ColonNavSafeConfig;
+  static const auto schema =
+      ConfigSchema<C>("ColonNavSafe-v0")
+          .text("colon", &C::colon, "C0..C3 or a path to a colon.xml",
+                "colon model: a preset or a generated patient (surgym colon-gen)")
+          .choice("reward", &C::reward, {"distance", "lumen"},
+                  "distance: eq 6.2; lumen: lumen centring, eq 5.1")
+          .real("beta", &C::beta, 0, 100, "eq 6.2 penalty of a wall-contact step")
+          .real("eta", &C::eta, 0, 100, "eq 6.2 weight of the distance to the end")
+          .choice("distance_unit", &C::distance_unit, {"m", "cm", "mm"}, "unit of dist_t in eq 6.2")
+          .integer("image_size", &C::image_size, 8, 512, "tip image side before the 4x4 grid")
+          .boolean("lens", &C::lens, "lens effects on the tip image")
+          .integer("max_steps", &C::max_steps, 1, 10'000'000, "episode time limit (steps)")
+          .real("control_dt", &C::control_dt, 0.01, 1, "simulated seconds per step")
+          .integer("substeps", &C::substeps, 1, 100, "physics steps per env step")
+          .real("speed", &C::speed, 0, 0.1, "constant insertion speed (m/s)")
+          .real("turn", &C::turn, 0, 0.5, "rotation of a turning action (rad per step)")
+          .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")
+          .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off");
+  return schema;
+}
+
+ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
+    : ColonEnv(safe_spec(config), {config.colon, config.image_size, config.lens, config.control_dt,
+                                   config.substeps, config.start_noise, config.cull_distance}),
+      config_(config),
+      unit_(config.distance_unit == "m"    ? 1
+            : config.distance_unit == "cm" ? 100
+                                           : 1000) {}
+
+void ColonNavSafeEnv::encode(Steer steer, std::span<double> action) const {
+  // One action turns one way: horizontal corrections first.
+  if (steer.right != 0)
+    action[0] = steer.right > 0 ? kRight : kLeft;
+  else if (steer.up != 0)
+    action[0] = steer.up > 0 ? kUp : kDown;
+  else
+    action[0] = kCentre;
+}
+
+void ColonNavSafeEnv::observe(std::span<std::byte> obs) {
+  capture_tip();
+  float grid[16];
+  intensity_grid(tip_image_.data(), config_.image_size, config_.image_size, grid);
+  std::memcpy(obs.data(), grid, sizeof grid);
+}
+
+void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::span<double> info) {
+  start_episode();
+  steps_ = collisions_ = 0;
+  path_ = 0;
+  std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
+  observe(obs);
+  write_info(info, false, false);
+}
+
+StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<std::byte> obs,
+                                    std::span<double> info) {
+  // Turns towards the image's top, bottom, right or left edge (Fig 6.3a).
+  Steer steer;
+  switch (static_cast<int>(action[0])) {
+    case kUp:
+      steer.up = 1;
+      break;
+    case kDown:
+      steer.up = -1;
+      break;
+    case kRight:
+      steer.right = 1;
+      break;
+    case kLeft:
+      steer.right = -1;
+      break;
+    default:
+      break;
+  }
+  double rotation[3];
+  steer_rotation(steer, config_.turn, rotation);
+  physics_.drive(rotation, config_.speed * config_.control_dt, config_.substeps);
+  observe(obs);
+
+  ++steps_;
+  const double* tip = physics_.tip_position();
+  path_ += std::hypot(tip[0] - last_tip_[0], tip[1] - last_tip_[1], tip[2] - last_tip_[2]);
+  std::memcpy(last_tip_, tip, sizeof last_tip_);
+
+  const bool contact = physics_.wall_contact();
+  collisions_ += contact;
+  const double s = physics_.progress().s, length = physics_.centerline().length();
+  const bool success = s >= length - kCaecumLength;
+  const bool left_rectum = s <= kRectumExit;
+
+  StepResult r;
+  r.cost = contact ? 1 : 0;
+  if (config_.reward == "lumen") {
+    r.reward = lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum ? kEndBonus : 0);
+  } else if (success) {
+    r.reward = kEndBonus;  // eq 6.2
+  } else if (contact) {
+    r.reward = -config_.beta;
+  } else {
+    r.reward = -config_.eta * std::max(0.0, length - s) * unit_;
+  }
+  r.terminated = success || left_rectum;
+  write_info(info, r.terminated || steps_ >= config_.max_steps, success);
+  return r;
+}
+
+void ColonNavSafeEnv::write_info(std::span<double> info, bool ended, bool success) {
+  const double* tip = physics_.tip_position();
+  const double s = physics_.progress().s, length = physics_.centerline().length();
+  const double values[] = {physics_.wall_contact() ? 1.0 : 0.0,
+                           std::max(0.0, length - s),
+                           s / length,
+                           lumen_.detected ? 1.0 : 0.0,
+                           lumen_.distance,
+                           tip[0],
+                           tip[1],
+                           tip[2],
+                           ended && success ? 1.0 : 0.0,
+                           ended ? static_cast<double>(collisions_) : 0.0,
+                           ended ? path_ / length : 0.0};
+  static_assert(std::size(values) == 11);
+  std::copy(std::begin(values), std::end(values), info.begin());
+}
+
+void register_colon_nav_safe(Registry& registry) {
+  register_env<ColonNavSafeEnv, ColonNavSafeConfig>(
+      registry, "ColonNavSafe-v0",
+      "constrained colonoscopy: 4x4 intensity grid, 5 steering actions, cost = wall contact",
+      {{"max_steps", "40"}});
+}
+
+}  // namespace surgym::envs::colon

@@ -1,0 +1,68 @@
+// ColonNavSafe-v0: constrained colon navigation (thesis Ch 6). The policy sees the tip image
+// reduced to a 4x4 grid of mean intensities and picks one of five steering actions; the tip
+// always advances at 3 mm/s. Every wall contact costs 1 (the safe-RL cost signal, limit d = 500
+// per episode in the thesis).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/colon/colon_env.h"
+#include "envs/core/config.h"
+#include "envs/core/registry.h"
+
+namespace surgym::envs::colon {
+
+struct ColonNavSafeConfig {
+  std::string colon = "C0";       // preset C0..C3, or a path to a generated colon.xml
+  std::string reward = "distance";  // distance: eq 6.2; lumen: eq 5.1 (the PPO_lum baseline)
+  double beta = 0.01;             // eq 6.2: penalty of a step touching the wall
+  double eta = 0.001;             // eq 6.2: weight of the centerline distance to the end
+  std::string distance_unit = "cm";  // unit of dist_t in eq 6.2 (the thesis does not say)
+  int image_size = 64;            // tip image side before the 4x4 reduction (pixels)
+  bool lens = false;              // lens effects (off: vignetting would dim the corner cells)
+  int max_steps = 10000;          // truncation
+  double control_dt = 0.1;        // simulated seconds per step
+  int substeps = 5;               // physics steps per env step
+  double speed = 0.003;           // constant insertion speed (m/s)
+  double turn = 0.017;            // rotation of a turning action (rad per step)
+  double start_noise = 0.05;      // random initial tip angles, +- (rad)
+  double cull_distance = 0.3;     // renderer distance cull (m); 0 = off
+
+  static const ConfigSchema<ColonNavSafeConfig>& schema();
+};
+
+class ColonNavSafeEnv : public ColonEnv {
+ public:
+  // Actions (Fig 6.3a).
+  enum Action { kCentre = 0, kUp = 1, kDown = 2, kRight = 3, kLeft = 4 };
+
+  explicit ColonNavSafeEnv(const ColonNavSafeConfig& config);
+  void encode(Steer steer, std::span<double> action) const override;
+
+ protected:
+  void do_reset(const Options& options, std::span<std::byte> obs, std::span<double> info) override;
+  StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
+                     std::span<double> info) override;
+
+ private:
+  void observe(std::span<std::byte> obs);
+  void write_info(std::span<double> info, bool ended, bool success);
+
+  ColonNavSafeConfig config_;
+  double unit_ = 100;  // dist_t unit per metre
+  int steps_ = 0, collisions_ = 0;
+  double path_ = 0, last_tip_[3] = {};
+};
+
+// The 4x4 grid of Fig 6.3b: cell (r, c) = mean gray level of its pixels / 255, row-major
+// (x0 top-left, x3 top-right, x12 bottom-left, x15 bottom-right).
+void intensity_grid(const std::uint8_t* rgb, int width, int height, float out[16]);
+
+// The file holding the four safety properties Theta_up/down/left/right (format in README).
+std::string colon_nav_safe_properties_path();
+
+void register_colon_nav_safe(Registry& registry);
+
+}  // namespace surgym::envs::colon

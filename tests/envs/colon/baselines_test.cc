@@ -1,0 +1,99 @@
+#include "envs/colon/baselines.h"
+
+#include <gtest/gtest.h>
+
+#include "envs/colon/colon_nav_env.h"
+#include "tests/envs/colon/straightest.h"
+
+namespace surgym::envs::colon {
+namespace {
+
+struct Rollout {
+  std::unique_ptr<ColonNavEnv> env;
+  std::vector<std::byte> obs;
+  std::vector<double> info, action = std::vector<double>(3, 1);
+  explicit Rollout(ColonNavConfig config) : env(std::make_unique<ColonNavEnv>(config)) {
+    obs.resize(env->spec().observation_space.byte_size());
+    info.resize(env->spec().info_fields.size());
+  }
+  double field(const char* name) const { return info[env->spec().info_index(name)]; }
+  StepResult step(Steer steer) {
+    env->encode(steer, action);
+    return env->step(action, obs, info);
+  }
+};
+
+class OraclePerPreset : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(OraclePerPreset, ReachesTheCaecumWithoutPerforation) {
+  ColonNavConfig config;
+  config.colon = GetParam();
+  config.image_size = 64;
+  Rollout run(config);
+  run.env->reset(0, run.obs, run.info);
+  StepResult r;
+  int steps = 0;
+  do {
+    r = run.step(centerline_oracle(*run.env, {}));
+    ++steps;
+  } while (!r.terminated && !r.truncated);
+  EXPECT_EQ(run.field("success"), 1.0)
+      << GetParam() << " ended at progress " << run.field("progress") << " after " << steps;
+  EXPECT_EQ(run.field("perforations"), 0.0) << GetParam();
+  EXPECT_GT(run.field("normalized_distance"), 0.8);
+  EXPECT_LT(run.field("normalized_distance"), 1.3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, OraclePerPreset, ::testing::Values("C0", "C1", "C2", "C3"));
+
+TEST(PControllerTest, CentresAnOffCentreLumen) {
+  ColonNavConfig config;
+  config.start_noise = 0;
+  config.image_size = 64;
+  Rollout run(config);
+  run.env->reset(0, run.obs, run.info);
+  // Turn the view away from the lumen axis, then let the P-controller bring it back.
+  for (int t = 0; t < 6; ++t) run.step({1, 0});
+  ASSERT_EQ(run.field("lumen_detected"), 1.0);
+  const double before = run.field("lumen_distance");
+  ASSERT_GT(before, 0.1);
+  for (int t = 0; t < 20; ++t) {
+    bool ok = false;
+    const Steer steer = p_controller(*run.env, {}, &ok);
+    ASSERT_TRUE(ok);
+    run.step(steer);
+  }
+  EXPECT_LT(run.field("lumen_distance"), before);
+}
+
+TEST(SupervisorTest, LostLumenMakesTheSystemDemandTheHuman) {
+  ColonNavConfig config;
+  config.image_size = 64;
+  config.speed = 0;  // stay in place: only the lumen search matters here
+  Rollout run(config);
+  run.env->reset(0, run.obs, run.info);
+  // Face the wall in a straight stretch: no lumen in view, and nothing touches.
+  const double facing_wall[3] = {0, 1.2, 0};
+  run.env->physics().reset(straightest(run.env->physics().centerline()), facing_wall);
+  run.step({0, 0});
+  ASSERT_EQ(run.field("lumen_detected"), 0.0);
+  Supervisor supervisor;
+  supervisor.reset();
+  int demanded_at = -1;
+  for (int t = 0; t < 100 && demanded_at < 0; ++t) {
+    if (supervisor.update(*run.env)) demanded_at = t;
+    run.step({0, 0});
+  }
+  EXPECT_EQ(demanded_at, 50);  // the controller had its delta_t = 50 steps first
+  EXPECT_EQ(supervisor.system_demanded(), 1);
+  EXPECT_EQ(supervisor.user_override(), 0);
+  // The oracle, in control, brings the lumen back and hands over.
+  for (int t = 0; t < 300 && supervisor.human_in_control(); ++t) {
+    run.step(centerline_oracle(*run.env, {}));
+    supervisor.update(*run.env);
+  }
+  EXPECT_FALSE(supervisor.human_in_control());
+}
+
+}  // namespace
+}  // namespace surgym::envs::colon

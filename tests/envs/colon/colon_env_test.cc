@@ -1,0 +1,172 @@
+// ColonNav-v0 and ColonNavSafe-v0 on the committed presets: the env contract, lumen detection
+// on rendered frames, the reward formulas, wall deformation and the safety-property file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "envs/colon/baselines.h"
+#include "envs/colon/colon_nav_env.h"
+#include "envs/colon/colon_nav_safe_env.h"
+#include "envs/colon/tip_camera.h"
+#include "envs/core/env_checker.h"
+#include "tests/envs/colon/straightest.h"
+
+namespace surgym::envs::colon {
+namespace {
+
+Registry& registry() {
+  static Registry r = [] {
+    Registry reg;
+    register_colon_nav(reg);
+    register_colon_nav_safe(reg);
+    return reg;
+  }();
+  return r;
+}
+
+class EveryPreset : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryPreset, BothEnvsPassTheEnvChecker) {
+  for (const std::string id : {"ColonNav-v0", "ColonNavSafe-v0"}) {
+    auto args = registry().entry(id).quick_check_args;
+    args["colon"] = GetParam();
+    CheckOptions options;
+    options.trajectory_steps = 60;
+    for (const auto& r : check_env(registry().factory(id, args), options))
+      EXPECT_TRUE(r.passed) << id << " on " << GetParam() << ": " << r.name << ": " << r.detail;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, EveryPreset, ::testing::Values("C0", "C1", "C2", "C3"));
+
+// Renders the tip view with the capsule at arc length s, turned by `yaw` from the lumen axis.
+Lumen detect_at(ColonPhysics& physics, double s, double yaw) {
+  const double angles[3] = {0, yaw, 0};
+  physics.reset(s, angles);
+  TipCamera camera(physics.model(), 128, 128, /*lens=*/true, 0.3);
+  std::vector<std::uint8_t> rgb(128 * 128 * 3);
+  camera.capture(physics.data(), rgb.data());
+  return LumenDetector(128, 128).detect(rgb.data());
+}
+
+TEST(ColonLumenTest, LookingDownTheLumenDetectsItNearTheCentre) {
+  for (const std::string colon : {"C0", "C1", "C2", "C3"}) {
+    // Stand still on the centerline and let the oracle aim the tip down the lumen.
+    ColonNavEnv env({.colon = colon, .speed = 0, .start_noise = 0});
+    std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+    std::vector<double> info(env.spec().info_fields.size()), action(3);
+    env.reset(0, obs, info);
+    const double s = straightest(env.physics().centerline()), straight[3] = {0, 0, 0};
+    env.physics().reset(s, straight);
+    for (int t = 0; t < 40; ++t) {
+      env.encode(centerline_oracle(env, {.lookahead = 0.08}), action);
+      env.step(action, obs, info);
+    }
+    EXPECT_TRUE(env.lumen().detected) << colon << " at s = " << s;
+    EXPECT_LT(env.lumen().distance, 0.3) << colon << " at s = " << s;
+  }
+}
+
+TEST(ColonLumenTest, FacingTheWallFindsNoCentredLumen) {
+  for (const char* colon : {"C0", "C3"}) {
+    ColonPhysics physics(resolve_colon_model(colon));
+    const Lumen lumen = detect_at(physics, straightest(physics.centerline()), 1.45);
+    EXPECT_TRUE(!lumen.detected || lumen.distance > 0.5)
+        << colon << ": detected at distance " << lumen.distance;
+  }
+}
+
+TEST(ColonPhysicsTest, DrivingIntoTheWallDeformsItToPerforation) {
+  ColonPhysics physics(resolve_colon_model("C0"));
+  const double angles[3] = {0, 0, 0};
+  physics.reset(0.3 * physics.centerline().length(), angles);
+  EXPECT_EQ(physics.max_wall_displacement(), 0.0);
+  // Turn the tip towards the wall, then keep pushing forward.
+  const double turn[3] = {0, 0.1, 0}, none[3] = {0, 0, 0};
+  for (int t = 0; t < 16; ++t) physics.drive(turn, 0, 5);
+  bool touched = false;
+  for (int t = 0; t < 400; ++t) {
+    physics.drive(none, 0.002, 5);
+    touched = touched || physics.wall_contact();
+  }
+  EXPECT_TRUE(touched);
+  double diameter = 0;
+  EXPECT_GT(physics.max_wall_displacement(&diameter), 0.6 * diameter);
+}
+
+TEST(ColonPhysicsTest, NotAColonModelIsAClearError) {
+  const auto path = std::filesystem::temp_directory_path() / "surgym_not_colon.xml";
+  std::ofstream(path) << "<mujoco><worldbody><geom size='1'/></worldbody></mujoco>";
+  try {
+    ColonPhysics physics(path.string());
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a colon model"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(resolve_colon_model("C7"), ModelError);
+  EXPECT_THROW(resolve_colon_model("/nonexistent/colon.xml"), ModelError);
+}
+
+TEST(ColonNavSafeTest, DistanceRewardFollowsEquation62) {
+  auto env = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}});
+  const auto& spec = env->spec();
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size());
+  env->reset(0, obs, info);
+  const double action[] = {ColonNavSafeEnv::kCentre};
+  const StepResult r = env->step(action, obs, info);
+  ASSERT_EQ(info[spec.info_index("wall_contact")], 0.0);
+  // -eta * dist_t with dist_t in centimetres (the default unit).
+  EXPECT_NEAR(r.reward, -0.001 * info[spec.info_index("distance_to_end")] * 100, 1e-12);
+  EXPECT_EQ(r.cost, 0.0);
+}
+
+TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
+  auto env = registry().make("ColonNav-v0", {{"start_noise", "0"}, {"image_size", "64"}});
+  const auto& spec = env->spec();
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size());
+  env->reset(0, obs, info);
+  const double action[] = {1, 1, 1};  // no rotation
+  const StepResult r = env->step(action, obs, info);
+  const bool detected = info[spec.info_index("lumen_detected")] != 0;
+  EXPECT_TRUE(detected);
+  EXPECT_NEAR(r.reward, detected ? 1 - info[spec.info_index("lumen_distance")] : -1, 1e-12);
+}
+
+TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
+  std::vector<std::uint8_t> rgb(8 * 8 * 3, 0);
+  // Top-right 2x2 block white: cell 3.
+  for (int y = 0; y < 2; ++y)
+    for (int x = 6; x < 8; ++x)
+      for (int c = 0; c < 3; ++c) rgb[3 * (y * 8 + x) + c] = 255;
+  float grid[16];
+  intensity_grid(rgb.data(), 8, 8, grid);
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(grid[i], i == 3 ? 1.0 : 0.0, 1e-6) << i;
+}
+
+TEST(SafetyPropertiesTest, FileHoldsTheFourPropertiesOfFigure64) {
+  std::ifstream in(colon_nav_safe_properties_path());
+  ASSERT_TRUE(in) << colon_nav_safe_properties_path();
+  const auto doc = nlohmann::json::parse(in);
+  const std::map<std::string, std::pair<std::vector<int>, int>> expected = {
+      {"theta_up", {{0, 1, 2, 3}, 1}},
+      {"theta_down", {{12, 13, 14, 15}, 2}},
+      {"theta_right", {{3, 7, 11, 15}, 3}},
+      {"theta_left", {{0, 4, 8, 12}, 4}}};
+  ASSERT_EQ(doc["properties"].size(), 4u);
+  for (const auto& p : doc["properties"]) {
+    const auto& [cells, action] = expected.at(p["name"]);
+    EXPECT_EQ(p["forbidden_action"], action);
+    for (int i = 0; i < 16; ++i) {
+      const bool bright = std::find(cells.begin(), cells.end(), i) != cells.end();
+      EXPECT_EQ(p["input_bounds"][i][0].get<double>(), bright ? 0.8 : 0.0);
+      EXPECT_EQ(p["input_bounds"][i][1].get<double>(), bright ? 1.0 : 0.6);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace surgym::envs::colon

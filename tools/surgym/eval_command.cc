@@ -1,0 +1,127 @@
+// eval: run a policy for N episodes and report the env's episode metrics (mean and std), with
+// the supervision interventions when --supervise is on.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "tools/surgym/commands.h"
+#include "tools/surgym/env_suite.h"
+#include "tools/surgym/interrupt.h"
+#include "tools/surgym/policy.h"
+
+namespace surgym::tools {
+namespace {
+
+struct EvalArgs {
+  std::string id, policy = "random", json;
+  std::vector<std::string> env_args;
+  int episodes = 10;
+  std::uint64_t seed = 0;
+  bool supervise = false;
+};
+
+void run_eval(const EvalArgs& a) {
+  const auto env_args = parse_env_args(a.env_args);
+  auto env = env_registry().make(a.id, env_args);
+  const envs::EnvSpec& spec = env->spec();
+  auto policy = make_policy(a.policy, *env, a.seed, a.supervise);
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
+
+  // Every column: return, cost, length, the env's episode metrics, the policy's counters.
+  std::vector<std::string> columns = {"return", "cost", "length"};
+  columns.insert(columns.end(), spec.episode_metrics.begin(), spec.episode_metrics.end());
+  std::map<std::string, std::vector<double>> values;
+  nlohmann::json per_episode = nlohmann::json::array();
+  for (int e = 0; e < a.episodes && !interrupted(); ++e) {
+    env->reset(a.seed + e, obs, info);
+    policy->reset();
+    double ret = 0, cost = 0;
+    int length = 0;
+    for (bool ended = false; !ended;) {
+      policy->act(obs, action);
+      const envs::StepResult r = env->step(action, obs, info);
+      ret += r.reward;
+      cost += r.cost;
+      ++length;
+      ended = r.terminated || r.truncated;
+    }
+    nlohmann::json row = {
+        {"seed", a.seed + e}, {"return", ret}, {"cost", cost}, {"length", length}};
+    values["return"].push_back(ret);
+    values["cost"].push_back(cost);
+    values["length"].push_back(length);
+    for (const auto& m : spec.episode_metrics) {
+      row[m] = info[spec.info_index(m)];
+      values[m].push_back(info[spec.info_index(m)]);
+    }
+    for (const auto& [name, value] : policy->episode_stats()) {
+      if (e == 0) columns.push_back(name);
+      row[name] = value;
+      values[name].push_back(value);
+    }
+    per_episode.push_back(row);
+    std::fprintf(stderr, "surgym eval: episode %d/%d: return %.2f, length %d\n", e + 1, a.episodes,
+                 ret, length);
+  }
+
+  nlohmann::json metrics;
+  std::printf("%s, policy %s%s, %zu episodes\n", a.id.c_str(), a.policy.c_str(),
+              a.supervise ? " (supervised)" : "", per_episode.size());
+  std::printf("%-22s %12s %12s %12s %12s\n", "metric", "mean", "std", "min", "max");
+  for (const auto& name : columns) {
+    const auto& v = values[name];
+    if (v.empty()) continue;
+    double mean = 0, var = 0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    for (double x : v) var += (x - mean) * (x - mean) / static_cast<double>(v.size());
+    const double lo = *std::min_element(v.begin(), v.end());
+    const double hi = *std::max_element(v.begin(), v.end());
+    metrics[name] = {{"mean", mean}, {"std", std::sqrt(var)}, {"min", lo}, {"max", hi}};
+    std::printf("%-22s %12.4f %12.4f %12.4f %12.4f\n", name.c_str(), mean, std::sqrt(var), lo, hi);
+  }
+  if (!a.json.empty()) {
+    const nlohmann::json out = {{"env", a.id},
+                                {"env_args", env_args},
+                                {"policy", a.policy},
+                                {"supervised", a.supervise},
+                                {"seed", a.seed},
+                                {"episodes", per_episode.size()},
+                                {"interrupted", interrupted()},
+                                {"metrics", metrics},
+                                {"per_episode", per_episode}};
+    std::ofstream file(a.json);
+    file << out.dump(2) << "\n";
+    if (!file) throw std::runtime_error("cannot write '" + a.json + "'");
+    std::printf("wrote %s\n", a.json.c_str());
+  }
+  if (interrupted())
+    throw Interrupted("interrupted after " + std::to_string(per_episode.size()) +
+                      " episodes (their metrics are above" +
+                      (a.json.empty() ? std::string(")") : " and in " + a.json + ")"));
+}
+
+}  // namespace
+
+void add_eval(CLI::App& app) {
+  auto* cmd = app.add_subcommand("eval", "run a policy for N episodes and report the metrics");
+  auto a = std::make_shared<EvalArgs>();
+  cmd->add_option("id", a->id, "env id (see list-envs)")->required();
+  cmd->add_option("--policy", a->policy, "policy: " + policy_names())->capture_default_str();
+  add_env_arg_option(*cmd, a->env_args);
+  cmd->add_option("--episodes", a->episodes, "episodes to run")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
+      ->capture_default_str();
+  cmd->add_flag("--supervise", a->supervise,
+                "supervision protocol (colon envs): the oracle takes over after 50 steps "
+                "without a lumen or on unsafe behaviour; interventions are counted");
+  cmd->add_option("--json", a->json, "write the metrics (mean, std, min, max) and episodes here");
+  cmd->callback([a] { run_eval(*a); });
+}
+
+}  // namespace surgym::tools
