@@ -20,7 +20,8 @@ Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* o
   const double size = static_cast<double>(env.common().image_size);
   const double dx = (lumen.x - 0.5 * size) / (0.5 * size);
   const double dy = (lumen.y - 0.5 * size) / (0.5 * size);
-  return {turn_for(params.beta * dx, params.deadband), turn_for(-params.beta * dy, params.deadband)};
+  return {turn_for(params.beta * dx, params.deadband),
+          turn_for(-params.beta * dy, params.deadband)};
 }
 
 Steer centerline_oracle(const ColonEnv& env, const OracleParams& params) {

@@ -28,9 +28,9 @@ struct OracleParams {
 Steer centerline_oracle(const ColonEnv& env, const OracleParams& params);
 
 struct SupervisionParams {
-  int search_steps = 50;            // delta_t: steps the controller may search for the lumen
-  double centred = 0.25;            // LD under which the human hands control back
-  double backing_up = 0.01;         // m of progress lost (below the best so far) = unsafe
+  int search_steps = 50;     // delta_t: steps the controller may search for the lumen
+  double centred = 0.25;     // LD under which the human hands control back
+  double backing_up = 0.01;  // m of progress lost (below the best so far) = unsafe
 };
 
 // Runs a controller under supervision, one step at a time.

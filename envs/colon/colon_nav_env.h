@@ -14,18 +14,18 @@
 namespace surgym::envs::colon {
 
 struct ColonNavConfig {
-  std::string colon = "C0";          // preset C0..C3, or a path to a generated colon.xml
-  int image_size = 128;              // observation side (pixels)
-  bool lens = true;                  // vignetting + barrel distortion on the tip camera
-  int max_steps = 10000;             // truncation
-  double control_dt = 0.05;          // simulated seconds per step
-  int substeps = 5;                  // physics steps per env step (timestep = control_dt / substeps)
-  double speed = 0.01;               // v_end: insertion speed while the lumen is seen (m/s)
-  double turn = 0.03;                // alpha: rotation per step and axis (rad)
+  std::string colon = "C0";  // preset C0..C3, or a path to a generated colon.xml
+  int image_size = 128;      // observation side (pixels)
+  bool lens = true;          // vignetting + barrel distortion on the tip camera
+  int max_steps = 10000;     // truncation
+  double control_dt = 0.05;  // simulated seconds per step
+  int substeps = 5;          // physics steps per env step (timestep = control_dt / substeps)
+  double speed = 0.01;       // v_end: insertion speed while the lumen is seen (m/s)
+  double turn = 0.03;        // alpha: rotation per step and axis (rad)
   double perforation_fraction = 0.6;  // wall displacement / local diameter that perforates
-  double abort_fraction = 0.9;       // ... that ends the episode (heavy perforation)
-  double start_noise = 0.05;         // random initial yaw/pitch/roll, uniform +- (rad)
-  double cull_distance = 0.3;        // renderer distance cull (m); 0 = off
+  double abort_fraction = 0.9;        // ... that ends the episode (heavy perforation)
+  double start_noise = 0.05;          // random initial yaw/pitch/roll, uniform +- (rad)
+  double cull_distance = 0.3;         // renderer distance cull (m); 0 = off
 
   static const ConfigSchema<ColonNavConfig>& schema();
 };

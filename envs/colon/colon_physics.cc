@@ -69,8 +69,7 @@ ColonPhysics::ColonPhysics(const std::string& colon_xml, CapsuleDriveParams driv
           throw ModelError(colon_xml +
                            ": not a colon model (no custom text 'surgym_centerline'; make one "
                            "with surgym colon-gen)");
-        return Centerline::load(
-            (std::filesystem::path(colon_xml).parent_path() / file).string());
+        return Centerline::load((std::filesystem::path(colon_xml).parent_path() / file).string());
       }()),
       drive_(drive) {
   const mjModel* m = model_.get();

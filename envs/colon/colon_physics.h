@@ -23,8 +23,8 @@ std::string models_dir();
 std::string resolve_colon_model(const std::string& colon);
 
 struct CapsuleDriveParams {
-  double max_lead = 0.002;       // the target may run ahead of the capsule by this much (m)
-  double max_lead_angle = 0.2;   // ... and turn ahead of it by this much (rad)
+  double max_lead = 0.002;      // the target may run ahead of the capsule by this much (m)
+  double max_lead_angle = 0.2;  // ... and turn ahead of it by this much (rad)
 };
 
 class ColonPhysics {
@@ -64,7 +64,7 @@ class ColonPhysics {
   Centerline centerline_;
   CapsuleDriveParams drive_;
   int capsule_body_ = -1, capsule_geom_ = -1, target_mocap_ = -1, root_qpos_ = -1, drive_eq_ = -1;
-  std::vector<int> ring_qpos_;        // qpos address of each ring's x joint (y follows)
+  std::vector<int> ring_qpos_;         // qpos address of each ring's x joint (y follows)
   std::vector<double> ring_diameter_;  // local lumen diameter per ring
   Centerline::Projection progress_;
 };

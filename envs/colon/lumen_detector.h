@@ -4,9 +4,8 @@
 // darkest and the mean brightness of the crop, and take the centroid of what is left.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
+#include <opencv2/core.hpp>
 
 namespace surgym::envs::colon {
 

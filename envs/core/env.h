@@ -39,9 +39,9 @@ struct EnvSpec {
   std::vector<std::string> info_fields;  // names of the info entries, in buffer order
   // Info fields that are end-of-episode metrics (valid on the final step, 0 before it).
   std::vector<std::string> episode_metrics;
-  int max_episode_steps = 1000;          // truncated = true on this step
-  double fps = 30;                       // simulated steps per second, for videos
-  std::vector<std::string> cameras;      // cameras render() accepts; empty = none
+  int max_episode_steps = 1000;      // truncated = true on this step
+  double fps = 30;                   // simulated steps per second, for videos
+  std::vector<std::string> cameras;  // cameras render() accepts; empty = none
 
   // Index of info field `name`; throws std::invalid_argument listing the fields.
   std::size_t info_index(const std::string& name) const;
