@@ -34,6 +34,8 @@ class ColonPhysics {
 
   mjModel* model() { return model_.get(); }
   mjData* data() { return data_.get(); }
+  const mjModel* model() const { return model_.get(); }
+  const mjData* data() const { return data_.get(); }
   const Centerline& centerline() const { return centerline_; }
   const std::string& path() const { return path_; }
 

@@ -28,8 +28,10 @@ foreach(bench env-overhead vector-scaling render colon)
 endforeach()
 
 cli_test(eval_oracle eval ColonNav-v0 --policy oracle --episodes 1 --env-arg image_size=64
-         --env-arg max_steps=200 --json ${TMP}/eval_oracle.json)
-set_tests_properties(cli.eval_oracle PROPERTIES PASS_REGULAR_EXPRESSION "normalized_distance")
+         --env-arg max_steps=200 --json ${TMP}/eval_oracle.json
+         --trajectory-plot ${TMP}/trajectory.png)
+set_tests_properties(cli.eval_oracle PROPERTIES
+                     PASS_REGULAR_EXPRESSION "normalized_distance.*wrote .*trajectory.png")
 cli_test(eval_supervised eval ColonNavSafe-v0 --policy random --supervise --episodes 2
          --env-arg max_steps=100 --json ${TMP}/eval_supervised.json)
 set_tests_properties(cli.eval_supervised PROPERTIES PASS_REGULAR_EXPRESSION "system_demanded")

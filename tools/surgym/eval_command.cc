@@ -1,5 +1,7 @@
 // eval: run a policy for N episodes and report the env's episode metrics (mean and std), with
 // the supervision interventions when --supervise is on.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -7,8 +9,10 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "envs/colon/colon_env.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/env_suite.h"
+#include "tools/surgym/frame_composer.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/policy.h"
 
@@ -16,7 +20,7 @@ namespace surgym::tools {
 namespace {
 
 struct EvalArgs {
-  std::string id, policy = "random", json;
+  std::string id, policy = "random", json, trajectory_plot;
   std::vector<std::string> env_args;
   int episodes = 10;
   std::uint64_t seed = 0;
@@ -35,12 +39,18 @@ void run_eval(const EvalArgs& a) {
   std::vector<std::string> columns = {"return", "cost", "length"};
   columns.insert(columns.end(), spec.episode_metrics.begin(), spec.episode_metrics.end());
   std::map<std::string, std::vector<double>> values;
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(env.get());
+  if (!a.trajectory_plot.empty() && colon == nullptr)
+    throw std::invalid_argument("--trajectory-plot needs a colon env (" + a.id + " is not one)");
+  std::vector<std::vector<std::array<double, 3>>> paths;
+  std::vector<std::string> labels;
   nlohmann::json per_episode = nlohmann::json::array();
   for (int e = 0; e < a.episodes && !interrupted(); ++e) {
     env->reset(a.seed + e, obs, info);
     policy->reset();
     double ret = 0, cost = 0;
     int length = 0;
+    if (colon) paths.emplace_back();
     for (bool ended = false; !ended;) {
       policy->act(obs, action);
       const envs::StepResult r = env->step(action, obs, info);
@@ -48,6 +58,10 @@ void run_eval(const EvalArgs& a) {
       cost += r.cost;
       ++length;
       ended = r.terminated || r.truncated;
+      if (colon) {
+        const double* tip = colon->physics().tip_position();
+        paths.back().push_back({tip[0], tip[1], tip[2]});
+      }
     }
     nlohmann::json row = {
         {"seed", a.seed + e}, {"return", ret}, {"cost", cost}, {"length", length}};
@@ -64,6 +78,20 @@ void run_eval(const EvalArgs& a) {
       values[name].push_back(value);
     }
     per_episode.push_back(row);
+    if (colon) {
+      char label[96];
+      const bool has_jerk = std::find(spec.info_fields.begin(), spec.info_fields.end(),
+                                      "jerk_index") != spec.info_fields.end();
+      std::snprintf(
+          label, sizeof label, "seed %llu: %s%s", static_cast<unsigned long long>(a.seed + e),
+          info[spec.info_index("success")] ? "reached" : "not reached",
+          has_jerk
+              ? (", J = " + std::to_string(static_cast<int>(info[spec.info_index("jerk_index")])) +
+                 " cm/s^3")
+                    .c_str()
+              : "");
+      labels.push_back(label);
+    }
     std::fprintf(stderr, "surgym eval: episode %d/%d: return %.2f, length %d\n", e + 1, a.episodes,
                  ret, length);
   }
@@ -98,6 +126,10 @@ void run_eval(const EvalArgs& a) {
     if (!file) throw std::runtime_error("cannot write '" + a.json + "'");
     std::printf("wrote %s\n", a.json.c_str());
   }
+  if (!a.trajectory_plot.empty()) {
+    save_trajectory_plot(*env, paths, labels, a.trajectory_plot, 768);
+    std::printf("wrote %s\n", a.trajectory_plot.c_str());
+  }
   if (interrupted())
     throw Interrupted("interrupted after " + std::to_string(per_episode.size()) +
                       " episodes (their metrics are above" +
@@ -121,6 +153,8 @@ void add_eval(CLI::App& app) {
                 "supervision protocol (colon envs): the oracle takes over after 50 steps "
                 "without a lumen or on unsafe behaviour; interventions are counted");
   cmd->add_option("--json", a->json, "write the metrics (mean, std, min, max) and episodes here");
+  cmd->add_option("--trajectory-plot", a->trajectory_plot,
+                  "colon envs: draw each episode's tip path on the colon (PNG, like Fig 5.9)");
   cmd->callback([a] { run_eval(*a); });
 }
 

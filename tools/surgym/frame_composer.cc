@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -24,6 +25,18 @@ bool project(const mjModel* m, const mjData* d, int cam, const double p[3], int 
   *out = cv::Point(static_cast<int>(0.5 * size + f * c[0] / -c[2]),
                    static_cast<int>(0.5 * size - f * c[1] / -c[2]));
   return true;
+}
+
+// Draws `path` on a size x size image of the colon's overview camera.
+void draw_path(const envs::colon::ColonEnv& colon, const std::vector<std::array<double, 3>>& path,
+               int size, const cv::Scalar& colour, cv::Mat& image) {
+  const mjModel* m = colon.physics().model();
+  const int cam = mj_name2id(m, mjOBJ_CAMERA, "overview");
+  std::vector<cv::Point> points;
+  cv::Point p;
+  for (const auto& q : path)
+    if (project(m, colon.physics().data(), cam, q.data(), size, &p)) points.push_back(p);
+  cv::polylines(image, points, false, colour, 2, cv::LINE_AA);
 }
 
 }  // namespace
@@ -67,20 +80,39 @@ void FrameComposer::compose(std::uint8_t* rgb) {
       cv::drawMarker(tile, cv::Point(size_ / 2, size_ / 2), cv::Scalar(255, 255, 255),
                      cv::MARKER_CROSS, size_ / 20, 1);
     }
-    if (colon && views_[v] == "overview" && path_.size() > 1) {
-      const mjModel* m = colon->physics().model();
-      const int cam = mj_name2id(m, mjOBJ_CAMERA, "overview");
-      std::vector<cv::Point> points;
-      cv::Point p;
-      for (const auto& q : path_)
-        if (project(m, colon->physics().data(), cam, q.data(), size_, &p)) points.push_back(p);
-      cv::polylines(tile, points, false, cv::Scalar(255, 230, 40), 2, cv::LINE_AA);
-    }
+    if (colon && views_[v] == "overview" && path_.size() > 1)
+      draw_path(*colon, path_, size_, cv::Scalar(255, 230, 40), tile);
     for (int y = 0; y < size_; ++y)
       std::memcpy(rgb + (static_cast<std::size_t>(y) * w + v * size_) * 3,
                   tile_.data() + static_cast<std::size_t>(y) * size_ * 3,
                   static_cast<std::size_t>(size_) * 3);
   }
+}
+
+void save_trajectory_plot(envs::Env& env,
+                          const std::vector<std::vector<std::array<double, 3>>>& paths,
+                          const std::vector<std::string>& labels, const std::string& png,
+                          int size) {
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
+  if (colon == nullptr)
+    throw std::invalid_argument("a trajectory plot needs a colon env (" + env.spec().id +
+                                " is not one)");
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(size) * size * 3);
+  env.render("overview", size, size, rgb.data());
+  cv::Mat image(size, size, CV_8UC3, rgb.data());
+  // RGB colours that stay apart on the pink colon.
+  const cv::Scalar colours[] = {{255, 230, 40},  {60, 200, 255},  {120, 255, 120},
+                                {255, 120, 255}, {255, 255, 255}, {255, 150, 40}};
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    const cv::Scalar& c = colours[i % std::size(colours)];
+    draw_path(*colon, paths[i], size, c, image);
+    const cv::Point at(10, 24 + 22 * static_cast<int>(i));
+    cv::putText(image, i < labels.size() ? labels[i] : "", at, cv::FONT_HERSHEY_SIMPLEX, 0.55, c, 1,
+                cv::LINE_AA);
+  }
+  cv::Mat bgr;
+  cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
+  if (!cv::imwrite(png, bgr)) throw std::runtime_error("cannot write '" + png + "'");
 }
 
 }  // namespace surgym::tools

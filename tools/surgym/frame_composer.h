@@ -32,4 +32,11 @@ class FrameComposer {
   std::vector<std::array<double, 3>> path_;
 };
 
+// A trajectory plot like the thesis's Fig 5.9: the colon from its overview camera with each
+// path (tip positions, model frame) drawn in its own colour and labelled. Colon envs only
+// (throws std::invalid_argument otherwise); writes a PNG, throws if it cannot.
+void save_trajectory_plot(envs::Env& env,
+                          const std::vector<std::vector<std::array<double, 3>>>& paths,
+                          const std::vector<std::string>& labels, const std::string& png, int size);
+
 }  // namespace surgym::tools

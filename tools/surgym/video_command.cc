@@ -63,6 +63,12 @@ void run_video(const VideoArgs& a) {
 
   nlohmann::json episodes = nlohmann::json::array();
   std::vector<std::string> overlay(5);
+  // Envs that detect a lumen (the colon envs) get it in the overlay too.
+  auto field = [&](const char* name) {
+    const auto at = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
+    return at == spec.info_fields.end() ? -1 : static_cast<int>(at - spec.info_fields.begin());
+  };
+  const int detected_field = field("lumen_detected"), ld_field = field("lumen_distance");
   for (int e = 0; e < a.episodes && video.frames_written() < a.max_frames; ++e) {
     env->reset(a.seed + e, obs, info);
     policy->reset();
@@ -84,6 +90,8 @@ void run_video(const VideoArgs& a) {
       overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
                    (r.truncated ? "  truncated" : "");
       overlay[4] = "control: " + policy->in_control();
+      if (detected_field >= 0 && ld_field >= 0)
+        overlay[4] += info[detected_field] != 0 ? "  LD " + fixed(info[ld_field], 2) : "  no lumen";
       if (!a.snapshot.empty() && video.frames_written() == a.snapshot_frame) {
         cv::Mat bgr;
         cv::cvtColor(cv::Mat(a.size, composer.width(), CV_8UC3, frame.data()), bgr,
