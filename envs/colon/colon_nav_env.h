@@ -25,7 +25,9 @@ struct ColonNavConfig {
   double perforation_fraction = 0.6;  // wall displacement / local diameter that perforates
   double abort_fraction = 0.9;        // ... that ends the episode (heavy perforation)
   double start_noise = 0.05;          // random initial yaw/pitch/roll, uniform +- (rad)
-  double cull_distance = 0.3;         // renderer distance cull (m); 0 = off
+  // Renderer distance cull (m), 0 = off. Walls farther than 0.2 m are unlit: culling them
+  // changed the 128 px tip image by < 0.01 gray levels on average along C0 (measured).
+  double cull_distance = 0.2;
 
   static const ConfigSchema<ColonNavConfig>& schema();
 };

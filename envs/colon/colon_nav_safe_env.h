@@ -28,7 +28,7 @@ struct ColonNavSafeConfig {
   double speed = 0.003;              // constant insertion speed (m/s)
   double turn = 0.017;               // rotation of a turning action (rad per step)
   double start_noise = 0.05;         // random initial tip angles, +- (rad)
-  double cull_distance = 0.3;        // renderer distance cull (m); 0 = off
+  double cull_distance = 0.2;        // renderer distance cull (m); 0 = off
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };
