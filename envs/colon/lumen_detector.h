@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace surgym::envs::colon {
 
@@ -23,7 +24,7 @@ struct LumenDetectorParams {
   // Detected region size as a fraction of the crop: smaller is noise, larger is no distinct region.
   double min_area = 0.002;
   double max_area = 0.45;
-  int blur = 5;  // odd Gaussian kernel side (pixels); 0 = no blur
+  bool blur = true;  // 5x5 binomial blur (1 4 6 4 1) against the mucosa texture
 };
 
 struct Lumen {
@@ -50,6 +51,7 @@ class LumenDetector {
   cv::Mat crop_;  // CV_8U disc of the crop, centred
   double crop_radius_ = 0;
   cv::Mat gray_, blurred_, region_;
+  std::vector<std::uint16_t> rows_;  // the blur's horizontal pass
 };
 
 // Eq 5.1 without the end-of-colon bonus: C (1 - LD) when the lumen is detected, else -1.

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -34,56 +34,65 @@ LensEffects::LensEffects(int width, int height, LensParams params)
   // towards the centre (barrel) and the corners sample outside the frame, which stays black.
   // With chromatic aberration, red samples slightly farther out than blue (so it shrinks more).
   const int maps = params_.chromatic != 0 ? 3 : 1;
-  cv::Mat map_x(height, width, CV_32FC1), map_y(height, width, CV_32FC1);
+  const int stride = (width + 2) * 3;  // a padded row
   for (int c = 0; c < maps; ++c) {
     const double channel_scale = maps == 1 ? 1.0 : 1.0 + params_.chromatic * 0.5 * (1 - c);
-    for (int y = 0; y < height; ++y) {
-      auto* row_x = map_x.ptr<float>(y);
-      auto* row_y = map_y.ptr<float>(y);
+    taps_[c].resize(static_cast<std::size_t>(width) * height);
+    for (int y = 0; y < height; ++y)
       for (int x = 0; x < width; ++x) {
         const double scale = (1.0 + params_.barrel_k1 * radius2(x, y)) * channel_scale;
-        row_x[x] = static_cast<float>(cx + (x - cx) * scale);
-        row_y[x] = static_cast<float>(cy + (y - cy) * scale);
+        const double sx = cx + (x - cx) * scale, sy = cy + (y - cy) * scale;
+        const double fx0 = std::floor(sx), fy0 = std::floor(sy);
+        Tap tap{-1, 0, 0};
+        // Inside [-1, width] x [-1, height]: the black border supplies the missing neighbours.
+        if (fx0 >= -1 && fx0 <= width - 1 && fy0 >= -1 && fy0 <= height - 1) {
+          const int x0 = static_cast<int>(fx0), y0 = static_cast<int>(fy0);
+          tap.base = (y0 + 1) * stride + (x0 + 1) * 3;
+          tap.fx = static_cast<std::uint8_t>(std::min(255.0, std::round((sx - fx0) * 256)));
+          tap.fy = static_cast<std::uint8_t>(std::min(255.0, std::round((sy - fy0) * 256)));
+        }
+        taps_[c][static_cast<std::size_t>(y) * width + x] = tap;
       }
-    }
-    // Fixed-point maps: remap's native format, 6 bytes a pixel instead of 8 (measured no faster
-    // here: OpenCV converts float maps block by block with SIMD).
-    cv::convertMaps(map_x, map_y, map_fixed_[c], map_frac_[c], CV_16SC2);
   }
+  padded_.assign(static_cast<std::size_t>(stride) * (height + 2), 0);
 
   // Vignette: gain 1 - vignette r^4, flat in the middle and falling off towards the corners.
-  // Stored per channel byte as the frame's own type, so that apply() is one SIMD multiply.
   if (params_.vignette > 0) {
-    mask_.create(height, width, CV_8UC3);
-    for (int y = 0; y < height; ++y) {
-      auto* row = mask_.ptr<std::uint8_t>(y);
+    gain_.resize(static_cast<std::size_t>(width) * height);
+    for (int y = 0; y < height; ++y)
       for (int x = 0; x < width; ++x) {
         const double r2 = radius2(x, y);
         const double gain = std::clamp(1.0 - params_.vignette * r2 * r2, 0.0, 1.0);
-        const auto fixed = static_cast<std::uint8_t>(std::lround(kUnitGain * gain));
-        row[3 * x] = row[3 * x + 1] = row[3 * x + 2] = fixed;
+        gain_[static_cast<std::size_t>(y) * width + x] =
+            static_cast<std::uint8_t>(std::lround(kUnitGain * gain));
       }
-    }
   }
 }
 
 void LensEffects::apply(const std::uint8_t* in, std::uint8_t* out) const {
-  // Headers over the caller's buffers: no copies, and remap/merge write straight into `out`.
-  const cv::Mat source(height_, width_, CV_8UC3, const_cast<std::uint8_t*>(in));
-  cv::Mat target(height_, width_, CV_8UC3, out);
-  if (params_.chromatic == 0) {
-    cv::remap(source, target, map_fixed_[0], map_frac_[0], cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-              cv::Scalar());
-  } else {
-    cv::split(source, in_planes_);
+  const int stride = (width_ + 2) * 3;
+  for (int y = 0; y < height_; ++y)
+    std::memcpy(padded_.data() + (y + 1) * stride + 3,
+                in + static_cast<std::size_t>(y) * width_ * 3,
+                static_cast<std::size_t>(width_) * 3);
+  const std::uint8_t* src = padded_.data();
+  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
+  const bool chromatic = !taps_[1].empty();
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const unsigned gain = gain_.empty() ? 255 : gain_[i];
     for (int c = 0; c < 3; ++c) {
-      cv::remap(in_planes_[c], out_planes_[c], map_fixed_[c], map_frac_[c], cv::INTER_LINEAR,
-                cv::BORDER_CONSTANT, cv::Scalar());
+      const Tap& tap = taps_[chromatic ? c : 0][i];
+      unsigned value = 0;
+      if (tap.base >= 0) {
+        const std::uint8_t* p = src + tap.base + c;
+        const unsigned fx = tap.fx, fy = tap.fy;
+        const unsigned top = p[0] * (256 - fx) + p[3] * fx;
+        const unsigned bottom = p[stride] * (256 - fx) + p[stride + 3] * fx;
+        value = (top * (256 - fy) + bottom * fy + (1u << 15)) >> 16;
+      }
+      out[3 * i + c] = static_cast<std::uint8_t>((value * gain + 127) / 255);
     }
-    cv::merge(out_planes_, 3, target);
   }
-
-  if (!mask_.empty()) cv::multiply(target, mask_, target, 1.0 / kUnitGain);
 }
 
 }  // namespace surgym::render

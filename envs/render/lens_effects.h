@@ -3,8 +3,7 @@
 #pragma once
 
 #include <cstdint>
-#include <opencv2/core.hpp>
-
+#include <vector>
 namespace surgym::render {
 
 struct LensParams {
@@ -13,8 +12,9 @@ struct LensParams {
   double chromatic = 0.0;   // extra radial scale of the red channel vs blue (e.g. 0.01)
 };
 
-// Built once per image size. apply() allocates nothing itself (OpenCV's remap takes two small
-// block buffers per call and per row stripe).
+// Built once per image size: OpenCV computes nothing per frame here; the distortion is a table
+// of bilinear taps (built once) and apply() is a plain loop over it that allocates nothing
+// (cv::remap takes heap buffers on every call, which an env step must not).
 class LensEffects {
  public:
   LensEffects(int width, int height, LensParams params);
@@ -26,9 +26,15 @@ class LensEffects {
  private:
   int width_, height_;
   LensParams params_;
-  cv::Mat map_fixed_[3], map_frac_[3];  // per channel (chromatic aberration shifts red/blue)
-  cv::Mat mask_;                        // CV_8UC3 vignette gain, 1.0 = 255; empty if none
-  mutable cv::Mat in_planes_[3], out_planes_[3];  // per-channel scratch when chromatic != 0
+  // One bilinear tap per output pixel: `base` indexes the top-left source pixel in the padded
+  // input (a 1-pixel black border), -1 when the pixel samples outside the frame (black).
+  struct Tap {
+    std::int32_t base;
+    std::uint8_t fx, fy;  // fractional offsets, 1/256 units
+  };
+  std::vector<Tap> taps_[3];        // per channel with chromatic aberration, else taps_[0] only
+  std::vector<std::uint8_t> gain_;  // vignette gain per pixel, 255 = 1; empty if none
+  mutable std::vector<std::uint8_t> padded_;  // the input with its black border
 };
 
 }  // namespace surgym::render

@@ -71,7 +71,9 @@ TEST(LumenDetectorTest, AllDarkFrameIsNotADistinctLumen) {
   EXPECT_FALSE(detector.detect(rgb.data).detected);
   // A dark gradient over the whole frame has no distinct region either.
   for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) rgb.at<cv::Vec3b>(y, x) = cv::Vec3b(x / 4, x / 8, x / 8);
+    for (int x = 0; x < kSize; ++x)
+      rgb.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(x / 4), static_cast<uchar>(x / 8),
+                                          static_cast<uchar>(x / 8));
   EXPECT_FALSE(detector.detect(rgb.data).detected);
 }
 
@@ -99,9 +101,9 @@ TEST(LumenDetectorTest, RewardFollowsEquation51) {
 
 TEST(LumenDetectorTest, RejectsBadSizes) {
   EXPECT_THROW(LumenDetector(4, 4), std::invalid_argument);
-  LumenDetectorParams even;
-  even.blur = 4;
-  EXPECT_THROW(LumenDetector(64, 64, even), std::invalid_argument);
+  LumenDetectorParams tiny_crop;
+  tiny_crop.crop = 0.05;
+  EXPECT_THROW(LumenDetector(64, 64, tiny_crop), std::invalid_argument);
 }
 
 }  // namespace

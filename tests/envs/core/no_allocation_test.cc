@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <new>
 
+#include "envs/colon/colon_nav_env.h"
+#include "envs/colon/colon_nav_safe_env.h"
 #include "envs/core/vector_env.h"
 #include "tests/fixture/fixture_env.h"
 
@@ -57,6 +59,28 @@ TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
   const long before = allocations.load();
   for (int t = 0; t < 200; ++t) vec.step(actions);  // 10 autoresets per env
   EXPECT_EQ(allocations.load() - before, 0);
+}
+
+// The colon envs render, run lens effects and detect the lumen in every step.
+template <class EnvT, class Config>
+long allocations_in_steps(int steps) {
+  EnvT env{Config{}};
+  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+  std::vector<double> info(env.spec().info_fields.size());
+  const std::vector<double> action(env.spec().action_space.size(), 1);
+  env.reset(1, obs, info);
+  env.step(action, obs, info);  // warm-up: GL context, renderer, buffers
+  const long before = allocations.load();
+  for (int t = 0; t < steps; ++t) env.step(action, obs, info);
+  return allocations.load() - before;
+}
+
+TEST(NoAllocationTest, ColonNavStep) {
+  EXPECT_EQ((allocations_in_steps<colon::ColonNavEnv, colon::ColonNavConfig>(50)), 0);
+}
+
+TEST(NoAllocationTest, ColonNavSafeStep) {
+  EXPECT_EQ((allocations_in_steps<colon::ColonNavSafeEnv, colon::ColonNavSafeConfig>(50)), 0);
 }
 
 }  // namespace
