@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/error_of.h"
+
 namespace surgym::envs::colon {
 namespace {
 
@@ -63,14 +65,7 @@ class Path {
   double heading_ = 0;
 };
 
-std::string error_of(auto&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using surgym::testing::error_of;
 
 std::string temp_file(const std::string& name, const std::string& content) {
   const auto path = std::filesystem::temp_directory_path() /

@@ -9,17 +9,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "tests/error_of.h"
+
 namespace surgym::envs::colon {
 namespace {
 
-std::string error_of(auto&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using surgym::testing::error_of;
 
 const std::string kSpecFile =
     (std::filesystem::temp_directory_path() /
