@@ -12,6 +12,20 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# AVX2 + FMA (x86-64-v3) for the learners' matrix products. The instruction set is part of the
+# numeric result: reward-curve goldens are recorded for it (tests/agents/golden/).
+set(SURGYM_ARCH "x86-64-v3" CACHE STRING "-march value for every target (empty: compiler default)")
+if(SURGYM_ARCH STREQUAL "x86-64-v3" AND EXISTS /proc/cpuinfo)
+  file(READ /proc/cpuinfo SURGYM_CPUINFO)
+  if(NOT SURGYM_CPUINFO MATCHES "avx2" OR NOT SURGYM_CPUINFO MATCHES " fma" OR NOT SURGYM_CPUINFO MATCHES "bmi2")
+    message(WARNING "this CPU lacks AVX2/FMA/BMI2: building for the default x86-64; reward-curve goldens will not match")
+    set(SURGYM_ARCH "")
+  endif()
+endif()
+if(SURGYM_ARCH)
+  add_compile_options(-march=${SURGYM_ARCH})
+endif()
+
 option(SURGYM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(SURGYM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -43,6 +57,7 @@ function(surgym_target name)
 endfunction()
 
 add_subdirectory(envs)
+add_subdirectory(agents)
 add_subdirectory(tests/fixture)
 add_subdirectory(benchmarks)
 add_subdirectory(tools)

@@ -1,11 +1,17 @@
+# Line plots of training logs (CSV) as PNGs: a library of its own, so its test needs only OpenCV.
+add_library(surgym_plots STATIC surgym/plots.cc)
+surgym_target(surgym_plots)
+target_link_libraries(surgym_plots PRIVATE ${OpenCV_LIBS})
+
 # The CLI's pieces are a library so the CLI smoke tests can link them too.
 add_library(surgym_cli STATIC
   surgym/bench_command.cc surgym/colon_gen_command.cc surgym/env_commands.cc surgym/eval_command.cc surgym/env_suite.cc surgym/frame_composer.cc
   surgym/interrupt.cc
   surgym/policy.cc
+  surgym/train_command.cc
   surgym/video_command.cc)
 surgym_target(surgym_cli)
-target_link_libraries(surgym_cli PUBLIC surgym_fixture surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
+target_link_libraries(surgym_cli PUBLIC surgym_training surgym_plots surgym_fixture surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 
 add_executable(surgym surgym/main.cc)

@@ -8,6 +8,7 @@ packages=(
   libmujoco-dev libqhull-dev   # physics (MuJoCo's CMake config names qhull's headers)
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri   # headless OpenGL through EGL
+  libeigen3-dev            # the learners' matrices
   libcli11-dev             # command line parsing
   nlohmann-json3-dev       # JSON output (benchmarks, metrics)
   libgtest-dev             # tests

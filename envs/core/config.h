@@ -45,6 +45,14 @@ class ConfigSchema {
         [=](const Config& c) { return std::to_string(c.*member); });
   }
 
+  ConfigSchema& integer(std::string name, long long Config::*member, long long low, long long high,
+                        std::string doc) {
+    return add(
+        std::move(name), range_text("integer", double(low), double(high)), std::move(doc),
+        [=](Config& c, const std::string& v) { return parse_in_range(v, low, high, c.*member); },
+        [=](const Config& c) { return std::to_string(c.*member); });
+  }
+
   ConfigSchema& real(std::string name, double Config::*member, double low, double high,
                      std::string doc) {
     return add(

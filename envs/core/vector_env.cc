@@ -37,6 +37,7 @@ VectorEnv::VectorEnv(const EnvFactory& factory, int num_envs, int num_threads)
   terminated_.resize(num_envs);
   truncated_.resize(num_envs);
   has_final_.resize(num_envs);
+  episode_.resize(num_envs);
 }
 
 VectorEnv::~VectorEnv() {
@@ -71,7 +72,35 @@ std::span<const double> VectorEnv::final_info(int i) const {
 
 void VectorEnv::reset(std::optional<std::uint64_t> seed) {
   seed_ = seed;
+  episodic_ = false;
   run(Job::kReset);
+}
+
+void VectorEnv::reset_episodic(std::uint64_t seed) {
+  seed_ = seed;
+  episodic_ = true;
+  run(Job::kReset);
+}
+
+std::uint64_t VectorEnv::episode_seed(std::uint64_t seed, int env, std::uint64_t episode) {
+  // splitmix64 finaliser over the three numbers: distinct, well-mixed seeds.
+  std::uint64_t z = seed ^ (0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(env) + 1)) ^
+                    (0xD1B54A32D192ED03ull * (episode + 1));
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+void VectorEnv::replay(std::span<Replay> replays) {
+  if (!episodic_ || !seed_) throw std::logic_error("VectorEnv::replay needs reset_episodic first");
+  if (replays.size() != static_cast<std::size_t>(num_envs_))
+    throw std::invalid_argument("VectorEnv::replay: one entry per env needed");
+  for (int i = 0; i < num_envs_; ++i)
+    if (replays[i].actions.size() % action_size_ != 0)
+      throw std::invalid_argument("VectorEnv::replay: env " + std::to_string(i) +
+                                  "'s actions are not whole actions");
+  replays_ = replays;
+  run(Job::kReplay);
 }
 
 void VectorEnv::step(std::span<const double> actions) {
@@ -127,10 +156,32 @@ void VectorEnv::do_job(Job job, int worker) {
           envs_[i].reset();
           break;
         case Job::kReset:
-          envs_[i]->reset(seed_ ? std::optional(*seed_ + i) : std::nullopt, obs_slot(i),
-                          info_slot(infos_, i));
+          episode_[i] = 0;
+          envs_[i]->reset(episodic_ ? std::optional(episode_seed(*seed_, i, 0))
+                          : seed_   ? std::optional(*seed_ + i)
+                                    : std::nullopt,
+                          obs_slot(i), info_slot(infos_, i));
           has_final_[i] = 0;
           break;
+        case Job::kReplay: {
+          Replay& r = replays_[i];
+          episode_[i] = r.episode;
+          envs_[i]->reset(episode_seed(*seed_, i, r.episode), obs_slot(i), info_slot(infos_, i));
+          has_final_[i] = 0;
+          r.reward_sum = r.cost_sum = 0;
+          for (std::size_t k = 0; k < r.actions.size(); k += action_size_) {
+            const StepResult step = envs_[i]->step(r.actions.subspan(k, action_size_), obs_slot(i),
+                                                   info_slot(infos_, i));
+            r.reward_sum += step.reward;
+            r.cost_sum += step.cost;
+            if ((step.terminated || step.truncated) && k + action_size_ < r.actions.size())
+              throw std::runtime_error(spec().id + " env " + std::to_string(i) +
+                                       ": replayed episode ended early (step " +
+                                       std::to_string(k / action_size_) +
+                                       "): the journal does not match this env");
+          }
+          break;
+        }
         case Job::kStep: {
           const StepResult r = envs_[i]->step(actions_.subspan(i * action_size_, action_size_),
                                               obs_slot(i), info_slot(infos_, i));
@@ -143,7 +194,10 @@ void VectorEnv::do_job(Job job, int worker) {
             std::memcpy(final_obs_.data() + i * obs_stride_, obs_slot(i).data(), obs_stride_);
             std::memcpy(info_slot(final_infos_, i).data(), info_slot(infos_, i).data(),
                         info_size_ * sizeof(double));
-            envs_[i]->reset(std::nullopt, obs_slot(i), info_slot(infos_, i));
+            ++episode_[i];
+            envs_[i]->reset(
+                episodic_ ? std::optional(episode_seed(*seed_, i, episode_[i])) : std::nullopt,
+                obs_slot(i), info_slot(infos_, i));
           }
           break;
         }

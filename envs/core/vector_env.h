@@ -36,6 +36,25 @@ class VectorEnv {
 
   // Resets every env; with a seed, env i is seeded with seed + i.
   void reset(std::optional<std::uint64_t> seed = std::nullopt);
+  // Resets every env for a resumable run: episode k of env i (k = 0 now, counting autoresets)
+  // is seeded with episode_seed(seed, i, k), so an env's state is a function of its episode
+  // index and the actions taken since that episode began, which replay() re-enacts.
+  void reset_episodic(std::uint64_t seed);
+  static std::uint64_t episode_seed(std::uint64_t seed, int env, std::uint64_t episode);
+  // Episode index of env i since reset_episodic (0 after a plain reset).
+  std::uint64_t episode_index(int i) const { return episode_[i]; }
+  // Where one env of a reset_episodic run stands, and what re-enacting it summed.
+  struct Replay {
+    std::uint64_t episode = 0;
+    std::span<const double> actions;      // the episode's actions so far, action size each
+    double reward_sum = 0, cost_sum = 0;  // outputs
+  };
+  // Puts env i at episode replays[i].episode after its actions, each env on its own worker;
+  // slot i of the batch buffers then holds the resulting observation and info. The run's seed
+  // must be given to reset_episodic first. Throws if the episode ends before its actions do
+  // (the env is not deterministic, or the journal is from another run).
+  void replay(std::span<Replay> replays);
+
   // `actions` holds num_envs() x action size doubles, env-major. All actions are validated
   // before any env moves: an invalid one throws InvalidAction naming the env, and nothing
   // changes. No heap allocation.
@@ -62,7 +81,7 @@ class VectorEnv {
   Env& env(int i) { return *envs_[i]; }
 
  private:
-  enum class Job { kNone, kBuild, kReset, kStep, kDestroy, kExit };
+  enum class Job { kNone, kBuild, kReset, kStep, kReplay, kDestroy, kExit };
 
   std::span<const std::byte> slot(const std::vector<std::byte>& buffer, int i) const;
   std::span<std::byte> obs_slot(int i);
@@ -81,6 +100,9 @@ class VectorEnv {
   std::vector<std::uint8_t> terminated_, truncated_, has_final_;
   std::span<const double> actions_;
   std::optional<std::uint64_t> seed_;
+  bool episodic_ = false;               // reset_episodic seeding in force
+  std::vector<std::uint64_t> episode_;  // per env
+  std::span<Replay> replays_;
 
   std::vector<std::thread> threads_;
   std::vector<std::exception_ptr> errors_;  // one per worker

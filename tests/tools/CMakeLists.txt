@@ -78,6 +78,7 @@ cli_error(colon_gen_missing_spec "/nonexistent/spec.json: cannot open the colon 
           --spec /nonexistent/spec.json --out ${TMP}/colon_missing)
 
 surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
+surgym_test(plots_test SOURCES plots_test.cc LIBS surgym_plots ${OpenCV_LIBS})
 
 add_executable(count_video_frames count_video_frames.cc)
 surgym_target(count_video_frames)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "envs/core/config.h"
+#include "tools/surgym/policy.h"
 
 namespace surgym::tools {
 
@@ -18,9 +19,13 @@ void add_video(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_colon_gen(CLI::App& app);
 void add_eval(CLI::App& app);
+void add_train(CLI::App& app);
 
 // `--env-arg key=value` options to a KeyValues; a repeated key is an error.
 envs::KeyValues parse_env_args(const std::vector<std::string>& arguments);
+// Declares the env id (positional), --policy, --checkpoint, --stochastic, --env-arg, --seed and
+// --supervise options of the commands that roll a policy out.
+void add_policy_options(CLI::App& command, PolicyArgs& target);
 // Declares the repeatable `--env-arg key=value` option on a subcommand.
 void add_env_arg_option(CLI::App& command, std::vector<std::string>& target);
 

@@ -19,19 +19,17 @@
 namespace surgym::tools {
 namespace {
 
-struct EvalArgs {
-  std::string id, policy = "random", json, trajectory_plot;
-  std::vector<std::string> env_args;
+struct EvalArgs : PolicyArgs {
+  std::string json, trajectory_plot;
   int episodes = 10;
-  std::uint64_t seed = 0;
-  bool supervise = false;
 };
 
 void run_eval(const EvalArgs& a) {
-  const auto env_args = parse_env_args(a.env_args);
-  auto env = env_registry().make(a.id, env_args);
+  PolicyRun run = make_policy_run(a);
+  auto& env = run.env;
+  auto& policy = run.policy;
+  const auto& env_args = run.env_args;
   const envs::EnvSpec& spec = env->spec();
-  auto policy = make_policy(a.policy, *env, a.seed, a.supervise);
   std::vector<std::byte> obs(spec.observation_space.byte_size());
   std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
 
@@ -41,7 +39,8 @@ void run_eval(const EvalArgs& a) {
   std::map<std::string, std::vector<double>> values;
   auto* colon = dynamic_cast<envs::colon::ColonEnv*>(env.get());
   if (!a.trajectory_plot.empty() && colon == nullptr)
-    throw std::invalid_argument("--trajectory-plot needs a colon env (" + a.id + " is not one)");
+    throw std::invalid_argument("--trajectory-plot needs a colon env (" + run.env_id +
+                                " is not one)");
   std::vector<std::vector<std::array<double, 3>>> paths;
   std::vector<std::string> labels;
   nlohmann::json per_episode = nlohmann::json::array();
@@ -97,7 +96,7 @@ void run_eval(const EvalArgs& a) {
   }
 
   nlohmann::json metrics;
-  std::printf("%s, policy %s%s, %zu episodes\n", a.id.c_str(), a.policy.c_str(),
+  std::printf("%s, policy %s%s, %zu episodes\n", run.env_id.c_str(), run.label.c_str(),
               a.supervise ? " (supervised)" : "", per_episode.size());
   std::printf("%-22s %12s %12s %12s %12s\n", "metric", "mean", "std", "min", "max");
   for (const auto& name : columns) {
@@ -112,9 +111,9 @@ void run_eval(const EvalArgs& a) {
     std::printf("%-22s %12.4f %12.4f %12.4f %12.4f\n", name.c_str(), mean, std::sqrt(var), lo, hi);
   }
   if (!a.json.empty()) {
-    const nlohmann::json out = {{"env", a.id},
+    const nlohmann::json out = {{"env", run.env_id},
                                 {"env_args", env_args},
-                                {"policy", a.policy},
+                                {"policy", run.label},
                                 {"supervised", a.supervise},
                                 {"seed", a.seed},
                                 {"episodes", per_episode.size()},
@@ -141,17 +140,10 @@ void run_eval(const EvalArgs& a) {
 void add_eval(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "run a policy for N episodes and report the metrics");
   auto a = std::make_shared<EvalArgs>();
-  cmd->add_option("id", a->id, "env id (see list-envs)")->required();
-  cmd->add_option("--policy", a->policy, "policy: " + policy_names())->capture_default_str();
-  add_env_arg_option(*cmd, a->env_args);
+  add_policy_options(*cmd, *a);
   cmd->add_option("--episodes", a->episodes, "episodes to run")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
-      ->capture_default_str();
-  cmd->add_flag("--supervise", a->supervise,
-                "supervision protocol (colon envs): the oracle takes over after 50 steps "
-                "without a lumen or on unsafe behaviour; interventions are counted");
   cmd->add_option("--json", a->json, "write the metrics (mean, std, min, max) and episodes here");
   cmd->add_option("--trajectory-plot", a->trajectory_plot,
                   "colon envs: draw each episode's tip path on the colon (PNG, like Fig 5.9)");

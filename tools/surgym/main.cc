@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   surgym::tools::add_check_env(app);
   surgym::tools::add_video(app);
   surgym::tools::add_eval(app);
+  surgym::tools::add_train(app);
   surgym::tools::add_bench(app);
   surgym::tools::add_colon_gen(app);
 

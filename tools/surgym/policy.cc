@@ -2,7 +2,10 @@
 
 #include <stdexcept>
 
+#include "agents/training/policy_checkpoint.h"
 #include "envs/colon/baselines.h"
+#include "tools/surgym/commands.h"
+#include "tools/surgym/env_suite.h"
 
 namespace surgym::tools {
 namespace {
@@ -39,6 +42,23 @@ class ColonBaseline : public Policy {
   envs::colon::ColonEnv& env_;
 };
 
+class CheckpointPolicy : public Policy {
+ public:
+  CheckpointPolicy(std::unique_ptr<agents::nn::ActorCritic> net, const envs::Space& space,
+                   bool stochastic, std::uint64_t seed)
+      : policy_(std::move(net), space, stochastic, seed) {}
+  void reset() override { policy_.reset(); }
+  void act(std::span<const std::byte> obs, std::span<double> action) override {
+    policy_.act(obs, action);
+  }
+  std::string in_control() const override { return "policy"; }
+
+ private:
+  agents::training::NetworkPolicy policy_;
+};
+
+std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env);
+
 // The supervision protocol around any policy: the oracle acts while the human is in control.
 class Supervised : public Policy {
  public:
@@ -68,6 +88,13 @@ class Supervised : public Policy {
   envs::colon::Supervisor supervisor_;
 };
 
+std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env) {
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
+  if (colon == nullptr)
+    throw std::invalid_argument("supervision needs a colon env (" + env.spec().id + " is not one)");
+  return std::make_unique<Supervised>(std::move(policy), *colon);
+}
+
 }  // namespace
 
 std::string policy_names() { return "random, pcontroller, oracle"; }
@@ -86,10 +113,60 @@ std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std
   } else {
     throw std::invalid_argument("unknown policy '" + name + "'; available: " + policy_names());
   }
-  if (!supervised) return policy;
-  if (colon == nullptr)
-    throw std::invalid_argument("supervision needs a colon env (" + env.spec().id + " is not one)");
-  return std::make_unique<Supervised>(std::move(policy), *colon);
+  return supervised ? supervise(std::move(policy), env) : std::move(policy);
+}
+
+std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,
+                                               std::uint64_t seed, bool stochastic,
+                                               bool supervised) {
+  const auto info = agents::training::read_checkpoint(checkpoint);
+  std::unique_ptr<Policy> policy = std::make_unique<CheckpointPolicy>(
+      agents::training::load_network(info, env.spec()), env.spec().action_space, stochastic, seed);
+  return supervised ? supervise(std::move(policy), env) : std::move(policy);
+}
+
+std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
+                                              const envs::KeyValues& overrides) {
+  const auto info = agents::training::read_checkpoint(checkpoint);
+  envs::KeyValues args = id.empty() || id == info.env_id ? info.env_args : envs::KeyValues{};
+  for (const auto& [key, value] : overrides) args[key] = value;
+  return env_registry().make(id.empty() ? info.env_id : id, args);
+}
+
+PolicyRun make_policy_run(const PolicyArgs& a) {
+  PolicyRun run;
+  const auto overrides = parse_env_args(a.env_args);
+  if (!a.checkpoint.empty()) {
+    if (a.policy != "random")
+      throw std::invalid_argument("--policy and --checkpoint exclude each other");
+    run.env = env_for_checkpoint(a.checkpoint, a.id, overrides);
+    run.policy = make_checkpoint_policy(a.checkpoint, *run.env, a.seed, a.stochastic, a.supervise);
+    run.label = a.checkpoint;
+  } else {
+    if (a.id.empty()) throw std::invalid_argument("name an env id, or give --checkpoint");
+    run.env = env_registry().make(a.id, overrides);
+    run.policy = make_policy(a.policy, *run.env, a.seed, a.supervise);
+    run.label = a.policy;
+  }
+  run.env_id = run.env->spec().id;
+  run.env_args = overrides;
+  return run;
+}
+
+void add_policy_options(CLI::App& cmd, PolicyArgs& a) {
+  cmd.add_option("id", a.id, "env id (see list-envs); with --checkpoint, default: its env");
+  cmd.add_option("--policy", a.policy, "policy: " + policy_names())->capture_default_str();
+  cmd.add_option("--checkpoint", a.checkpoint,
+                 "a trained policy (surgym train: RUN/final.ckpt) instead of --policy; its env "
+                 "and env args are the default");
+  cmd.add_flag("--stochastic", a.stochastic,
+               "with --checkpoint: sample actions (default: the most likely one)");
+  add_env_arg_option(cmd, a.env_args);
+  cmd.add_option("--seed", a.seed, "seed of the first episode (episode k: seed + k)")
+      ->capture_default_str();
+  cmd.add_flag("--supervise", a.supervise,
+               "supervision protocol (colon envs): the oracle takes over after 50 steps "
+               "without a lumen or on unsafe behaviour; interventions are counted");
 }
 
 }  // namespace surgym::tools

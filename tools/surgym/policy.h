@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "envs/core/config.h"
 #include "envs/core/env.h"
 
 namespace surgym::tools {
@@ -33,6 +34,31 @@ class Policy {
 // `supervised` wraps the policy in the supervision protocol (colon envs only).
 std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
                                     bool supervised);
+// A trained policy from a checkpoint (`surgym train`), for an env made from the checkpoint's
+// env id and arguments (env_for_checkpoint).
+std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,
+                                               std::uint64_t seed, bool stochastic,
+                                               bool supervised);
+// The env a checkpoint was trained on, with `overrides` applied to its arguments; `id` may
+// name another env with the same spaces ("" = the checkpoint's).
+std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
+                                              const envs::KeyValues& overrides);
+// What eval and video roll out: a named policy or a checkpoint, in an env.
+struct PolicyArgs {
+  std::string id;  // env id; optional with a checkpoint (its own env)
+  std::string policy = "random";
+  std::string checkpoint;
+  std::vector<std::string> env_args;
+  std::uint64_t seed = 0;
+  bool supervise = false, stochastic = false;
+};
+struct PolicyRun {
+  std::unique_ptr<envs::Env> env;
+  std::unique_ptr<Policy> policy;
+  std::string env_id, label;  // label: the policy's name or the checkpoint's path
+  envs::KeyValues env_args;
+};
+PolicyRun make_policy_run(const PolicyArgs& args);
 // Names make_policy knows, for help texts.
 std::string policy_names();
 

@@ -18,10 +18,7 @@
 namespace surgym::tools {
 namespace {
 
-struct VideoArgs {
-  std::string id;
-  std::vector<std::string> env_args;
-  std::string policy = "random";
+struct VideoArgs : PolicyArgs {
   std::string out;
   std::string metrics;
   std::string snapshot;
@@ -30,8 +27,6 @@ struct VideoArgs {
   int episodes = 1;
   int max_frames = 600;
   int size = 512;
-  std::uint64_t seed = 0;
-  bool supervise = false;
 };
 
 std::string fixed(double v, int digits) {
@@ -41,12 +36,13 @@ std::string fixed(double v, int digits) {
 }
 
 void run_video(const VideoArgs& a) {
-  auto env = env_registry().make(a.id, parse_env_args(a.env_args));
+  PolicyRun run = make_policy_run(a);
+  auto& env = run.env;
+  auto& policy = run.policy;
   const envs::EnvSpec& spec = env->spec();
-  if (spec.cameras.empty()) throw std::invalid_argument(a.id + " has no cameras to film");
+  if (spec.cameras.empty()) throw std::invalid_argument(run.env_id + " has no cameras to film");
   const std::string camera = a.camera.empty() ? spec.cameras.front() : a.camera;
   FrameComposer composer(*env, camera, a.size);
-  auto policy = make_policy(a.policy, *env, a.seed, a.supervise);
   std::vector<std::byte> obs(spec.observation_space.byte_size());
   std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
   std::vector<std::uint8_t> frame(static_cast<std::size_t>(composer.width()) * a.size * 3);
@@ -84,7 +80,7 @@ void run_video(const VideoArgs& a) {
       ++steps;
       ended = r.terminated || r.truncated;
       composer.compose(frame.data());
-      overlay[0] = a.id + "  policy: " + a.policy;
+      overlay[0] = run.env_id + "  policy: " + run.label;
       overlay[1] = "episode " + std::to_string(e + 1) + "  step " + std::to_string(steps);
       overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(ret, 2);
       overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
@@ -117,8 +113,8 @@ void run_video(const VideoArgs& a) {
               video.frames_written(), spec.fps, episodes.size(), camera.c_str());
   if (!a.metrics.empty()) {
     const nlohmann::json metrics = {
-        {"env", a.id},    {"env_args", parse_env_args(a.env_args)}, {"policy", a.policy},
-        {"video", a.out}, {"frames", video.frames_written()},       {"episodes", episodes}};
+        {"env", run.env_id}, {"env_args", run.env_args},         {"policy", run.label},
+        {"video", a.out},    {"frames", video.frames_written()}, {"episodes", episodes}};
     std::ofstream out(a.metrics);
     out << metrics.dump(2) << "\n";
     if (!out) throw std::runtime_error("cannot write metrics file '" + a.metrics + "'");
@@ -131,11 +127,8 @@ void run_video(const VideoArgs& a) {
 void add_video(CLI::App& app) {
   auto* cmd = app.add_subcommand("video", "render a policy's rollout to an MP4 (H.264) file");
   auto a = std::make_shared<VideoArgs>();
-  cmd->add_option("id", a->id, "env id (see list-envs)")->required();
-  cmd->add_option("--policy", a->policy, "policy to roll out: " + policy_names())
-      ->capture_default_str();
+  add_policy_options(*cmd, *a);
   cmd->add_option("--out", a->out, "output video file (.mp4)")->required();
-  add_env_arg_option(*cmd, a->env_args);
   cmd->add_option("--camera", a->camera,
                   "camera(s) to film, side by side with '+', e.g. tip+overview (default: the "
                   "env's first)");
@@ -148,10 +141,6 @@ void add_video(CLI::App& app) {
   cmd->add_option("--size", a->size, "frame width and height (even, pixels)")
       ->check(CLI::Range(16, 2048))
       ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "seed of the first episode (episode k: seed + k)")
-      ->capture_default_str();
-  cmd->add_flag("--supervise", a->supervise,
-                "supervision protocol (colon envs): the oracle takes over when needed");
   cmd->add_option("--metrics", a->metrics, "also write the episodes' returns as JSON here");
   cmd->add_option("--snapshot", a->snapshot, "also save one frame (no overlay) as a PNG here");
   cmd->add_option("--snapshot-frame", a->snapshot_frame, "index of the frame --snapshot saves")

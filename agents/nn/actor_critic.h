@@ -1,0 +1,109 @@
+// The policy network of the on-policy learners: an encoder (an MLP for vector observations, the
+// two-conv "simple" encoder of ML-Agents for images), an optional LSTM, a policy head feeding an
+// action distribution and a value head with one output per critic (reward, and cost for L-PPO).
+// With an MLP the actor and the critics have separate bodies (CleanRL's choice); the CNN and the
+// LSTM are shared by all heads.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "agents/nn/distributions.h"
+#include "agents/nn/lstm.h"
+#include "agents/nn/normalizer.h"
+#include "agents/nn/sequential.h"
+#include "envs/core/space.h"
+
+namespace surgym::agents::nn {
+
+struct NetworkConfig {
+  std::string encoder = "auto";        // auto (cnn for image observations, else mlp) | mlp | cnn
+  std::vector<int> hidden = {64, 64};  // MLP hidden layer sizes
+  std::string activation = "relu";     // MLP activation: relu | tanh
+  int cnn_dense = 128;                 // width of the dense layer after the convolutions
+  int lstm = 0;                        // LSTM hidden size after the encoder; 0 = none
+  bool normalize = true;               // running mean/std normaliser for vector observations
+};
+
+class ActorCritic {
+ public:
+  // Throws std::invalid_argument naming the space when it is not supported.
+  ActorCritic(const envs::Space& observation_space, const envs::Space& action_space,
+              const NetworkConfig& config, int value_heads);
+
+  // Full architecture text, stored in checkpoints and compared on load.
+  std::string architecture() const;
+  const NetworkConfig& config() const { return config_; }
+  ActionDistribution& distribution() { return *distribution_; }
+  const ActionDistribution& distribution() const { return *distribution_; }
+  int value_heads() const { return value_heads_; }
+  bool recurrent() const { return lstm_ != nullptr; }
+  int lstm_size() const { return config_.lstm; }
+  bool image_input() const { return image_; }
+  // Network inputs per observation.
+  int input_size() const { return input_size_; }
+  // Bytes of one stored (encoded-on-demand) observation in a rollout buffer: the raw image for
+  // image inputs, the normalised float vector otherwise.
+  std::size_t stored_obs_bytes() const;
+
+  // All parameters (and gradients) in one array whose start is aligned as Eigen wants: the
+  // layers' vectorised loops then split the same way in every run (determinism).
+  std::span<float> params() { return {params_.data(), std::size_t(params_.size())}; }
+  std::span<const float> params() const { return {params_.data(), std::size_t(params_.size())}; }
+  std::span<float> grads() { return {grads_.data(), std::size_t(grads_.size())}; }
+  // Replaces the parameters; throws std::invalid_argument on a size mismatch.
+  void set_params(std::span<const float> values);
+  void zero_grads();
+  void initialize(std::uint64_t seed);
+  RunningNormalizer* normalizer() { return normalizer_ ? &*normalizer_ : nullptr; }
+  const RunningNormalizer* normalizer() const { return normalizer_ ? &*normalizer_ : nullptr; }
+
+  // Raw env observations (batch of them, `stride` bytes apart) -> the stored form (see
+  // stored_obs_bytes), written consecutively into `out`. Uses the normaliser as it is now.
+  void store(const std::byte* obs, std::size_t stride, int batch, std::byte* out) const;
+  // Stored observations -> network input columns (input_size() x batch).
+  void decode(const std::byte* stored, int batch, Matrix& x) const;
+
+  struct Workspace {
+    Sequential::Workspace actor, critic, policy_head, value_head;
+    Lstm::Workspace lstm;
+    Matrix features;          // LSTM output
+    Matrix d_dist, d_values;  // set by the caller before backward
+    Matrix d_features, d_value_features, d_body;
+    const Matrix* dist_out = nullptr;  // distribution input x n, after forward
+    const Matrix* values = nullptr;    // value_heads() x n, after forward
+  };
+  // x: input_size() x (steps * batch), column t * batch + b = step t of sequence b. Recurrent
+  // networks also take the episode starts (one per column) and the initial state h0/c0
+  // (lstm_size() x batch); others ignore them (steps = 1).
+  void forward(const ConstMatrixRef& x, int batch, std::span<const float> starts, const Matrix* h0,
+               const Matrix* c0, Workspace& ws) const;
+  // Final LSTM state of the last forward on ws.
+  const Matrix& last_h(const Workspace& ws) const { return Lstm::last_h(ws.lstm); }
+  const Matrix& last_c(const Workspace& ws) const { return Lstm::last_c(ws.lstm); }
+  // Back-propagates ws.d_dist and ws.d_values (same shapes as the outputs); adds to grads().
+  void backward(Workspace& ws);
+
+  // The actor's layers without normaliser (exporters, verifiers): body then policy head.
+  std::vector<const Layer*> actor_layers() const;
+
+ private:
+  NetworkConfig config_;
+  int value_heads_;
+  bool image_ = false;
+  int input_size_ = 0;
+  std::vector<int> image_shape_;  // H, W, C
+  std::string observation_text_, action_text_;
+  std::unique_ptr<ActionDistribution> distribution_;
+  std::optional<RunningNormalizer> normalizer_;
+  Sequential actor_body_, critic_body_, policy_head_, value_head_;
+  std::unique_ptr<Lstm> lstm_;
+  Vector params_, grads_;
+};
+
+}  // namespace surgym::agents::nn

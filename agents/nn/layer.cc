@@ -1,0 +1,87 @@
+#include "agents/nn/layer.h"
+
+#include <Eigen/QR>
+#include <cmath>
+#include <string>
+
+namespace surgym::agents::nn {
+
+void orthogonal_init(float* w, int out, int in, float gain, envs::Rng& rng) {
+  // QR of the taller orientation, so the result has orthonormal rows or columns.
+  const int rows = std::max(out, in), cols = std::min(out, in);
+  Eigen::MatrixXd a(rows, cols);
+  for (int j = 0; j < cols; ++j)
+    for (int i = 0; i < rows; ++i) a(i, j) = rng.normal();
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
+  Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(rows, cols);
+  const Eigen::MatrixXd r = qr.matrixQR();
+  for (int j = 0; j < cols; ++j)
+    if (r(j, j) < 0) q.col(j) = -q.col(j);
+  Eigen::Map<Matrix> target(w, out, in);
+  if (out >= in)
+    target = (gain * q).cast<float>();
+  else
+    target = (gain * q.transpose()).cast<float>();
+}
+
+Linear::Linear(int in, int out, float gain) : in_(in), out_(out), gain_(gain) {}
+
+std::string Linear::describe() const {
+  return "linear(" + std::to_string(in_) + "," + std::to_string(out_) + ")";
+}
+
+std::size_t Linear::parameter_count() const { return static_cast<std::size_t>(out_) * in_ + out_; }
+
+void Linear::bind(float* params, float* grads) {
+  w_ = params;
+  b_ = params + static_cast<std::size_t>(out_) * in_;
+  dw_ = grads;
+  db_ = grads + static_cast<std::size_t>(out_) * in_;
+}
+
+void Linear::initialize(envs::Rng& rng) {
+  orthogonal_init(w_, out_, in_, gain_, rng);
+  Eigen::Map<Vector>(b_, out_).setZero();
+}
+
+void Linear::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {
+  y.resize(out_, x.cols());
+  y.noalias() = weight() * x;
+  y.colwise() += bias();
+}
+
+void Linear::backward(const ConstMatrixRef& x, const Matrix& /*y*/, const Matrix& dy,
+                      Matrix& /*scratch*/, Matrix* dx) {
+  Eigen::Map<Matrix>(dw_, out_, in_).noalias() += dy * x.transpose();
+  Eigen::Map<Vector>(db_, out_) += dy.rowwise().sum();
+  if (dx) {
+    dx->resize(in_, dy.cols());
+    dx->noalias() = weight().transpose() * dy;
+  }
+}
+
+void Relu::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {
+  y.resize(x.rows(), x.cols());
+  y = x.cwiseMax(0.0f);
+}
+
+void Relu::backward(const ConstMatrixRef& /*x*/, const Matrix& y, const Matrix& dy,
+                    Matrix& /*scratch*/, Matrix* dx) {
+  if (!dx) return;
+  dx->resize(dy.rows(), dy.cols());
+  *dx = (y.array() > 0.0f).select(dy, 0.0f);
+}
+
+void Tanh::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {
+  y.resize(x.rows(), x.cols());
+  y = x.array().tanh();
+}
+
+void Tanh::backward(const ConstMatrixRef& /*x*/, const Matrix& y, const Matrix& dy,
+                    Matrix& /*scratch*/, Matrix* dx) {
+  if (!dx) return;
+  dx->resize(dy.rows(), dy.cols());
+  *dx = dy.array() * (1.0f - y.array().square());
+}
+
+}  // namespace surgym::agents::nn

@@ -1,0 +1,555 @@
+#include "agents/ppo/ppo.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+namespace surgym::agents::ppo {
+namespace {
+
+using envs::ConfigError;
+
+std::vector<int> parse_sizes(const std::string& text) {
+  std::vector<int> sizes;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (item.empty()) continue;
+    std::size_t used = 0;
+    int value = 0;
+    try {
+      value = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || value < 1 || value > 4096)
+      throw ConfigError("train: bad value '" + text +
+                        "' for 'hidden': expected layer sizes in [1, 4096] separated by commas");
+    sizes.push_back(value);
+  }
+  return sizes;
+}
+
+}  // namespace
+
+const envs::ConfigSchema<Params>& Params::schema() {
+  using P = Params;
+  static const auto schema =
+      envs::ConfigSchema<P>("train")
+          .choice("algo", &P::algo, {"ppo", "lppo"},
+                  "ppo, or lppo: PPO-Lagrangian (cost critic and Lagrange multiplier)")
+          .integer("total_steps", &P::total_steps, 1, 1'000'000'000'000LL,
+                   "env steps to train for (all envs together)")
+          .integer("num_envs", &P::num_envs, 1, 1024, "parallel envs (a VectorEnv)")
+          .integer("num_steps", &P::num_steps, 1, 1'000'000, "rollout steps per env per update")
+          .real("learning_rate", &P::learning_rate, 1e-9, 1, "Adam learning rate")
+          .boolean("anneal_lr", &P::anneal_lr, "decay the learning rate linearly to 0")
+          .real("gamma", &P::gamma, 0, 1, "discount factor")
+          .real("gae_lambda", &P::gae_lambda, 0, 1, "GAE lambda")
+          .integer("minibatch_size", &P::minibatch_size, 1, 1'000'000,
+                   "samples per minibatch (the thesis's batch size)")
+          .integer("update_epochs", &P::update_epochs, 1, 1000, "passes over each rollout")
+          .boolean("norm_adv", &P::norm_adv, "normalise advantages per minibatch")
+          .real("clip_coef", &P::clip_coef, 0, 10, "surrogate clipping epsilon")
+          .boolean("clip_vloss", &P::clip_vloss, "clip the value loss as the surrogate")
+          .real("ent_coef", &P::ent_coef, 0, 10, "entropy bonus coefficient")
+          .real("vf_coef", &P::vf_coef, 0, 100, "value loss coefficient")
+          .real("max_grad_norm", &P::max_grad_norm, 1e-6, 1e6, "global gradient-norm clip")
+          .real("target_kl", &P::target_kl, 0, 10,
+                "stop an update's epochs when the approximate KL exceeds it (0 = never)")
+          .integer("bptt", &P::bptt, 1, 100000,
+                   "LSTM: truncated back-propagation length (divides num_steps)")
+          .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
+          .real("lambda_lr", &P::lambda_lr, 0, 100, "lppo: Adam learning rate of the multiplier")
+          .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
+          .choice("encoder", &P::encoder, {"auto", "mlp", "cnn"},
+                  "auto: cnn for image observations, mlp otherwise")
+          .text("hidden", &P::hidden, "sizes separated by commas", "MLP hidden layers")
+          .choice("activation", &P::activation, {"relu", "tanh"}, "MLP activation")
+          .integer("cnn_dense", &P::cnn_dense, 1, 4096, "CNN: dense layer after the convolutions")
+          .integer("lstm", &P::lstm, 0, 4096, "LSTM hidden size after the encoder (0 = none)")
+          .boolean("normalize_obs", &P::normalize_obs,
+                   "running mean/std normalisation of vector observations");
+  return schema;
+}
+
+nn::NetworkConfig Params::network() const {
+  nn::NetworkConfig config;
+  config.encoder = encoder;
+  config.hidden = parse_sizes(hidden);
+  config.activation = activation;
+  config.cnn_dense = cnn_dense;
+  config.lstm = lstm;
+  config.normalize = normalize_obs;
+  return config;
+}
+
+long long Params::num_updates() const { return std::max<long long>(1, total_steps / batch_size()); }
+
+void Params::validate() const {
+  const auto fail = [](const std::string& text) { throw ConfigError("train: " + text); };
+  if (minibatch_size > batch_size())
+    fail("minibatch_size " + std::to_string(minibatch_size) + " is larger than the batch (" +
+         std::to_string(num_envs) + " envs x " + std::to_string(num_steps) +
+         " steps = " + std::to_string(batch_size()) + ")");
+  if (batch_size() % minibatch_size != 0)
+    fail("minibatch_size " + std::to_string(minibatch_size) + " does not divide the batch (" +
+         std::to_string(batch_size()) + ")");
+  if (lstm > 0) {
+    if (num_steps % bptt != 0)
+      fail("bptt " + std::to_string(bptt) + " does not divide num_steps " +
+           std::to_string(num_steps));
+    if (minibatch_size % bptt != 0)
+      fail("minibatch_size " + std::to_string(minibatch_size) +
+           " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
+  }
+  parse_sizes(hidden);
+}
+
+Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
+    : params_(params),
+      seed_(seed),
+      E_(params.num_envs),
+      T_(params.num_steps),
+      action_space_(spec.action_space),
+      rng_(seed ^ 0x5DEECE66Dull) {
+  params_.validate();
+  K_ = lagrangian() ? 2 : 1;
+  net_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
+                                           params_.network(), K_);
+  net_->initialize(seed);
+  A_ = net_->distribution().action_size();
+  adam_ = std::make_unique<nn::Adam>(net_->params().size(),
+                                     nn::Adam::Params{float(params_.learning_rate)});
+  lambda_param_[0] = float(params_.lambda_init);
+  lambda_ = lambda_param_[0];
+  lambda_adam_ = nn::Adam(1, {float(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});
+  for (const auto& name : spec.episode_metrics) {
+    const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
+    if (it == spec.info_fields.end()) continue;
+    metric_names_.push_back(name);
+    metric_index_.push_back(static_cast<int>(it - spec.info_fields.begin()));
+  }
+
+  const std::size_t N = static_cast<std::size_t>(E_) * T_;
+  obs_bytes_ = net_->stored_obs_bytes();
+  obs_.resize(N * obs_bytes_);
+  actions_.resize(N * A_);
+  logp_.resize(N);
+  starts_.resize(N);
+  dones_.resize(N);
+  values_.setZero(K_, N);
+  rewards_.setZero(K_, N);
+  advantages_.setZero(K_, N);
+  returns_.setZero(K_, N);
+  next_values_.setZero(K_, E_);
+  const int H = net_->lstm_size();
+  if (net_->recurrent()) {
+    h_prev_.setZero(H, N);
+    c_prev_.setZero(H, N);
+  }
+  h_.setZero(H, E_);
+  c_.setZero(H, E_);
+  next_starts_.assign(E_, 1.0f);
+  episode_return_.assign(E_, 0);
+  episode_cost_.assign(E_, 0);
+  episode_length_.assign(E_, 0);
+  journal_.resize(E_);
+  const long long steps = spec.max_episode_steps > 0 ? spec.max_episode_steps : 10000;
+  for (auto& j : journal_) j.reserve(static_cast<std::size_t>(steps) * A_);
+  stage_.resize(std::max<std::size_t>(N, E_) * obs_bytes_);
+  sampled_.resize(static_cast<std::size_t>(E_) * A_);
+  env_actions_.resize(static_cast<std::size_t>(E_) * A_);
+  zeros_.assign(std::max<std::size_t>(N, E_), 0.0f);
+  last_gae_.setZero(E_);
+  const int M = params_.minibatch_size;
+  mb_actions_.resize(static_cast<std::size_t>(M) * A_);
+  mb_starts_.resize(M);
+  mb_logp_.resize(M);
+  mb_adv_.resize(M);
+  mb_returns_.resize(K_, M);
+  mb_values_.resize(K_, M);
+  dlogp_.resize(M);
+  dentropy_.resize(M);
+  finished_.reserve(static_cast<std::size_t>(E_) * 4);
+}
+
+void Ppo::start(envs::VectorEnv& envs) {
+  if (envs.num_envs() != E_)
+    throw std::invalid_argument("Ppo: VectorEnv has " + std::to_string(envs.num_envs()) +
+                                " envs, params say " + std::to_string(E_));
+  envs.reset_episodic(seed_);
+}
+
+void Ppo::evaluate_values(envs::VectorEnv& envs, bool finals, Matrix& out) {
+  for (int i = 0; i < E_; ++i) {
+    const auto obs = finals && envs.has_final(i) ? envs.final_observation(i) : envs.observation(i);
+    net_->store(obs.data(), obs.size(), 1, stage_.data() + i * obs_bytes_);
+  }
+  net_->decode(stage_.data(), E_, bootstrap_x_);
+  // A final observation continues its episode's state; a next observation may start one.
+  const std::span<const float> starts = finals ? std::span(zeros_).first(E_) : next_starts_;
+  net_->forward(bootstrap_x_, E_, starts, &h_, &c_, bootstrap_ws_);
+  out = *bootstrap_ws_.values;
+}
+
+const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
+  finished_.clear();
+  auto& dist = net_->distribution();
+  const bool box = action_space_.kind() == envs::Space::Kind::kBox;
+  const int input = net_->input_size();
+  for (int t = 0; t < T_; ++t) {
+    const std::size_t base = static_cast<std::size_t>(t) * E_;
+    if (auto* norm = net_->normalizer()) {
+      const Eigen::Map<const Matrix, 0, Eigen::OuterStride<>> raw(
+          reinterpret_cast<const float*>(envs.observations().data()), input, E_,
+          Eigen::OuterStride<>(static_cast<Eigen::Index>(envs.obs_stride() / sizeof(float))));
+      norm->update(raw);
+    }
+    std::byte* stored = obs_.data() + base * obs_bytes_;
+    net_->store(envs.observations().data(), envs.obs_stride(), E_, stored);
+    net_->decode(stored, E_, x_);
+    std::copy(next_starts_.begin(), next_starts_.end(), starts_.begin() + base);
+    if (net_->recurrent()) {
+      h_prev_.middleCols(base, E_) = h_;
+      c_prev_.middleCols(base, E_) = c_;
+    }
+    net_->forward(x_, E_, std::span(starts_).subspan(base, E_), &h_, &c_, rollout_ws_);
+    const std::span<float> actions = std::span(actions_).subspan(base * A_, E_ * A_);
+    dist.sample(*rollout_ws_.dist_out, rng_, actions);
+    dist.evaluate(*rollout_ws_.dist_out, actions, logp_new_, entropy_);
+    for (int i = 0; i < E_; ++i) logp_[base + i] = logp_new_[i];
+    values_.middleCols(base, E_) = *rollout_ws_.values;
+    if (net_->recurrent()) {
+      h_ = net_->last_h(rollout_ws_);
+      c_ = net_->last_c(rollout_ws_);
+    }
+    // Box actions are clipped into the bounds for the env (the buffer keeps the sample).
+    for (std::size_t k = 0; k < env_actions_.size(); ++k) {
+      double a = actions[k];
+      if (box) {
+        const std::size_t j = k % A_;
+        a = std::clamp(a, action_space_.low()[j], action_space_.high()[j]);
+      }
+      env_actions_[k] = a;
+    }
+    envs.step(env_actions_);
+
+    bool truncation = false;
+    for (int i = 0; i < E_; ++i) {
+      const std::size_t n = base + i;
+      rewards_(0, n) = static_cast<float>(envs.rewards()[i]);
+      if (K_ == 2) rewards_(1, n) = static_cast<float>(envs.costs()[i]);
+      dones_[n] = envs.has_final(i) ? 1.0f : 0.0f;
+      truncation |= envs.truncated()[i] && !envs.terminated()[i];
+      episode_return_[i] += envs.rewards()[i];
+      episode_cost_[i] += envs.costs()[i];
+      ++episode_length_[i];
+      journal_[i].insert(journal_[i].end(), env_actions_.begin() + i * A_,
+                         env_actions_.begin() + (i + 1) * A_);
+    }
+    // A time limit is not a terminal state: bootstrap from the value of the final observation.
+    if (truncation) {
+      evaluate_values(envs, true, bootstrap_values_);
+      for (int i = 0; i < E_; ++i)
+        if (envs.truncated()[i] && !envs.terminated()[i])
+          for (int k = 0; k < K_; ++k)
+            rewards_(k, base + i) += static_cast<float>(params_.gamma) * bootstrap_values_(k, i);
+    }
+    for (int i = 0; i < E_; ++i) {
+      next_starts_[i] = envs.has_final(i) ? 1.0f : 0.0f;
+      if (!envs.has_final(i)) continue;
+      Episode episode{episode_return_[i], episode_cost_[i], episode_length_[i], {}};
+      for (int index : metric_index_) episode.metrics.push_back(envs.final_info(i)[index]);
+      finished_.push_back(std::move(episode));
+      episode_return_[i] = episode_cost_[i] = 0;
+      episode_length_[i] = 0;
+      journal_[i].clear();
+    }
+  }
+  global_step_ += static_cast<long long>(E_) * T_;
+  evaluate_values(envs, false, next_values_);
+  recent_costs_.clear();
+  for (const auto& e : finished_) recent_costs_.push_back(e.cost);
+  return finished_;
+}
+
+void Ppo::compute_advantages() {
+  const float gamma = float(params_.gamma), lam = float(params_.gae_lambda);
+  for (int k = 0; k < K_; ++k) {
+    last_gae_.setZero();
+    for (int t = T_ - 1; t >= 0; --t)
+      for (int i = 0; i < E_; ++i) {
+        const int n = t * E_ + i;
+        const float next_value = t == T_ - 1 ? next_values_(k, i) : values_(k, n + E_);
+        const float nonterminal = 1.0f - dones_[n];
+        const float delta = rewards_(k, n) + gamma * next_value * nonterminal - values_(k, n);
+        last_gae_[i] = delta + gamma * lam * nonterminal * last_gae_[i];
+        advantages_(k, n) = last_gae_[i];
+      }
+  }
+  returns_ = advantages_ + values_;
+}
+
+void Ppo::update_lambda() {
+  // OmniSafe: Adam on the loss -lambda (J_c - d), then lambda >= 0. A rollout in which no
+  // episode finished leaves lambda as it is.
+  if (recent_costs_.empty()) return;
+  double mean_cost = 0;
+  for (double c : recent_costs_) mean_cost += c;
+  mean_cost /= static_cast<double>(recent_costs_.size());
+  const float grad = -static_cast<float>(mean_cost - params_.cost_limit);
+  lambda_adam_.step(lambda_param_, std::span(&grad, 1));
+  lambda_param_[0] = std::max(0.0f, lambda_param_[0]);
+  lambda_ = lambda_param_[0];
+}
+
+UpdateStats Ppo::update() {
+  if (lagrangian()) update_lambda();
+  const double frac =
+      params_.anneal_lr ? 1.0 - double(update_) / double(params_.num_updates()) : 1.0;
+  adam_->set_lr(static_cast<float>(frac * params_.learning_rate));
+  compute_advantages();
+
+  const int steps = net_->recurrent() ? params_.bptt : 1;
+  const int sequences = E_ * (T_ / steps);
+  const int per_minibatch = params_.minibatch_size / steps;
+  order_.resize(sequences);
+  UpdateStats sums;
+  int minibatches = 0;
+  for (int epoch = 0; epoch < params_.update_epochs; ++epoch) {
+    for (int s = 0; s < sequences; ++s) order_[s] = s;
+    for (int s = sequences - 1; s > 0; --s)
+      std::swap(order_[s], order_[rng_.below(static_cast<std::uint64_t>(s) + 1)]);
+    double epoch_kl = 0;
+    int epoch_count = 0;
+    for (int first = 0; first + per_minibatch <= sequences; first += per_minibatch) {
+      const double kl_before = sums.approx_kl;
+      minibatch_step(std::span(order_).subspan(first, per_minibatch), steps, sums);
+      epoch_kl += sums.approx_kl - kl_before;
+      ++epoch_count;
+      ++minibatches;
+    }
+    if (params_.target_kl > 0 && epoch_kl / epoch_count > params_.target_kl) break;
+  }
+  UpdateStats out;
+  const double m = std::max(1, minibatches);
+  out.policy_loss = sums.policy_loss / m;
+  out.value_loss = sums.value_loss / m;
+  out.cost_value_loss = sums.cost_value_loss / m;
+  out.entropy = sums.entropy / m;
+  out.approx_kl = sums.approx_kl / m;
+  out.clipfrac = sums.clipfrac / m;
+  out.grad_norm = sums.grad_norm / m;
+  out.learning_rate = adam_->lr();
+  out.lambda = lambda_;
+  // Explained variance of the reward critic over the rollout (before this update's steps).
+  const auto y = returns_.row(0).cast<double>();
+  const auto v = values_.row(0).cast<double>();
+  const double var_y = (y.array() - y.mean()).square().mean();
+  const auto diff = (y - v).eval();
+  const double var_diff = (diff.array() - diff.mean()).square().mean();
+  out.explained_variance = var_y == 0 ? std::nan("") : 1.0 - var_diff / var_y;
+  ++update_;
+  return out;
+}
+
+void Ppo::minibatch_step(std::span<const int> seqs, int steps, UpdateStats& sums) {
+  const int B = static_cast<int>(seqs.size()), M = B * steps;
+  const float lambda = static_cast<float>(lambda_);
+  for (int t = 0; t < steps; ++t)
+    for (int b = 0; b < B; ++b) {
+      const int n = sample_of(seqs[b], t, steps), col = t * B + b;
+      std::memcpy(stage_.data() + col * obs_bytes_, obs_.data() + n * obs_bytes_, obs_bytes_);
+      std::copy_n(actions_.begin() + n * A_, A_, mb_actions_.begin() + col * A_);
+      mb_starts_[col] = starts_[n];
+      mb_logp_[col] = logp_[n];
+      mb_adv_[col] = K_ == 2 ? (advantages_(0, n) - lambda * advantages_(1, n)) / (1 + lambda)
+                             : advantages_(0, n);
+      mb_returns_.col(col) = returns_.col(n);
+      mb_values_.col(col) = values_.col(n);
+    }
+  if (net_->recurrent()) {
+    mb_h0_.resize(net_->lstm_size(), B);
+    mb_c0_.resize(net_->lstm_size(), B);
+    for (int b = 0; b < B; ++b) {
+      const int n = sample_of(seqs[b], 0, steps);
+      mb_h0_.col(b) = h_prev_.col(n);
+      mb_c0_.col(b) = c_prev_.col(n);
+    }
+  }
+  if (params_.norm_adv && M > 1) {
+    const float mean = mb_adv_.mean();
+    const float std = std::sqrt((mb_adv_.array() - mean).square().sum() / float(M - 1));
+    mb_adv_ = (mb_adv_.array() - mean) / (std + 1e-8f);
+  }
+
+  net_->decode(stage_.data(), M, mb_x_);
+  auto& ws = update_ws_;
+  net_->forward(mb_x_, B, mb_starts_, &mb_h0_, &mb_c0_, ws);
+  auto& dist = net_->distribution();
+  dist.evaluate(*ws.dist_out, mb_actions_, logp_new_, entropy_);
+
+  const LossTerms loss = ppo_loss(params_, logp_new_, entropy_, *ws.values, mb_logp_, mb_adv_,
+                                  mb_returns_, mb_values_, dlogp_, dentropy_, ws.d_values);
+  net_->zero_grads();
+  dist.backward(*ws.dist_out, mb_actions_, dlogp_, dentropy_, ws.d_dist);
+  net_->backward(ws);
+  sums.grad_norm += nn::clip_grad_norm(net_->grads(), float(params_.max_grad_norm));
+  adam_->step(net_->params(), net_->grads());
+
+  sums.policy_loss += loss.policy;
+  sums.value_loss += loss.value[0];
+  sums.cost_value_loss += loss.value[1];
+  sums.entropy += loss.entropy;
+  sums.approx_kl += loss.approx_kl;
+  sums.clipfrac += loss.clipfrac;
+}
+
+LossTerms ppo_loss(const Params& params, const nn::Vector& logp, const nn::Vector& entropy,
+                   const nn::Matrix& values, const nn::Vector& old_logp,
+                   const nn::Vector& advantages, const nn::Matrix& returns,
+                   const nn::Matrix& old_values, nn::Vector& dlogp, nn::Vector& dentropy,
+                   nn::Matrix& dvalues) {
+  const Eigen::Index M = logp.size();
+  const float clip = float(params.clip_coef), inv_m = 1.0f / float(M);
+  LossTerms out;
+  dlogp.resize(M);
+  dentropy.resize(M);
+  for (Eigen::Index j = 0; j < M; ++j) {
+    const float log_ratio = logp[j] - old_logp[j], ratio = std::exp(log_ratio);
+    const float unclipped = -advantages[j] * ratio;
+    const float clipped = -advantages[j] * std::clamp(ratio, 1 - clip, 1 + clip);
+    out.policy += std::max(unclipped, clipped);
+    // The max picks the unclipped term unless clipping binds, where the gradient is zero.
+    dlogp[j] = unclipped >= clipped ? unclipped * inv_m : 0.0f;
+    dentropy[j] = -float(params.ent_coef) * inv_m;
+    out.entropy += entropy[j];
+    out.approx_kl += (ratio - 1) - log_ratio;
+    out.clipfrac += std::abs(ratio - 1) > clip ? 1 : 0;
+  }
+  const float vf = float(params.vf_coef);
+  dvalues.resize(values.rows(), M);
+  for (Eigen::Index k = 0; k < values.rows(); ++k)
+    for (Eigen::Index j = 0; j < M; ++j) {
+      const float v = values(k, j), ret = returns(k, j), old = old_values(k, j);
+      float grad = v - ret, loss = grad * grad;
+      if (params.clip_vloss) {
+        const float err_clipped = old + std::clamp(v - old, -clip, clip) - ret;
+        // max(unclipped, clipped): the clipped branch is constant in v outside the clip range.
+        if (err_clipped * err_clipped > loss) {
+          loss = err_clipped * err_clipped;
+          grad = std::abs(v - old) < clip ? err_clipped : 0.0f;
+        }
+      }
+      out.value[k] += 0.5 * loss * inv_m;
+      dvalues(k, j) = vf * grad * inv_m;
+    }
+  out.policy *= inv_m;
+  out.entropy *= inv_m;
+  out.approx_kl *= inv_m;
+  out.clipfrac *= inv_m;
+  out.total =
+      out.policy - params.ent_coef * out.entropy + params.vf_coef * (out.value[0] + out.value[1]);
+  return out;
+}
+
+nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const {
+  nn::Checkpoint out;
+  header["algo"] = params_.algo;
+  header["architecture"] = net_->architecture();
+  header["params"] = Params::schema().to_key_values(params_);
+  header["seed"] = seed_;
+  header["global_step"] = global_step_;
+  header["update"] = update_;
+  header["lambda"] = lambda_;
+  out.header = std::move(header);
+  out.put("params", net_->params());
+  out.put("adam_m", adam_->m());
+  out.put("adam_v", adam_->v());
+  const std::uint64_t adam_t = static_cast<std::uint64_t>(adam_->steps());
+  out.put("adam_t", std::span(&adam_t, 1));
+  if (const auto* norm = net_->normalizer()) {
+    out.put("obs_mean", norm->mean());
+    out.put("obs_var", norm->var());
+    const double count = norm->count();
+    out.put("obs_count", std::span(&count, 1));
+  }
+  const auto rng = rng_.state();
+  out.put("rng", std::span(rng));
+  out.put("lambda", lambda_param_);
+  out.put("lambda_adam_m", lambda_adam_.m());
+  out.put("lambda_adam_v", lambda_adam_.v());
+  const std::uint64_t lambda_t = static_cast<std::uint64_t>(lambda_adam_.steps());
+  out.put("lambda_adam_t", std::span(&lambda_t, 1));
+  // The envs' journal.
+  std::vector<std::uint64_t> episodes, lengths;
+  std::vector<double> actions;
+  for (int i = 0; i < E_; ++i) {
+    episodes.push_back(envs.episode_index(i));
+    lengths.push_back(journal_[i].size());
+    actions.insert(actions.end(), journal_[i].begin(), journal_[i].end());
+  }
+  out.put("journal_episodes", episodes);
+  out.put("journal_lengths", lengths);
+  out.put("journal_actions", actions);
+  out.put("next_starts", next_starts_);
+  out.put("lstm_h", std::span<const float>(h_.data(), h_.size()));
+  out.put("lstm_c", std::span<const float>(c_.data(), c_.size()));
+  return out;
+}
+
+void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
+  const auto& h = ck.header;
+  if (h.value("algo", "") != params_.algo)
+    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
+                              "', this run is '" + params_.algo + "'");
+  if (h.value("architecture", "") != net_->architecture())
+    throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
+                              "' does not match this run's '" + net_->architecture() + "'");
+  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
+  adam_->m() = ck.floats("adam_m", static_cast<long long>(net_->params().size()));
+  adam_->v() = ck.floats("adam_v", static_cast<long long>(net_->params().size()));
+  adam_->steps() = static_cast<long long>(ck.words("adam_t", 1)[0]);
+  if (auto* norm = net_->normalizer())
+    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
+                  ck.doubles("obs_count", 1)[0]);
+  const auto rng = ck.words("rng", 4);
+  rng_.set_state({rng[0], rng[1], rng[2], rng[3]});
+  lambda_param_ = ck.floats("lambda", 1);
+  lambda_ = lambda_param_[0];
+  lambda_adam_.m() = ck.floats("lambda_adam_m", 1);
+  lambda_adam_.v() = ck.floats("lambda_adam_v", 1);
+  lambda_adam_.steps() = static_cast<long long>(ck.words("lambda_adam_t", 1)[0]);
+  global_step_ = h.at("global_step").get<long long>();
+  update_ = h.at("update").get<long long>();
+  next_starts_ = ck.floats("next_starts", E_);
+  const auto lstm_h = ck.floats("lstm_h", h_.size()), lstm_c = ck.floats("lstm_c", c_.size());
+  std::copy(lstm_h.begin(), lstm_h.end(), h_.data());
+  std::copy(lstm_c.begin(), lstm_c.end(), c_.data());
+
+  const auto lengths = ck.words("journal_lengths", E_);
+  const auto episodes = ck.words("journal_episodes", E_);
+  const auto actions = ck.doubles("journal_actions");
+  std::vector<envs::VectorEnv::Replay> replays(E_);
+  std::size_t offset = 0;
+  for (int i = 0; i < E_; ++i) {
+    if (offset + lengths[i] > actions.size())
+      throw nn::CheckpointError("checkpoint journal is shorter than its lengths say");
+    replays[i].episode = episodes[i];
+    replays[i].actions = std::span(actions).subspan(offset, lengths[i]);
+    offset += lengths[i];
+  }
+  envs.reset_episodic(seed_);
+  envs.replay(replays);
+  for (int i = 0; i < E_; ++i) {
+    journal_[i].assign(replays[i].actions.begin(), replays[i].actions.end());
+    episode_return_[i] = replays[i].reward_sum;
+    episode_cost_[i] = replays[i].cost_sum;
+    episode_length_[i] = static_cast<long long>(lengths[i] / A_);
+  }
+}
+
+}  // namespace surgym::agents::ppo

@@ -1,0 +1,184 @@
+// PPO (Schulman et al. 2017; thesis eq 3.15-3.16) and PPO-Lagrangian (thesis Ch 6.3.2, eq
+// 6.3-6.5), one implementation: L-PPO adds a cost critic with its own GAE and a Lagrange
+// multiplier that weighs the cost advantage into the policy's.
+//
+// One iteration = collect() num_steps steps of every env of a VectorEnv, then update():
+// GAE, then update_epochs passes of minibatch steps on the clipped surrogate. Recurrent
+// networks train on chunks of `bptt` steps (truncated back-propagation through time), starting
+// from the hidden state recorded during the rollout.
+//
+// A run is resumable bitwise: every episode is seeded from (seed, env, episode index)
+// (VectorEnv::reset_episodic) and the actions of each env's current episode are journalled, so a
+// checkpoint restores the envs by replaying them.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "agents/nn/actor_critic.h"
+#include "agents/nn/checkpoint.h"
+#include "agents/nn/optimizer.h"
+#include "envs/core/config.h"
+#include "envs/core/rng.h"
+#include "envs/core/vector_env.h"
+
+namespace surgym::agents::ppo {
+
+// Hyper-parameters; defaults are the thesis's Ch 5.4 values where it gives them (gamma 0.99,
+// minibatch 64 = 256 samples in 4 minibatches, lr 3e-4, clip 0.2, 4 epochs, entropy 0.01), else
+// CleanRL's. `surgym train --help` prints this table.
+struct Params {
+  std::string algo = "ppo";  // ppo | lppo
+  long long total_steps = 1'000'000;
+  int num_envs = 4;
+  int num_steps = 64;
+  double learning_rate = 3e-4;
+  bool anneal_lr = true;
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  int minibatch_size = 64;
+  int update_epochs = 4;
+  bool norm_adv = true;
+  double clip_coef = 0.2;
+  bool clip_vloss = true;
+  double ent_coef = 0.01;
+  double vf_coef = 0.5;
+  double max_grad_norm = 0.5;
+  double target_kl = 0;  // 0 = no early stop
+  int bptt = 16;
+  // L-PPO
+  double cost_limit = 500;
+  double lambda_lr = 0.035;
+  double lambda_init = 0.001;
+  // network
+  std::string encoder = "auto";
+  std::string hidden = "64,64";
+  std::string activation = "relu";
+  int cnn_dense = 128;
+  int lstm = 0;
+  bool normalize_obs = true;
+
+  static const envs::ConfigSchema<Params>& schema();
+  nn::NetworkConfig network() const;
+  int batch_size() const { return num_envs * num_steps; }
+  int num_minibatches() const { return batch_size() / minibatch_size; }
+  long long num_updates() const;
+  // Cross-field checks (minibatch vs batch, bptt vs num_steps, ...); throws envs::ConfigError.
+  void validate() const;
+};
+
+// One finished episode.
+struct Episode {
+  double ret = 0, cost = 0;
+  long long length = 0;
+  std::vector<double> metrics;  // the env's episode_metrics from its final info
+};
+
+struct UpdateStats {
+  double policy_loss = 0, value_loss = 0, cost_value_loss = 0, entropy = 0, approx_kl = 0,
+         clipfrac = 0, explained_variance = 0, grad_norm = 0, learning_rate = 0, lambda = 0;
+};
+
+// The PPO minibatch loss: clipped surrogate, clipped value loss per critic, entropy bonus:
+//   total = policy - ent_coef * entropy + vf_coef * sum_k value[k]
+// from the new log-probs, entropies and values (critics x M) and the rollout's old log-probs,
+// advantages, returns and values. Writes dtotal/dlogp, dtotal/dentropy, dtotal/dvalues.
+struct LossTerms {
+  double total = 0, policy = 0, value[2] = {0, 0}, entropy = 0, approx_kl = 0, clipfrac = 0;
+};
+LossTerms ppo_loss(const Params& params, const nn::Vector& logp, const nn::Vector& entropy,
+                   const nn::Matrix& values, const nn::Vector& old_logp,
+                   const nn::Vector& advantages, const nn::Matrix& returns,
+                   const nn::Matrix& old_values, nn::Vector& dlogp, nn::Vector& dentropy,
+                   nn::Matrix& dvalues);
+
+class Ppo {
+  using Matrix = nn::Matrix;
+  using Vector = nn::Vector;
+
+ public:
+  // Throws std::invalid_argument naming what the network cannot handle (spaces).
+  Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed);
+
+  const Params& params() const { return params_; }
+  nn::ActorCritic& network() { return *net_; }
+  bool lagrangian() const { return params_.algo == "lppo"; }
+  long long global_step() const { return global_step_; }
+  long long update_index() const { return update_; }
+  bool done() const { return update_ >= params_.num_updates(); }
+  double lambda() const { return lambda_; }
+
+  // Starts a fresh run on `envs` (num_envs of them).
+  void start(envs::VectorEnv& envs);
+  // Collects one rollout; returns the episodes that finished in it. No heap allocation (apart
+  // from the returned list's episodes).
+  const std::vector<Episode>& collect(envs::VectorEnv& envs);
+  // One PPO update on the last rollout.
+  UpdateStats update();
+
+  // Everything needed to continue the run bitwise (network, optimiser, normaliser, RNG,
+  // multiplier, env journal); `header` gets the algorithm's fields added.
+  nn::Checkpoint checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const;
+  // Restores a checkpoint of this configuration and replays the envs to where they were.
+  void resume(const nn::Checkpoint& checkpoint, envs::VectorEnv& envs);
+
+ private:
+  void compute_advantages();
+  void update_lambda();
+  // Sample index of step t of sequence s (recurrent: sequence = chunk of bptt steps of one env).
+  int sample_of(int s, int t, int steps) const { return ((s / E_) * steps + t) * E_ + s % E_; }
+  void minibatch_step(std::span<const int> sequences, int steps, UpdateStats& sums);
+  // Values of the raw observations obs(i) into out (K x E), from LSTM state h/c.
+  void evaluate_values(envs::VectorEnv& envs, bool finals, Matrix& out);
+
+  Params params_;
+  std::uint64_t seed_;
+  int E_, T_, A_, K_;  // envs, steps, action size, critics
+  std::size_t obs_bytes_;
+  envs::Space action_space_;
+  std::vector<std::string> metric_names_;
+  std::vector<int> metric_index_;  // episode metric -> info field index
+  std::unique_ptr<nn::ActorCritic> net_;
+  std::unique_ptr<nn::Adam> adam_;
+  envs::Rng rng_;
+  long long global_step_ = 0, update_ = 0;
+
+  // Lagrange multiplier and its one-parameter Adam (OmniSafe).
+  double lambda_ = 0;
+  std::vector<float> lambda_param_{0.0f};
+  nn::Adam lambda_adam_{1};
+  std::vector<double> recent_costs_;  // episode costs of the last rollout
+
+  // Rollout buffers, sample (t, i) at t * E + i.
+  std::vector<std::byte> obs_;
+  std::vector<float> actions_, logp_, starts_, dones_;
+  Matrix values_, rewards_, advantages_, returns_;  // K x N
+  Matrix h_prev_, c_prev_;                          // lstm x N: state before each step
+  Matrix next_values_;  // K x E, values of the observations after the rollout
+  // The live state between rollouts.
+  std::vector<float> next_starts_;
+  Matrix h_, c_;  // lstm x E
+  std::vector<double> episode_return_, episode_cost_;
+  std::vector<long long> episode_length_;
+  std::vector<std::vector<double>> journal_;  // per env: actions of its current episode
+  std::vector<Episode> finished_;
+
+  // Scratch (preallocated).
+  Matrix x_, bootstrap_x_, bootstrap_values_, mb_x_;
+  Vector last_gae_;
+  std::vector<float> zeros_;
+  std::vector<std::byte> stage_;
+  std::vector<float> sampled_;
+  std::vector<double> env_actions_;
+  nn::ActorCritic::Workspace rollout_ws_, bootstrap_ws_, update_ws_;
+  Vector logp_new_, entropy_, dlogp_, dentropy_;
+  std::vector<int> order_;
+  std::vector<float> mb_actions_, mb_starts_;
+  Vector mb_logp_, mb_adv_;
+  Matrix mb_returns_, mb_values_, mb_h0_, mb_c0_;
+};
+
+}  // namespace surgym::agents::ppo

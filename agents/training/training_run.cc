@@ -1,0 +1,278 @@
+#include "agents/training/training_run.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "envs/core/vector_env.h"
+
+namespace surgym::agents::training {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string cell(double value) {
+  if (!std::isfinite(value)) return "";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.9g", value);
+  return text;
+}
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const long long t = static_cast<long long>(s);
+  char text[32];
+  if (t >= 3600)
+    std::snprintf(text, sizeof(text), "%lldh%02lldm", t / 3600, t / 60 % 60);
+  else
+    std::snprintf(text, sizeof(text), "%lldm%02llds", t / 60, t % 60);
+  return text;
+}
+
+void write_json(const fs::path& path, const nlohmann::json& json) {
+  const fs::path tmp = fs::path(path) += ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << json.dump(2) << "\n";
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+// The CSV log: a fixed column list, one flushed row per update.
+class ProgressLog {
+ public:
+  ProgressLog(const fs::path& path, std::vector<std::string> columns, long long keep_rows)
+      : columns_(std::move(columns)) {
+    std::vector<std::string> kept;
+    if (keep_rows > 0) {
+      std::ifstream in(path);
+      std::string line;
+      if (!std::getline(in, line) || line != header())
+        throw std::runtime_error(path.string() + ": not this run's progress log (header differs)");
+      while (static_cast<long long>(kept.size()) < keep_rows && std::getline(in, line))
+        kept.push_back(line);
+      if (static_cast<long long>(kept.size()) < keep_rows)
+        throw std::runtime_error(path.string() + ": has " + std::to_string(kept.size()) +
+                                 " rows, the checkpoint is at update " + std::to_string(keep_rows));
+    }
+    // Rows after the checkpoint are dropped: the resumed run writes them again.
+    const fs::path tmp = fs::path(path) += ".tmp";
+    {
+      std::ofstream out(tmp);
+      out << header() << "\n";
+      for (const auto& line : kept) out << line << "\n";
+    }
+    fs::rename(tmp, path);
+    out_.open(path, std::ios::app);
+    if (!out_) throw std::runtime_error(path.string() + ": cannot write");
+  }
+
+  void write(const std::vector<double>& row) {
+    std::string line;
+    for (std::size_t i = 0; i < row.size(); ++i) line += (i ? "," : "") + cell(row[i]);
+    out_ << line << "\n";
+    out_.flush();
+  }
+
+ private:
+  std::string header() const {
+    std::string text;
+    for (std::size_t i = 0; i < columns_.size(); ++i) text += (i ? "," : "") + columns_[i];
+    return text;
+  }
+  std::vector<std::string> columns_;
+  std::ofstream out_;
+};
+
+}  // namespace
+
+nlohmann::json run_config(const RunOptions& o) {
+  nlohmann::json params = ppo::Params::schema().to_key_values(o.params);
+  return {{"format", "surgym-run-v1"},
+          {"env", o.env_id},
+          {"env_args", o.env_args},
+          {"seed", o.seed},
+          {"params", params}};
+}
+
+RunOptions load_run_config(const fs::path& run_dir) {
+  const fs::path path = run_dir / "config.json";
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": no run here (config.json missing)");
+  try {
+    const auto json = nlohmann::json::parse(in);
+    if (json.value("format", "") != "surgym-run-v1")
+      throw std::runtime_error("not a surgym-run-v1 config");
+    RunOptions o;
+    o.env_id = json.at("env").get<std::string>();
+    o.env_args = json.at("env_args").get<envs::KeyValues>();
+    o.seed = json.at("seed").get<std::uint64_t>();
+    o.params = ppo::Params::schema().parse(json.at("params").get<envs::KeyValues>());
+    o.out = run_dir;
+    return o;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path.string() + ": " + e.what());
+  }
+}
+
+RunResult train(const RunOptions& o, const envs::Registry& registry) {
+  const auto start = Clock::now();
+  const fs::path config_path = o.out / "config.json", latest = o.out / "latest.ckpt",
+                 log_path = o.out / "progress.csv";
+  const nlohmann::json config = run_config(o);
+  const bool exists = fs::exists(config_path);
+  if (exists && !o.resume)
+    throw std::runtime_error(o.out.string() +
+                             " already holds a run: pass --resume to continue it, or choose "
+                             "another --out");
+  if (exists) {
+    const RunOptions saved = load_run_config(o.out);
+    const nlohmann::json before = run_config(saved);
+    for (const auto& key : {"env", "env_args", "seed"})
+      if (before[key] != config[key])
+        throw std::runtime_error("--resume: " + std::string(key) + " " + config[key].dump() +
+                                 " differs from the run's " + before[key].dump());
+    for (const auto& [key, value] : before["params"].items())
+      if (config["params"][key] != value)
+        throw std::runtime_error("--resume: " + key + "=" +
+                                 config["params"][key].get<std::string>() +
+                                 " differs from the run's " + key + "=" + value.get<std::string>());
+  }
+
+  o.params.validate();
+  const envs::EnvFactory factory = registry.factory(o.env_id, o.env_args);
+  envs::VectorEnv vector(factory, o.params.num_envs, std::min(o.threads, o.params.num_envs));
+  ppo::Ppo algo(o.params, vector.spec(), o.seed);
+  const bool from_checkpoint = exists && fs::exists(latest);
+  if (from_checkpoint)
+    algo.resume(nn::Checkpoint::load(latest), vector);
+  else
+    algo.start(vector);
+  fs::create_directories(o.out);
+  write_json(config_path, config);
+
+  const envs::EnvSpec& spec = vector.spec();
+  std::vector<std::string> columns = {"global_step",          "update",
+                                      "charts/episodes",      "charts/episodic_return",
+                                      "charts/episodic_cost", "charts/episodic_length"};
+  for (const auto& m : spec.episode_metrics) columns.push_back("episode/" + m);
+  for (const char* c :
+       {"charts/learning_rate", "losses/policy_loss", "losses/value_loss", "losses/entropy",
+        "losses/approx_kl", "losses/clipfrac", "losses/explained_variance", "losses/grad_norm"})
+    columns.push_back(c);
+  if (algo.lagrangian())
+    for (const char* c : {"losses/cost_value_loss", "safety/lambda", "safety/cost_limit"})
+      columns.push_back(c);
+  // Wall-clock columns last: the only ones that differ between identical runs.
+  for (const char* c : {"charts/SPS", "time/rollout_s", "time/update_s"}) columns.push_back(c);
+  ProgressLog log(log_path, columns, from_checkpoint ? algo.update_index() : 0);
+
+  nlohmann::json header = {
+      {"format", "surgym-checkpoint-v1"}, {"env", o.env_id}, {"env_args", o.env_args}};
+  RunResult result;
+  const auto save = [&](const fs::path& path) {
+    algo.checkpoint(vector, header).save(path);
+    result.checkpoint = path;
+  };
+  const long long first_step = algo.global_step();
+  std::deque<double> recent_returns, recent_costs;
+  std::vector<double> row(columns.size());
+  while (!algo.done()) {
+    const auto t0 = Clock::now();
+    const auto& episodes = algo.collect(vector);
+    const double rollout_s = seconds_since(t0);
+    const auto t1 = Clock::now();
+    const ppo::UpdateStats stats = algo.update();
+    const double update_s = seconds_since(t1);
+    result.rollout_s += rollout_s;
+    result.update_s += update_s;
+
+    // Means over the episodes that finished in this rollout (empty cells when none did).
+    const double n = static_cast<double>(episodes.size());
+    double ret = 0, cost = 0, length = 0;
+    std::vector<double> metrics(spec.episode_metrics.size(), 0.0);
+    for (const auto& e : episodes) {
+      ret += e.ret / n;
+      cost += e.cost / n;
+      length += static_cast<double>(e.length) / n;
+      for (std::size_t m = 0; m < e.metrics.size(); ++m) metrics[m] += e.metrics[m] / n;
+      recent_returns.push_back(e.ret);
+      recent_costs.push_back(e.cost);
+      if (recent_returns.size() > 20) {
+        recent_returns.pop_front();
+        recent_costs.pop_front();
+      }
+    }
+    const double nan = std::nan("");
+    std::size_t c = 0;
+    row[c++] = static_cast<double>(algo.global_step());
+    row[c++] = static_cast<double>(algo.update_index());
+    row[c++] = n;
+    for (double v : {ret, cost, length}) row[c++] = n > 0 ? v : nan;
+    for (double v : metrics) row[c++] = n > 0 ? v : nan;
+    for (double v : {stats.learning_rate, stats.policy_loss, stats.value_loss, stats.entropy,
+                     stats.approx_kl, stats.clipfrac, stats.explained_variance, stats.grad_norm})
+      row[c++] = v;
+    if (algo.lagrangian())
+      for (double v : {stats.cost_value_loss, stats.lambda, o.params.cost_limit}) row[c++] = v;
+    const double elapsed = seconds_since(start);
+    const double sps = static_cast<double>(algo.global_step() - first_step) / elapsed;
+    for (double v : {sps, rollout_s, update_s}) row[c++] = v;
+    log.write(row);
+
+    const bool stop = o.stop_requested && o.stop_requested();
+    if (algo.done() || stop || algo.update_index() % o.checkpoint_every == 0) save(latest);
+    if (o.progress) {
+      const long long total = o.params.num_updates() * o.params.batch_size();
+      double mean_ret = nan, mean_cost = nan;
+      if (!recent_returns.empty()) {
+        mean_ret = mean_cost = 0;
+        for (std::size_t k = 0; k < recent_returns.size(); ++k) {
+          mean_ret += recent_returns[k] / double(recent_returns.size());
+          mean_cost += recent_costs[k] / double(recent_returns.size());
+        }
+      }
+      char line[256];
+      std::snprintf(line, sizeof(line),
+                    "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s",
+                    algo.global_step(), total, 100.0 * double(algo.global_step()) / double(total),
+                    sps, duration_text(double(total - algo.global_step()) / sps).c_str(),
+                    n + double(recent_returns.size()) > 0 ? cell(mean_ret).c_str() : "-",
+                    recent_costs.empty() ? "-" : cell(mean_cost).c_str(),
+                    algo.lagrangian() ? (" | lambda " + cell(stats.lambda)).c_str() : "");
+      o.progress(line, false);
+    }
+    if (stop) break;
+  }
+  result.finished = algo.done();
+  result.global_step = algo.global_step();
+  result.updates = algo.update_index();
+  result.wall_s = seconds_since(start);
+  if (result.finished) {
+    save(o.out / "final.ckpt");
+    double mean_ret = 0;
+    for (double r : recent_returns) mean_ret += r / double(recent_returns.size());
+    write_json(o.out / "summary.json",
+               {{"global_step", result.global_step},
+                {"updates", result.updates},
+                {"wall_s", result.wall_s},
+                {"rollout_s", result.rollout_s},
+                {"update_s", result.update_s},
+                {"update_share", result.update_s / result.wall_s},
+                {"recent_episodic_return",
+                 recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}});
+  }
+  return result;
+}
+
+}  // namespace surgym::agents::training

@@ -1,0 +1,252 @@
+// The parts of agents/nn above the layers: action distributions (gradients, sampling), the
+// whole actor-critic network's backward pass (MLP, CNN, LSTM) against finite differences, Adam,
+// gradient clipping, the observation normaliser and the checkpoint container.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "agents/nn/actor_critic.h"
+#include "agents/nn/checkpoint.h"
+#include "agents/nn/distributions.h"
+#include "agents/nn/optimizer.h"
+#include "tests/error_of.h"
+
+namespace surgym::agents::nn {
+namespace {
+
+using testing::error_of;
+
+// A fixed pseudo-random matrix in [-scale, scale].
+Matrix random_matrix(Eigen::Index rows, Eigen::Index cols, std::uint64_t seed, float scale = 1) {
+  envs::Rng rng(seed);
+  Matrix m(rows, cols);
+  for (Eigen::Index j = 0; j < cols; ++j)
+    for (Eigen::Index i = 0; i < rows; ++i)
+      m(i, j) = static_cast<float>(rng.uniform(-scale, scale));
+  return m;
+}
+
+// L = sum_b (w_logp[b] logp_b + w_ent[b] H_b): dL/dout from backward() against central
+// differences of L, and (for the Gaussian) dL/dlog_std.
+void check_distribution(ActionDistribution& dist, std::vector<float> actions, int batch) {
+  std::vector<float> params(dist.parameter_count(), 0.1f), grads(dist.parameter_count(), 0.0f);
+  dist.bind(params.data(), grads.data());
+  Matrix out = random_matrix(dist.input_size(), batch, 5);
+  Vector w_logp = random_matrix(batch, 1, 6), w_ent = random_matrix(batch, 1, 7);
+  Vector logp, entropy;
+  auto loss = [&] {
+    dist.evaluate(out, actions, logp, entropy);
+    return double(w_logp.dot(logp) + w_ent.dot(entropy));
+  };
+  loss();
+  Matrix dout;
+  dist.backward(out, actions, w_logp, w_ent, dout);
+  const float h = 1e-2f;
+  for (int i = 0; i < out.rows(); ++i)
+    for (int b = 0; b < batch; ++b) {
+      const float saved = out(i, b);
+      out(i, b) = saved + h;
+      const double up = loss();
+      out(i, b) = saved - h;
+      const double down = loss();
+      out(i, b) = saved;
+      EXPECT_NEAR((up - down) / (2 * h), dout(i, b), 2e-3) << dist.describe() << " out " << i;
+    }
+  for (std::size_t k = 0; k < params.size(); ++k) {
+    const float saved = params[k];
+    params[k] = saved + h;
+    const double up = loss();
+    params[k] = saved - h;
+    const double down = loss();
+    params[k] = saved;
+    EXPECT_NEAR((up - down) / (2 * h), grads[k], 2e-3) << dist.describe() << " param " << k;
+  }
+}
+
+TEST(Distributions, GradientsMatchFiniteDifferences) {
+  auto categorical = make_distribution(envs::Space::discrete(4));
+  check_distribution(*categorical, {0, 3, 2}, 3);
+  auto multi = make_distribution(envs::Space::multi_discrete({3, 2, 4}));
+  check_distribution(*multi, {0, 1, 3, 2, 0, 1}, 2);
+  auto gaussian = make_distribution(envs::Space::box({2}, -1, 1));
+  check_distribution(*gaussian, {0.3f, -0.5f, 1.2f, 0.1f, -0.7f, 0.0f}, 3);
+}
+
+TEST(Distributions, SamplesFollowTheProbabilities) {
+  auto dist = make_distribution(envs::Space::discrete(3));
+  Matrix logits(3, 1);
+  logits << std::log(0.2f), std::log(0.5f), std::log(0.3f);
+  envs::Rng rng(1);
+  int counts[3] = {0, 0, 0};
+  std::vector<float> action(1);
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    dist->sample(logits, rng, action);
+    ++counts[static_cast<int>(action[0])];
+  }
+  EXPECT_NEAR(counts[0] / double(n), 0.2, 0.015);
+  EXPECT_NEAR(counts[1] / double(n), 0.5, 0.015);
+  EXPECT_NEAR(counts[2] / double(n), 0.3, 0.015);
+  dist->mode(logits, action);
+  EXPECT_EQ(action[0], 1);
+}
+
+// The network's analytic gradient of L = sum(R_dist .* dist_out) + sum(R_v .* values) against
+// central differences on a sample of its parameters.
+void check_network(ActorCritic& net, const Matrix& x, int batch, std::vector<float> starts) {
+  net.initialize(3);
+  const int H = net.lstm_size();
+  Matrix h0 = random_matrix(std::max(H, 0), batch, 8, 0.5f), c0 = random_matrix(H, batch, 9, 0.5f);
+  ActorCritic::Workspace ws;
+  net.forward(x, batch, starts, &h0, &c0, ws);
+  const Matrix r_dist = random_matrix(ws.dist_out->rows(), ws.dist_out->cols(), 10);
+  const Matrix r_val = random_matrix(ws.values->rows(), ws.values->cols(), 11);
+  auto loss = [&] {
+    net.forward(x, batch, starts, &h0, &c0, ws);
+    return double(r_dist.cwiseProduct(*ws.dist_out).sum() + r_val.cwiseProduct(*ws.values).sum());
+  };
+  loss();
+  ws.d_dist = r_dist;
+  ws.d_values = r_val;
+  net.zero_grads();
+  net.backward(ws);
+  const std::vector<float> analytic(net.grads().begin(), net.grads().end());
+  const std::size_t n = net.params().size();
+  const std::size_t stride = std::max<std::size_t>(1, n / 400);
+  const float h = 3e-3f;
+  int checked = 0;
+  double largest = 0;
+  for (std::size_t k = 0; k < n; k += stride) {
+    float& p = net.params()[k];
+    const float saved = p;
+    p = saved + h;
+    const double up = loss();
+    p = saved - h;
+    const double down = loss();
+    p = saved;
+    const double numeric = (up - down) / (2 * h);
+    EXPECT_NEAR(numeric, analytic[k], 2e-2 + 2e-2 * std::abs(numeric))
+        << net.architecture() << " parameter " << k;
+    ++checked;
+    largest = std::max(largest, std::abs(numeric));
+  }
+  EXPECT_GT(checked, 50);
+  EXPECT_GT(largest, 0.1) << "gradients too small for the check to mean anything";
+}
+
+TEST(ActorCritic, MlpGradientsMatchFiniteDifferences) {
+  NetworkConfig config;
+  config.hidden = {8, 6};
+  config.activation = "tanh";
+  ActorCritic net(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 2);
+  check_network(net, random_matrix(5, 4, 1), 4, {});
+}
+
+TEST(ActorCritic, LstmGradientsMatchFiniteDifferencesThroughTime) {
+  NetworkConfig config;
+  config.hidden = {8};
+  config.activation = "tanh";
+  config.lstm = 5;
+  ActorCritic net(envs::Space::box({4}, -1, 1), envs::Space::box({2}, -1, 1), config, 1);
+  // 3 steps x 2 sequences; sequence 1 starts an episode at step 1.
+  check_network(net, random_matrix(4, 6, 2), 2, {0, 0, 0, 1, 0, 0});
+}
+
+TEST(ActorCritic, CnnGradientsMatchFiniteDifferences) {
+  NetworkConfig config;
+  config.cnn_dense = 8;
+  ActorCritic net(envs::Space::box({24, 24, 3}, 0, 255, envs::DType::kUInt8),
+                  envs::Space::multi_discrete({3, 3}), config, 1);
+  EXPECT_NE(net.architecture().find("conv2d"), std::string::npos);
+  check_network(net, random_matrix(24 * 24 * 3, 2, 3, 1.0f).cwiseAbs(), 2, {});
+}
+
+TEST(ActorCritic, UnsupportedSpacesAreNamed) {
+  const std::string error =
+      error_of([] { ActorCritic(envs::Space::discrete(4), envs::Space::discrete(2), {}, 1); });
+  EXPECT_NE(error.find("Discrete(4)"), std::string::npos) << error;
+  NetworkConfig cnn;
+  cnn.encoder = "cnn";
+  EXPECT_NE(error_of([&] {
+              ActorCritic(envs::Space::box({3}, -1, 1), envs::Space::discrete(2), cnn, 1);
+            }).find("needs an image"),
+            std::string::npos);
+}
+
+TEST(Adam, FirstStepMovesEachParameterByTheLearningRate) {
+  Adam adam(2, {0.1f, 0.9f, 0.999f, 1e-8f});
+  std::vector<float> p = {1, 1}, g = {0.5f, -3.0f};
+  adam.step(p, g);
+  EXPECT_NEAR(p[0], 0.9f, 1e-5);  // bias-corrected m / sqrt(v) = sign(g)
+  EXPECT_NEAR(p[1], 1.1f, 1e-5);
+}
+
+TEST(ClipGradNorm, ScalesToTheMaximumNorm) {
+  std::vector<float> g = {3, 4};
+  EXPECT_FLOAT_EQ(clip_grad_norm(g, 1.0f), 5.0f);
+  EXPECT_NEAR(std::hypot(g[0], g[1]), 1.0, 1e-5);
+  std::vector<float> small = {0.3f, 0.4f};
+  clip_grad_norm(small, 1.0f);
+  EXPECT_FLOAT_EQ(small[0], 0.3f);
+}
+
+TEST(RunningNormalizer, MatchesTheBatchStatistics) {
+  RunningNormalizer norm(2);
+  const Matrix a = random_matrix(2, 50, 1, 3), b = random_matrix(2, 70, 2, 3);
+  norm.update(a);
+  norm.update(b);
+  Matrix all(2, 120);
+  all << a, b;
+  for (int i = 0; i < 2; ++i) {
+    const double mean = all.row(i).cast<double>().mean();
+    const double var = (all.row(i).cast<double>().array() - mean).square().mean();
+    EXPECT_NEAR(norm.mean()[i], mean, 1e-6);
+    EXPECT_NEAR(norm.var()[i], var, 1e-4);
+  }
+  Matrix out;
+  norm.apply(all, out);
+  EXPECT_NEAR(out.row(0).mean(), 0, 1e-3);
+}
+
+TEST(Checkpoint, RoundTripsAndRejectsDamage) {
+  Checkpoint ck;
+  ck.header = {{"kind", "test"}, {"n", 3}};
+  const std::vector<float> f = {1.5f, -2.0f};
+  const std::vector<double> d = {3.25};
+  const std::vector<std::uint64_t> w = {7, 9};
+  ck.put("f", f);
+  ck.put("d", d);
+  ck.put("w", w);
+  const auto bytes = ck.serialize();
+  const Checkpoint back = Checkpoint::parse(bytes, "mem");
+  EXPECT_EQ(back.header["n"], 3);
+  EXPECT_EQ(back.floats("f", 2), f);
+  EXPECT_EQ(back.doubles("d"), d);
+  EXPECT_EQ(back.words("w", 2), w);
+  EXPECT_NE(error_of([&] { back.floats("f", 3); }).find("holds 2 values, expected 3"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { back.floats("absent"); }).find("no section 'absent'"),
+            std::string::npos);
+  for (std::size_t cut : {std::size_t{0}, std::size_t{5}, bytes.size() / 2, bytes.size() - 1}) {
+    const std::string error =
+        error_of([&] { Checkpoint::parse(std::span(bytes).first(cut), "m"); });
+    EXPECT_FALSE(error.empty()) << "cut at " << cut;
+  }
+  auto damaged = bytes;
+  damaged[bytes.size() - 12] ^= std::byte{1};
+  EXPECT_NE(error_of([&] { Checkpoint::parse(damaged, "m"); }).find("checksum"), std::string::npos);
+  // Saved atomically: no temporary file stays behind.
+  const auto path =
+      std::filesystem::temp_directory_path() / ("surgym_ck_" + std::to_string(getpid()) + ".ckpt");
+  ck.save(path);
+  EXPECT_TRUE(std::filesystem::exists(path));
+  EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
+  EXPECT_EQ(Checkpoint::load(path).floats("f"), f);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace surgym::agents::nn

@@ -1,0 +1,207 @@
+// PPO and L-PPO on the Target-v0 toy env: learning, the reward-curve golden, the multiplier,
+// the loss gradient, hyper-parameter checks.
+#include "agents/ppo/ppo.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "tests/agents/toy_env.h"
+#include "tests/error_of.h"
+
+namespace surgym::agents::ppo {
+namespace {
+
+using testing::error_of;
+
+Params toy_params(const std::string& algo = "ppo") {
+  Params p;
+  p.algo = algo;
+  p.num_envs = 8;
+  p.num_steps = 32;
+  p.minibatch_size = 64;
+  p.total_steps = 8 * 32 * 40;
+  p.learning_rate = 3e-3;
+  return p;
+}
+
+// Mean episodic return per update of a run, and the returns of its last 100 episodes.
+struct Curve {
+  std::vector<double> per_update, lambdas;
+  double final_mean = 0;
+};
+
+Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) {
+  envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", env_args), p.num_envs);
+  Ppo algo(p, vector.spec(), seed);
+  algo.start(vector);
+  Curve curve;
+  std::vector<double> last;
+  while (!algo.done()) {
+    const auto& episodes = algo.collect(vector);
+    double sum = 0;
+    for (const auto& e : episodes) {
+      sum += e.ret;
+      last.push_back(e.ret);
+    }
+    curve.per_update.push_back(episodes.empty() ? std::nan("") : sum / double(episodes.size()));
+    algo.update();
+    curve.lambdas.push_back(algo.lambda());
+  }
+  const std::size_t n = std::min<std::size_t>(100, last.size());
+  for (std::size_t k = last.size() - n; k < last.size(); ++k)
+    curve.final_mean += last[k] / double(n);
+  return curve;
+}
+
+// A random policy returns about -1.7 on Target-v0 (it rarely reaches the target in 20 steps),
+// the best policy about +0.4: a mean above 0 over the last 100 episodes means the policy
+// reaches its targets in under 10 steps on average, i.e. it learned where to go.
+TEST(Ppo, LearnsDiscreteMultiDiscreteAndContinuous) {
+  for (const char* action : {"discrete", "multi", "box"}) {
+    const Curve curve = run(toy_params(), {{"action", action}}, 3);
+    EXPECT_GT(curve.final_mean, 0.0) << action;
+    EXPECT_LT(curve.per_update.front(), -0.5) << action << ": the first rollout should be random";
+  }
+}
+
+TEST(Ppo, RecurrentPolicyLearns) {
+  Params p = toy_params();
+  p.lstm = 16;
+  p.bptt = 8;
+  p.total_steps = 8 * 32 * 60;
+  EXPECT_GT(run(p, {{"action", "discrete"}}, 3).final_mean, 0.0);
+}
+
+// The reward curve of a fixed-seed run, stored as a golden file. Regenerate on purpose with
+// SURGYM_UPDATE_GOLDENS=1 build/bin/ppo_test --gtest_filter='*Golden*'.
+TEST(Ppo, RewardCurveMatchesGolden) {
+  const std::string path =
+      std::string(SURGYM_GOLDEN_DIR) + "/ppo_target_" + SURGYM_ARCH_NAME + ".txt";
+  const Curve curve = run(toy_params(), {{"action", "discrete"}}, 7);
+  // Learned: see LearnsDiscreteMultiDiscreteAndContinuous for the threshold.
+  EXPECT_GT(curve.final_mean, 0.0);
+  std::ostringstream text;
+  for (const double v : curve.per_update) {
+    char cell[32];
+    std::snprintf(cell, sizeof cell, "%.9g\n", v);
+    text << cell;
+  }
+  if (std::getenv("SURGYM_UPDATE_GOLDENS")) {
+    std::ofstream(path) << text.str();
+    GTEST_SKIP() << "wrote " << path;
+  }
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << "no golden " << path << " for this instruction set; see the test's comment";
+  std::stringstream golden;
+  golden << in.rdbuf();
+  std::istringstream want(golden.str()), got(text.str());
+  std::string a, b;
+  for (int update = 1; std::getline(want, a); ++update) {
+    ASSERT_TRUE(std::getline(got, b)) << "the run has fewer updates than the golden";
+    ASSERT_EQ(a, b) << "the reward curves part at update " << update;
+  }
+}
+
+TEST(Lppo, LambdaRisesWhileCostAboveLimit) {
+  Params p = toy_params("lppo");
+  p.cost_limit = 0.5;  // every episode costs at least 1
+  const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
+  EXPECT_GT(curve.lambdas.back(), p.lambda_init + 0.5);
+  for (std::size_t k = 1; k < curve.lambdas.size(); ++k)
+    EXPECT_GE(curve.lambdas[k], curve.lambdas[k - 1]) << "update " << k;
+}
+
+TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
+  Params p = toy_params("lppo");
+  p.cost_limit = 1000;  // an episode costs at most 20
+  p.lambda_init = 0;
+  const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
+  for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
+}
+
+// Central differences of the total loss against its analytic gradient, on points away from the
+// clipping kinks.
+TEST(PpoLoss, GradientMatchesFiniteDifferences) {
+  Params p;
+  p.clip_coef = 0.2;
+  const int M = 6;
+  nn::Vector logp(M), entropy(M), old_logp(M), adv(M), dlogp, dentropy;
+  nn::Matrix values(2, M), returns(2, M), old_values(2, M), dvalues;
+  const float ratio_logs[M] = {-0.05f, 0.1f, 0.4f, -0.4f, 0.02f, 0.3f};  // some clipped
+  for (int j = 0; j < M; ++j) {
+    old_logp[j] = -1.0f - 0.1f * float(j);
+    logp[j] = old_logp[j] + ratio_logs[j];
+    entropy[j] = 1.0f + 0.05f * float(j);
+    adv[j] = (j % 2 ? 1.0f : -1.0f) * (0.5f + 0.1f * float(j));
+    for (int k = 0; k < 2; ++k) {
+      old_values(k, j) = 0.3f * float(j) - float(k);
+      values(k, j) = old_values(k, j) + (j % 3 == 0 ? 0.5f : 0.05f) * (k ? -1 : 1);
+      returns(k, j) = old_values(k, j) + 0.7f * (j % 2 ? 1 : -1);
+    }
+  }
+  ppo_loss(p, logp, entropy, values, old_logp, adv, returns, old_values, dlogp, dentropy, dvalues);
+  nn::Vector d1, d2;
+  nn::Matrix d3;
+  auto total = [&] {
+    return ppo_loss(p, logp, entropy, values, old_logp, adv, returns, old_values, d1, d2, d3).total;
+  };
+  const float h = 1e-3f;
+  auto check = [&](float& x, float analytic, const std::string& what) {
+    const float saved = x;
+    x = saved + h;
+    const double up = total();
+    x = saved - h;
+    const double down = total();
+    x = saved;
+    EXPECT_NEAR((up - down) / (2 * h), analytic, 2e-3) << what;
+  };
+  for (int j = 0; j < M; ++j) {
+    check(logp[j], dlogp[j], "logp " + std::to_string(j));
+    check(entropy[j], dentropy[j], "entropy " + std::to_string(j));
+    for (int k = 0; k < 2; ++k) check(values(k, j), dvalues(k, j), "value " + std::to_string(j));
+  }
+}
+
+TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
+  const auto& schema = Params::schema();
+  EXPECT_NE(error_of([&] {
+              schema.parse({{"learning_rate", "-1"}});
+            }).find("learning_rate"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              schema.parse({{"algo", "sac"}});
+            }).find("ppo, lppo"),
+            std::string::npos);
+  Params p;
+  p.num_envs = 2;
+  p.num_steps = 16;
+  p.minibatch_size = 64;
+  EXPECT_NE(error_of([&] { p.validate(); }).find("minibatch_size 64 is larger than the batch"),
+            std::string::npos);
+  p.minibatch_size = 12;
+  EXPECT_NE(error_of([&] { p.validate(); }).find("does not divide"), std::string::npos);
+  p.minibatch_size = 16;
+  p.lstm = 8;
+  p.bptt = 5;
+  EXPECT_NE(error_of([&] { p.validate(); }).find("bptt 5"), std::string::npos);
+  Params q;
+  q.hidden = "64,x";
+  EXPECT_NE(error_of([&] { q.validate(); }).find("hidden"), std::string::npos);
+}
+
+TEST(Ppo, UnsupportedActionSpaceSaysWhichAreSupported) {
+  envs::EnvSpec spec;
+  spec.id = "Dict";
+  spec.observation_space = envs::Space::box({2}, -1, 1);
+  spec.action_space = envs::Space::dict({{"a", envs::Space::discrete(2)}});
+  const std::string error = error_of([&] { Ppo(Params{}, spec, 1); });
+  EXPECT_NE(error.find("supported are Discrete, MultiDiscrete and a 1-D Box"), std::string::npos)
+      << error;
+}
+
+}  // namespace
+}  // namespace surgym::agents::ppo

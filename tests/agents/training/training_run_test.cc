@@ -1,0 +1,208 @@
+// Training runs on disk: identical results for any thread count, resume after an interrupt
+// ending bitwise identical, damaged and foreign checkpoints, reading a policy back.
+#include "agents/training/training_run.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "agents/training/policy_checkpoint.h"
+#include "envs/colon/colon_nav_safe_env.h"
+#include "tests/agents/toy_env.h"
+#include "tests/error_of.h"
+
+namespace surgym::agents::training {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::error_of;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("surgym_training_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The progress log without its wall-clock columns (the last three: charts/SPS, time/*).
+std::string deterministic_columns(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    for (int k = 0; k < 3; ++k) line = line.substr(0, line.rfind(','));
+    out += line + "\n";
+  }
+  return out;
+}
+
+const envs::Registry& registry() {
+  static const envs::Registry r = [] {
+    envs::Registry out = testing::toy_registry();
+    envs::register_env<envs::colon::ColonNavSafeEnv, envs::colon::ColonNavSafeConfig>(
+        out, "ColonNavSafe-v0", "colon", {});
+    return out;
+  }();
+  return r;
+}
+
+RunOptions toy_run(const fs::path& out, const std::string& algo = "lppo") {
+  RunOptions o;
+  o.env_id = "Target-v0";
+  o.env_args = {{"action", "discrete"}, {"cost", "1"}};
+  o.params.algo = algo;
+  o.params.num_envs = 4;
+  o.params.num_steps = 16;
+  o.params.minibatch_size = 32;
+  o.params.total_steps = 4 * 16 * 12;
+  o.params.cost_limit = 5;
+  o.seed = 11;
+  o.out = out;
+  o.checkpoint_every = 3;
+  return o;
+}
+
+TEST(TrainingRun, WritesItsFilesAndColumns) {
+  const fs::path dir = temp_dir("files");
+  const RunResult r = train(toy_run(dir), registry());
+  EXPECT_TRUE(r.finished);
+  EXPECT_EQ(r.global_step, 4 * 16 * 12);
+  for (const char* f : {"config.json", "progress.csv", "latest.ckpt", "final.ckpt", "summary.json"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  std::ifstream csv(dir / "progress.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* column : {"global_step", "charts/episodic_return", "charts/episodic_cost",
+                             "charts/SPS", "losses/policy_loss", "losses/value_loss",
+                             "losses/entropy", "safety/lambda", "episode/success"})
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 12);
+  // A second run into the same directory would mix two runs: refused.
+  EXPECT_NE(error_of([&] { train(toy_run(dir), registry()); }).find("--resume"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(TrainingRun, ThreadCountDoesNotChangeTheResults) {
+  const fs::path one = temp_dir("t1"), two = temp_dir("t2");
+  RunOptions a = toy_run(one), b = toy_run(two);
+  b.threads = 2;
+  train(a, registry());
+  train(b, registry());
+  EXPECT_EQ(deterministic_columns(one / "progress.csv"),
+            deterministic_columns(two / "progress.csv"));
+  EXPECT_EQ(read_file(one / "final.ckpt"), read_file(two / "final.ckpt"));
+  fs::remove_all(one);
+  fs::remove_all(two);
+}
+
+// Stops after `updates` updates as an interrupt would, then resumes; the result must equal an
+// uninterrupted run bitwise.
+void expect_resume_identical(RunOptions options, const std::string& name, int stop_after) {
+  const fs::path whole = temp_dir(name + "_whole"), parts = temp_dir(name + "_parts");
+  RunOptions a = options, b = options;
+  a.out = whole;
+  b.out = parts;
+  train(a, registry());
+  int polls = 0;
+  b.stop_requested = [&] { return ++polls >= stop_after; };
+  const RunResult first = train(b, registry());
+  ASSERT_FALSE(first.finished);
+  ASSERT_FALSE(fs::exists(parts / "final.ckpt"));
+  b.stop_requested = nullptr;
+  b.resume = true;
+  const RunResult second = train(b, registry());
+  EXPECT_TRUE(second.finished);
+  EXPECT_EQ(read_file(whole / "final.ckpt"), read_file(parts / "final.ckpt"));
+  EXPECT_EQ(deterministic_columns(whole / "progress.csv"),
+            deterministic_columns(parts / "progress.csv"));
+  fs::remove_all(whole);
+  fs::remove_all(parts);
+}
+
+TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
+  expect_resume_identical(toy_run({}), "toy", 5);  // 5 is not a checkpoint_every multiple
+}
+
+// The colon env is restored by replaying each env's journalled episode (MuJoCo state,
+// deformable wall, lumen detector): the same check on ColonNavSafe-v0.
+TEST(TrainingRun, ColonResumeIsBitwiseIdentical) {
+  RunOptions o;
+  o.env_id = "ColonNavSafe-v0";
+  o.env_args = {{"colon", "C0"}};
+  o.params.algo = "lppo";
+  o.params.num_envs = 2;
+  o.params.num_steps = 32;
+  o.params.minibatch_size = 32;
+  o.params.total_steps = 2 * 32 * 4;
+  o.seed = 5;
+  o.threads = 2;
+  expect_resume_identical(o, "colon", 2);
+}
+
+TEST(TrainingRun, ResumeWithAnotherConfigIsRefused) {
+  const fs::path dir = temp_dir("mismatch");
+  RunOptions o = toy_run(dir);
+  int polls = 0;
+  o.stop_requested = [&] { return ++polls >= 2; };
+  train(o, registry());
+  o.resume = true;
+  o.params.learning_rate = 1e-3;
+  const std::string error = error_of([&] { train(o, registry()); });
+  EXPECT_NE(error.find("learning_rate"), std::string::npos) << error;
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoints, TruncatedDamagedAndForeignFilesGiveClearErrors) {
+  const fs::path dir = temp_dir("damaged");
+  train(toy_run(dir), registry());
+  const std::string bytes = read_file(dir / "final.ckpt");
+  auto write = [&](const std::string& name, const std::string& content) {
+    std::ofstream(dir / name, std::ios::binary) << content;
+    return dir / name;
+  };
+  const auto truncated = write("truncated.ckpt", bytes.substr(0, bytes.size() / 2));
+  EXPECT_NE(error_of([&] { read_checkpoint(truncated); }).find("truncated"), std::string::npos);
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x10;
+  const auto damaged = write("damaged.ckpt", flipped);
+  EXPECT_NE(error_of([&] { read_checkpoint(damaged); }).find("checksum"), std::string::npos);
+  const auto foreign = write("foreign.ckpt", "# a text file, not a checkpoint\n");
+  EXPECT_NE(error_of([&] { read_checkpoint(foreign); }).find("not a surgym checkpoint"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { read_checkpoint(dir / "missing.ckpt"); }).find("cannot open"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoints, PolicyReadsBackAndRefusesAnotherEnv) {
+  const fs::path dir = temp_dir("policy");
+  train(toy_run(dir, "ppo"), registry());
+  const CheckpointInfo info = read_checkpoint(dir / "final.ckpt");
+  EXPECT_EQ(info.env_id, "Target-v0");
+  auto env = registry().make(info.env_id, info.env_args);
+  NetworkPolicy policy(load_network(info, env->spec()), env->spec().action_space, false, 0);
+  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
+  std::vector<double> infos(1), action(1);
+  env->reset(3, obs, infos);
+  policy.reset();
+  policy.act(obs, action);
+  EXPECT_TRUE(action[0] == 0 || action[0] == 1 || action[0] == 2);
+  auto box = registry().make("Target-v0", {{"action", "box"}});
+  const std::string error = error_of([&] { load_network(info, box->spec()); });
+  EXPECT_NE(error.find("does not fit"), std::string::npos) << error;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace surgym::agents::training

@@ -1,0 +1,641 @@
+#include "tools/surgym/plots.h"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string_view>
+#include <utility>
+
+namespace surgym::tools {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------------------------------------
+// CSV
+
+std::string trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return "";
+  return std::string(s.substr(first, s.find_last_not_of(" \t") - first + 1));
+}
+
+// The cells of one CSV line; a cell may be double-quoted ("" inside is a quote).
+std::vector<std::string> split_cells(const std::string& line, const std::string& where) {
+  std::vector<std::string> cells;
+  std::string cell;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c != '"') {
+        cell += c;
+      } else if (i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else {
+        quoted = false;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      cells.push_back(trim(cell));
+      cell.clear();
+    } else {
+      cell += c;
+    }
+  }
+  if (quoted) throw std::runtime_error(where + ": a quote is not closed");
+  cells.push_back(trim(cell));
+  return cells;
+}
+
+// Parses a whole cell as a number; empty and "nan" are NaN.
+bool parse_number(const std::string& cell, double* out) {
+  std::string lower = cell;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower.empty() || lower == "nan" || lower == "-nan" || lower == "+nan") {
+    *out = kNaN;
+    return true;
+  }
+  const char* begin = cell.data();
+  const char* end = begin + cell.size();
+  if (*begin == '+') ++begin;
+  const auto [stop, error] = std::from_chars(begin, end, *out);
+  return error == std::errc() && stop == end;
+}
+
+std::string quoted_excerpt(const std::string& s) {
+  return "'" + (s.size() > 40 ? s.substr(0, 37) + "..." : s) + "'";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drawing. Colours are BGR, as cv::imwrite wants them.
+
+// Matplotlib's "tab10" palette, RGB.
+constexpr std::array<std::array<std::uint8_t, 3>, 10> kPalette = {{{31, 119, 180},
+                                                                   {255, 127, 14},
+                                                                   {44, 160, 44},
+                                                                   {214, 39, 40},
+                                                                   {148, 103, 189},
+                                                                   {140, 86, 75},
+                                                                   {227, 119, 194},
+                                                                   {127, 127, 127},
+                                                                   {188, 189, 34},
+                                                                   {23, 190, 207}}};
+
+const cv::Scalar kWhite(255, 255, 255);
+const cv::Scalar kInk(30, 30, 30);        // titles, the limit line
+const cv::Scalar kText(70, 70, 70);       // tick labels, axis titles
+const cv::Scalar kFrame(140, 140, 140);   // the axes' box and tick marks
+const cv::Scalar kGrid(232, 232, 232);    // grid lines
+const cv::Scalar kNoData(150, 150, 150);  // "no data"
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr int kShift = 4;  // sub-pixel bits of the drawn coordinates
+constexpr double kSub = 1 << kShift;
+
+cv::Scalar bgr(int i) {
+  const auto& c = kPalette[static_cast<std::size_t>(((i % 10) + 10) % 10)];
+  return cv::Scalar(c[2], c[1], c[0]);
+}
+
+cv::Scalar fade(const cv::Scalar& c) { return c * 0.45 + kWhite * 0.55; }
+
+cv::Size text_size(const std::string& s, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(s, kFont, scale, 1, &baseline);
+}
+
+// The largest scale up to `scale` at which `s` is at most `width` pixels wide (within reason).
+double fit_scale(const std::string& s, double scale, int width) {
+  while (scale > 0.3 && text_size(s, scale).width > width) scale *= 0.9;
+  return scale;
+}
+
+// Draws `s` with its anchor point `at`: ax 0/0.5/1 = left/centre/right, ay 0/0.5/1 =
+// top/middle/baseline of the capitals.
+void put_text(cv::Mat& image, const std::string& s, cv::Point2d at, double scale,
+              const cv::Scalar& colour, double ax, double ay) {
+  const cv::Size size = text_size(s, scale);
+  const cv::Point origin(static_cast<int>(std::lround(at.x - ax * size.width)),
+                         static_cast<int>(std::lround(at.y + (1 - ay) * size.height)));
+  cv::putText(image, s, origin, kFont, scale, colour, 1, cv::LINE_AA);
+}
+
+// Draws `s` turned a quarter anticlockwise (reading upwards), centred on `centre`.
+void put_vertical_text(cv::Mat& image, const std::string& s, cv::Point centre, double scale,
+                       const cv::Scalar& colour) {
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &baseline);
+  cv::Mat flat(size.height + baseline + 4, size.width + 4, CV_8UC3, kWhite);
+  cv::putText(flat, s, cv::Point(2, size.height + 2), kFont, scale, colour, 1, cv::LINE_AA);
+  cv::Mat turned;
+  cv::rotate(flat, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const cv::Rect to(centre.x - turned.cols / 2, centre.y - turned.rows / 2, turned.cols,
+                    turned.rows);
+  const cv::Rect clipped = to & cv::Rect(0, 0, image.cols, image.rows);
+  if (clipped.empty()) return;
+  cv::Mat target = image(clipped);
+  cv::min(target, turned(clipped - to.tl()), target);  // dark text over what is there
+}
+
+// Fills `area`'s pixels inside `polygons` with `colour` at opacity `alpha`.
+void fill_translucent(cv::Mat& area, const std::vector<std::vector<cv::Point>>& polygons,
+                      const cv::Scalar& colour, double alpha) {
+  cv::Mat mask(area.size(), CV_8U, cv::Scalar(0));
+  cv::fillPoly(mask, polygons, cv::Scalar(255), cv::LINE_AA, kShift);
+  cv::Mat paint(area.size(), CV_8UC3, colour);
+  cv::Mat blended;
+  cv::addWeighted(paint, alpha, area, 1 - alpha, 0, blended);
+  blended.copyTo(area, mask);
+}
+
+struct Range {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  bool empty() const { return !(lo <= hi); }
+  // Widens a single value to a visible range, else adds `margin` of the span on both sides.
+  void pad(double margin) {
+    const double d = hi > lo ? margin * (hi - lo) : (lo == 0 ? 1 : 0.1 * std::abs(lo));
+    lo -= d;
+    hi += d;
+  }
+};
+
+// The smallest of 1, 2, 5 times a power of ten that is at least `raw`.
+double nice_step(double raw) {
+  const double magnitude = std::pow(10, std::floor(std::log10(raw)));
+  for (const double m : {1.0, 2.0, 5.0})
+    if (m * magnitude >= raw * (1 - 1e-9)) return m * magnitude;
+  return 10 * magnitude;
+}
+
+struct Ticks {
+  std::vector<double> values;
+  std::vector<std::string> labels;
+  int widest = 0;  // pixels of the widest label
+};
+
+constexpr double kTickScale = 0.42;
+
+// Ticks at the multiples of `step` in [lo, hi], labelled with the decimals the step needs and
+// k/M/G for large numbers.
+Ticks make_ticks(double lo, double hi, double step) {
+  Ticks t;
+  const auto first = static_cast<long long>(std::ceil(lo / step - 1e-9));
+  const auto last = static_cast<long long>(std::floor(hi / step + 1e-9));
+  double largest = 0;
+  for (long long k = first; k <= last && k - first < 200; ++k) {
+    const double v = std::abs(static_cast<double>(k)) < 0.5 ? 0.0 : static_cast<double>(k) * step;
+    t.values.push_back(v);
+    largest = std::max(largest, std::abs(v));
+  }
+  double unit = 1;
+  const char* suffix = "";
+  if (largest >= 1e9) {
+    unit = 1e9;
+    suffix = "G";
+  } else if (largest >= 1e6) {
+    unit = 1e6;
+    suffix = "M";
+  } else if (largest >= 1e4) {
+    unit = 1e3;
+    suffix = "k";
+  }
+  const int decimals =
+      std::clamp(static_cast<int>(-std::floor(std::log10(step / unit) + 1e-9)), 0, 9);
+  for (const double v : t.values) {
+    char text[64];
+    if (v == 0)
+      std::snprintf(text, sizeof text, "0");
+    else
+      std::snprintf(text, sizeof text, "%.*f%s", decimals, v / unit, suffix);
+    t.labels.emplace_back(text);
+    t.widest = std::max(t.widest, text_size(text, kTickScale).width);
+  }
+  return t;
+}
+
+// The runs of consecutive indices where every one of `columns` is finite.
+std::vector<std::pair<std::size_t, std::size_t>> finite_runs(
+    std::size_t n, std::initializer_list<const std::vector<double>*> columns) {
+  std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end)
+  std::size_t begin = 0;
+  bool in_run = false;
+  for (std::size_t i = 0; i <= n; ++i) {
+    bool ok = i < n;
+    for (const auto* c : columns) ok = ok && std::isfinite((*c)[i]);
+    if (ok && !in_run) begin = i;
+    if (!ok && in_run) runs.emplace_back(begin, i);
+    in_run = ok;
+  }
+  return runs;
+}
+
+struct LegendEntry {
+  std::string label;
+  cv::Scalar colour;
+  int thickness;
+  enum { kLine, kDot, kDashed } sample;
+};
+
+void draw_dashed(cv::Mat& image, cv::Point2d from, cv::Point2d to, const cv::Scalar& colour,
+                 int thickness) {
+  const double length = cv::norm(to - from);
+  if (length <= 0) return;
+  const cv::Point2d unit = (to - from) / length;
+  for (double s = 0; s < length; s += 12) {
+    const cv::Point2d a = from + unit * s, b = from + unit * std::min(s + 7, length);
+    cv::line(image, cv::Point(cvRound(a.x * kSub), cvRound(a.y * kSub)),
+             cv::Point(cvRound(b.x * kSub), cvRound(b.y * kSub)), colour, thickness, cv::LINE_AA,
+             kShift);
+  }
+}
+
+// Draws the legend in whichever corner of `plot` (a rectangle of `image`) covers the fewest
+// data in `occupied` (plot-sized: 255 where a line or dot is, less under a band).
+void draw_legend(cv::Mat& image, const cv::Rect& plot, const cv::Mat& occupied,
+                 const std::vector<LegendEntry>& entries) {
+  if (entries.empty()) return;
+  constexpr double scale = 0.42;
+  constexpr int pad = 7, row = 18, sample = 24;
+  int widest = 0;
+  for (const auto& e : entries) widest = std::max(widest, text_size(e.label, scale).width);
+  const int w = std::min(plot.width - 12, pad + sample + 6 + widest + pad);
+  const int h = std::min(plot.height - 12, pad + row * static_cast<int>(entries.size()) + 1);
+  if (w <= 0 || h <= 0) return;
+  const int left = 6, right = plot.width - 6 - w, top = 6, bottom = plot.height - 6 - h;
+  const cv::Rect corners[] = {
+      {right, top, w, h}, {left, top, w, h}, {right, bottom, w, h}, {left, bottom, w, h}};
+  cv::Rect best = corners[0];
+  double least = std::numeric_limits<double>::infinity();
+  for (const auto& c : corners) {
+    const double covered = cv::sum(occupied(c))[0];
+    if (covered < least) {
+      least = covered;
+      best = c;
+    }
+  }
+  const cv::Rect box = best + plot.tl();
+  cv::Mat under = image(box);
+  cv::Mat white(under.size(), under.type(), kWhite);
+  cv::addWeighted(white, 0.85, under, 0.15, 0, under);
+  cv::rectangle(image, box, cv::Scalar(200, 200, 200), 1);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const auto& e = entries[i];
+    const double y = box.y + pad + row * (static_cast<double>(i) + 0.5);
+    const cv::Point2d a(box.x + pad, y), b(box.x + pad + sample, y);
+    if (e.sample == LegendEntry::kDashed)
+      draw_dashed(image, a, b, e.colour, e.thickness);
+    else if (e.sample == LegendEntry::kDot)
+      cv::circle(image, cv::Point(cvRound((a.x + b.x) / 2 * kSub), cvRound(y * kSub)),
+                 static_cast<int>(3 * kSub), e.colour, cv::FILLED, cv::LINE_AA, kShift);
+    else
+      cv::line(image, cv::Point(cvRound(a.x * kSub), cvRound(y * kSub)),
+               cv::Point(cvRound(b.x * kSub), cvRound(y * kSub)), e.colour, e.thickness,
+               cv::LINE_AA, kShift);
+    const double text_scale = fit_scale(e.label, scale, box.width - 2 * pad - sample - 6);
+    put_text(image, e.label, {b.x + 6, y}, text_scale, kText, 0, 0.5);
+  }
+}
+
+std::string format_number(double v) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+// Draws `p` on `image`, the panel's own part of the figure.
+void draw_panel(cv::Mat& image, const Panel& p) {
+  const int width = image.cols, height = image.rows;
+  Range xr, yr;
+  for (const auto& s : p.series) {
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i])) continue;
+      if (std::isfinite(s.y[i])) {
+        xr.add(s.x[i]);
+        yr.add(s.y[i]);
+      }
+      if (!s.y_low.empty() && std::isfinite(s.y_low[i]) && std::isfinite(s.y_high[i])) {
+        xr.add(s.x[i]);
+        yr.add(s.y_low[i]);
+        yr.add(s.y_high[i]);
+      }
+    }
+  }
+  const bool has_data = !xr.empty();
+  if (has_data && p.limit) yr.add(*p.limit);
+  if (has_data) {
+    xr.pad(0.03);
+    yr.pad(0.05);
+  } else {
+    xr = {0, 1};
+    yr = {0, 1};
+  }
+
+  // Layout: the y ticks' labels decide the left margin, which decides the x axis's length.
+  constexpr int top = 34, bottom = 50, right = 16;
+  const int plot_h = height - top - bottom;
+  Ticks y_ticks, x_ticks;
+  if (has_data)
+    y_ticks = make_ticks(yr.lo, yr.hi, nice_step((yr.hi - yr.lo) / std::max(2, plot_h / 50)));
+  const int left = 10 + 14 + 8 + y_ticks.widest + 8;
+  const int plot_w = width - left - right;
+  if (has_data) {
+    const double span = xr.hi - xr.lo;
+    double step = nice_step(span / std::max(2, plot_w / 60));
+    for (int tries = 0; tries < 20; ++tries) {
+      x_ticks = make_ticks(xr.lo, xr.hi, step);
+      if (x_ticks.widest + 16 <= step / span * plot_w) break;
+      step = nice_step(step * 1.01);
+    }
+  }
+  const cv::Rect plot(left, top, plot_w, plot_h);
+  cv::Mat area = image(plot);
+  const auto to_px = [&](double x, double y) {
+    return cv::Point2d((x - xr.lo) / (xr.hi - xr.lo) * (plot_w - 1),
+                       (yr.hi - y) / (yr.hi - yr.lo) * (plot_h - 1));
+  };
+  const auto fixed = [](cv::Point2d q) {
+    return cv::Point(cvRound(q.x * kSub), cvRound(q.y * kSub));
+  };
+
+  for (const double v : y_ticks.values) {
+    const int y = cvRound(to_px(0, v).y);
+    cv::line(area, {0, y}, {plot_w - 1, y}, kGrid, 1);
+  }
+  for (const double v : x_ticks.values) {
+    const int x = cvRound(to_px(v, 0).x);
+    cv::line(area, {x, 0}, {x, plot_h - 1}, kGrid, 1);
+  }
+
+  // Bands under every line, then the lines; `occupied` records where data went, for the legend.
+  cv::Mat occupied(area.size(), CV_8U, cv::Scalar(0));
+  std::vector<LegendEntry> legend;
+  for (std::size_t k = 0; k < p.series.size(); ++k) {
+    const Series& s = p.series[k];
+    if (s.y_low.empty()) continue;
+    std::vector<std::vector<cv::Point>> polygons;
+    for (const auto& [begin, end] : finite_runs(s.x.size(), {&s.x, &s.y_low, &s.y_high})) {
+      if (end - begin < 2) continue;
+      auto& polygon = polygons.emplace_back();
+      for (std::size_t i = begin; i < end; ++i) polygon.push_back(fixed(to_px(s.x[i], s.y_low[i])));
+      for (std::size_t i = end; i-- > begin;) polygon.push_back(fixed(to_px(s.x[i], s.y_high[i])));
+    }
+    const cv::Scalar colour = bgr(s.colour >= 0 ? s.colour : static_cast<int>(k));
+    if (polygons.empty()) continue;
+    fill_translucent(area, polygons, colour, s.faded ? 0.12 : 0.22);
+    cv::fillPoly(occupied, polygons, cv::Scalar(40), cv::LINE_8, kShift);
+  }
+  for (std::size_t k = 0; k < p.series.size(); ++k) {
+    const Series& s = p.series[k];
+    const cv::Scalar base = bgr(s.colour >= 0 ? s.colour : static_cast<int>(k));
+    const cv::Scalar colour = s.faded ? fade(base) : base;
+    const int thickness = s.faded ? 1 : 2;
+    const int radius = static_cast<int>((s.faded ? 2 : 3) * kSub);
+    bool any_line = false, any_point = false;
+    for (const auto& [begin, end] : finite_runs(s.x.size(), {&s.x, &s.y})) {
+      any_point = true;
+      if (end - begin == 1) {
+        const cv::Point q = fixed(to_px(s.x[begin], s.y[begin]));
+        cv::circle(area, q, radius, colour, cv::FILLED, cv::LINE_AA, kShift);
+        cv::circle(occupied, q, radius, cv::Scalar(255), cv::FILLED, cv::LINE_8, kShift);
+        continue;
+      }
+      any_line = true;
+      std::vector<cv::Point> line;
+      line.reserve(end - begin);
+      for (std::size_t i = begin; i < end; ++i) line.push_back(fixed(to_px(s.x[i], s.y[i])));
+      cv::polylines(area, line, false, colour, thickness, cv::LINE_AA, kShift);
+      cv::polylines(occupied, line, false, cv::Scalar(255), thickness + 2, cv::LINE_8, kShift);
+    }
+    if (!s.label.empty())
+      legend.push_back({s.label + (any_point ? "" : " (no data)"), colour, thickness,
+                        any_line || !any_point ? LegendEntry::kLine : LegendEntry::kDot});
+  }
+  if (has_data && p.limit) {
+    const double y = to_px(0, *p.limit).y;
+    draw_dashed(area, {0, y}, {plot_w - 1.0, y}, kInk, 2);
+    cv::line(occupied, {0, cvRound(y)}, {plot_w - 1, cvRound(y)}, cv::Scalar(255), 4);
+    legend.push_back({p.limit_label.empty() ? "limit = " + format_number(*p.limit) : p.limit_label,
+                      kInk, 2, LegendEntry::kDashed});
+  }
+
+  // The box, ticks and titles.
+  cv::rectangle(image, plot, kFrame, 1);
+  for (std::size_t i = 0; i < y_ticks.values.size(); ++i) {
+    const double y = top + to_px(0, y_ticks.values[i]).y;
+    cv::line(image, {left - 4, cvRound(y)}, {left, cvRound(y)}, kFrame, 1);
+    put_text(image, y_ticks.labels[i], {left - 7.0, y}, kTickScale, kText, 1, 0.5);
+  }
+  for (std::size_t i = 0; i < x_ticks.values.size(); ++i) {
+    const double x = left + to_px(x_ticks.values[i], 0).x;
+    cv::line(image, {cvRound(x), top + plot_h - 1}, {cvRound(x), top + plot_h + 3}, kFrame, 1);
+    put_text(image, x_ticks.labels[i], {x, top + plot_h + 9.0}, kTickScale, kText, 0.5, 0);
+  }
+  const double centre_x = left + plot_w / 2.0;
+  put_text(image, p.title, {centre_x, 12}, fit_scale(p.title, 0.55, plot_w), kInk, 0.5, 0);
+  put_text(image, p.x_label, {centre_x, height - 10.0}, fit_scale(p.x_label, 0.48, plot_w), kText,
+           0.5, 1);
+  put_vertical_text(image, p.y_label, {18, top + plot_h / 2}, fit_scale(p.y_label, 0.48, plot_h),
+                    kText);
+  if (!has_data) {
+    put_text(area, "no data", {plot_w / 2.0, plot_h / 2.0}, 0.7, kNoData, 0.5, 0.5);
+    return;
+  }
+  draw_legend(image, plot, occupied, legend);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+int Table::column(const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), name);
+  return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
+}
+
+std::vector<double> Table::values(const std::string& name) const {
+  const int c = column(name);
+  if (c < 0) {
+    std::string list;
+    for (const auto& n : columns) list += (list.empty() ? "" : ", ") + n;
+    throw std::runtime_error(source + ": no column '" + name + "'; columns: " + list);
+  }
+  std::vector<double> out;
+  out.reserve(rows.size());
+  for (const auto& r : rows) out.push_back(r[static_cast<std::size_t>(c)]);
+  return out;
+}
+
+Table read_csv(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error(file + ": is a directory, not a CSV file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(file + ": cannot open the CSV file");
+  Table t;
+  t.source = file;
+  bool have_header = false;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (number == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);  // a UTF-8 BOM
+    if (trim(line).empty()) continue;
+    const std::string where = file + ":" + std::to_string(number);
+    std::vector<std::string> cells = split_cells(line, where);
+    if (!have_header) {
+      for (std::size_t c = 0; c < cells.size(); ++c) {
+        if (cells[c].empty())
+          throw std::runtime_error(where + ": column " + std::to_string(c + 1) +
+                                   " of the header has no name");
+        if (std::find(cells.begin(), cells.begin() + static_cast<std::ptrdiff_t>(c), cells[c]) !=
+            cells.begin() + static_cast<std::ptrdiff_t>(c))
+          throw std::runtime_error(where + ": column '" + cells[c] + "' is named twice");
+      }
+      t.columns = std::move(cells);
+      have_header = true;
+      continue;
+    }
+    if (cells.size() != t.columns.size())
+      throw std::runtime_error(where + ": " + std::to_string(cells.size()) +
+                               (cells.size() == 1 ? " cell" : " cells") + ", but the header has " +
+                               std::to_string(t.columns.size()) + " columns");
+    std::vector<double>& row = t.rows.emplace_back(cells.size());
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      if (!parse_number(cells[c], &row[c]))
+        throw std::runtime_error(where + ": " + quoted_excerpt(cells[c]) + " in column '" +
+                                 t.columns[c] + "' is not a number");
+  }
+  if (in.bad()) throw std::runtime_error(file + ": cannot read the CSV file");
+  if (!have_header)
+    throw std::runtime_error(file + ": empty file; expected a header line naming the columns");
+  return t;
+}
+
+std::array<std::uint8_t, 3> series_colour(int i) {
+  return kPalette[static_cast<std::size_t>(((i % 10) + 10) % 10)];
+}
+
+std::vector<double> moving_average(const std::vector<double>& y, int window) {
+  if (window < 1)
+    throw std::invalid_argument("moving average: the window must be at least 1, not " +
+                                std::to_string(window));
+  const auto w = static_cast<std::size_t>(window);
+  std::vector<double> out(y.size(), kNaN);
+  double sum = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    if (std::isfinite(y[i])) {
+      sum += y[i];
+      ++count;
+    }
+    if (i >= w && std::isfinite(y[i - w])) {
+      sum -= y[i - w];
+      --count;
+    }
+    if (count > 0) out[i] = sum / static_cast<double>(count);
+    if (count == 0) sum = 0;  // drops rounding left over from values that left the window
+  }
+  return out;
+}
+
+void write_plot(const std::vector<Panel>& panels, const std::filesystem::path& png, int panel_width,
+                int panel_height) {
+  if (panels.empty()) throw std::invalid_argument("a plot needs at least one panel");
+  if (panel_width < 160 || panel_height < 120)
+    throw std::invalid_argument("plot panels must be at least 160 x 120 pixels, not " +
+                                std::to_string(panel_width) + " x " + std::to_string(panel_height));
+  for (const auto& p : panels)
+    for (const auto& s : p.series) {
+      const std::string name = "series '" + s.label + "' of panel '" + p.title + "'";
+      if (s.y.size() != s.x.size())
+        throw std::invalid_argument(name + ": " + std::to_string(s.x.size()) + " x values but " +
+                                    std::to_string(s.y.size()) + " y values");
+      if (s.y_low.size() != s.y_high.size() || (!s.y_low.empty() && s.y_low.size() != s.x.size()))
+        throw std::invalid_argument(name + ": its band has " + std::to_string(s.y_low.size()) +
+                                    " low and " + std::to_string(s.y_high.size()) +
+                                    " high values for " + std::to_string(s.x.size()) + " x values");
+    }
+  cv::Mat image(panel_height, panel_width * static_cast<int>(panels.size()), CV_8UC3, kWhite);
+  for (std::size_t i = 0; i < panels.size(); ++i) {
+    cv::Mat part = image(cv::Rect(panel_width * static_cast<int>(i), 0, panel_width, panel_height));
+    draw_panel(part, panels[i]);
+  }
+  const std::string file = png.string();
+  bool written = false;
+  try {
+    written = cv::imwrite(file, image);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("cannot write the plot '" + file + "': " + e.err);
+  }
+  if (!written) {
+    const auto dir = png.parent_path();
+    std::error_code ec;
+    throw std::runtime_error("cannot write the plot '" + file + "'" +
+                             (!dir.empty() && !std::filesystem::is_directory(dir, ec)
+                                  ? ": no directory '" + dir.string() + "'"
+                                  : ""));
+  }
+}
+
+void plot_training_curves(const Table& log, const std::filesystem::path& png,
+                          std::optional<double> cost_limit) {
+  const std::vector<double> steps = log.values("global_step");
+  // The raw values faded, under a moving average over the logged (finite) ones only, so a sparse
+  // log (a value on updates where an episode ended) still gets a continuous smoothed curve.
+  const auto curve = [&](const std::string& column, const std::string& what, int colour) {
+    Panel p;
+    p.title = "episodic " + what;
+    p.x_label = "global step";
+    p.y_label = what;
+    const std::vector<double> y = log.values(column);
+    p.series.push_back(
+        {.label = "episodic " + what, .x = steps, .y = y, .colour = colour, .faded = true});
+    std::vector<double> xs, ys;
+    for (std::size_t i = 0; i < y.size(); ++i)
+      if (std::isfinite(steps[i]) && std::isfinite(y[i])) {
+        xs.push_back(steps[i]);
+        ys.push_back(y[i]);
+      }
+    if (ys.size() >= 5) {
+      const int window = std::clamp(static_cast<int>(ys.size() / 10), 2, 50);
+      p.series.push_back({.label = "moving average of " + std::to_string(window),
+                          .x = xs,
+                          .y = moving_average(ys, window),
+                          .colour = colour});
+    }
+    return p;
+  };
+  std::vector<Panel> panels = {curve("charts/episodic_return", "return", 0)};
+  if (const int c = log.column("charts/episodic_cost"); c >= 0) {
+    const bool any = std::any_of(log.rows.begin(), log.rows.end(), [&](const auto& r) {
+      return std::isfinite(r[static_cast<std::size_t>(c)]);
+    });
+    if (any) {
+      Panel& p = panels.emplace_back(curve("charts/episodic_cost", "cost", 3));
+      if (cost_limit) {
+        p.limit = cost_limit;
+        p.limit_label = "cost limit d = " + format_number(*cost_limit);
+      }
+    }
+  }
+  write_plot(panels, png);
+}
+
+}  // namespace surgym::tools

@@ -1,0 +1,78 @@
+// Line plots of training logs, drawn with OpenCV into PNG files: a reader for the CSV logs the
+// learners write, panels of curves side by side, and a one-call plot of a run's return and cost.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace surgym::tools {
+
+// A CSV file of numbers under a header line: rows[r][c] is column c of data row r. A missing
+// value (an empty cell, "nan") is NaN.
+struct Table {
+  std::vector<std::string> columns{};
+  std::vector<std::vector<double>> rows{};
+  std::string source{};  // the file it was read from, named in errors
+
+  // Index of the column `name`, -1 if there is none.
+  int column(const std::string& name) const;
+  // The column `name`, one value per row. Throws std::runtime_error naming the column and the
+  // file (and the columns there are) if there is none.
+  std::vector<double> values(const std::string& name) const;
+};
+
+// Reads a CSV table: the first line names the columns, each further line holds one number per
+// column (blank lines are skipped; cells may be double-quoted; "inf" and "nan" are numbers).
+// Throws std::runtime_error, one line "file:line: problem", on a missing or empty file, a bad
+// header (empty or repeated name), a row with the wrong number of cells, or a cell that is not a
+// number.
+Table read_csv(const std::filesystem::path& path);
+
+// One curve. Non-finite (NaN, infinite) x or y values are gaps: the line is not drawn across them,
+// and a finite point with gaps on both sides is drawn as a dot, so sparse curves still show.
+struct Series {
+  std::string label{};  // legend entry; empty: not in the legend
+  std::vector<double> x{}, y{};
+  // An optional shaded band from y_low to y_high (e.g. min..max or a confidence interval over
+  // seeds): both empty, or both as long as x.
+  std::vector<double> y_low{}, y_high{};
+  int colour = -1;     // palette index (see series_colour); -1: the series' index in its panel
+  bool faded = false;  // lighter and thinner: raw data under a smoothed curve
+};
+
+struct Panel {
+  std::string title{}, x_label{}, y_label{};
+  std::vector<Series> series{};
+  std::optional<double> limit{};  // a dashed horizontal line at this y, e.g. a cost limit
+  std::string limit_label{};      // its legend entry; empty: "limit = <value>"
+};
+
+// Writes the panels side by side in one row into a PNG of (panels.size() * panel_width) x
+// panel_height pixels: white background, light grid, ticks at round numbers, axis titles, a
+// legend in the corner that hides the least data. A panel without a finite point says "no data";
+// a constant series gets a padded y range. Throws std::invalid_argument on bad input (no panels,
+// panels smaller than 160 x 120, a series whose vectors differ in length) and std::runtime_error
+// if the file cannot be written.
+void write_plot(const std::vector<Panel>& panels, const std::filesystem::path& png,
+                int panel_width = 640, int panel_height = 420);
+
+// RGB of palette entry i (cycled through ten distinct colours): series i's colour by default.
+std::array<std::uint8_t, 3> series_colour(int i);
+
+// Trailing moving average: out[i] is the mean of the finite values among y[i-window+1 .. i]
+// (fewer at the start), NaN where there are none. Throws std::invalid_argument if window < 1.
+std::vector<double> moving_average(const std::vector<double>& y, int window);
+
+// The learning curves of one training run's log against global_step: charts/episodic_return,
+// and, if the log has a charts/episodic_cost column with data, the episodic cost with
+// `cost_limit` as a dashed line (if given). Each panel shows the raw values faded, with a moving
+// average over them. Throws std::runtime_error naming the column and the file if the log lacks
+// global_step or charts/episodic_return.
+void plot_training_curves(const Table& log, const std::filesystem::path& png,
+                          std::optional<double> cost_limit);
+
+}  // namespace surgym::tools

@@ -1,0 +1,165 @@
+// train: PPO or L-PPO on an env, writing a run directory (agents/training/training_run.h) and
+// its learning curves; resumable after an interrupt.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "agents/training/training_run.h"
+#include "tools/surgym/commands.h"
+#include "tools/surgym/env_suite.h"
+#include "tools/surgym/interrupt.h"
+#include "tools/surgym/plots.h"
+
+namespace surgym::tools {
+namespace {
+
+struct TrainArgs {
+  std::string env;
+  std::vector<std::string> env_args;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::string out;
+  bool resume = false;
+  int checkpoint_every = 20;
+  bool quiet = false;
+  // Hyper-parameter flags given on the command line, by schema key.
+  std::map<std::string, std::string> params;
+  std::map<std::string, CLI::Option*> param_options;
+  CLI::Option *env_option = nullptr, *seed_option = nullptr, *env_arg_option = nullptr;
+};
+
+std::string flag_name(std::string key) {
+  std::replace(key.begin(), key.end(), '_', '-');
+  return "--" + key;
+}
+
+// Prints progress: rewritten in place on a terminal, else a line every 30 s.
+class ProgressPrinter {
+ public:
+  void operator()(const std::string& line, bool final) {
+    const auto now = std::chrono::steady_clock::now();
+    if (tty_) {
+      std::fprintf(stderr, "\r\033[K%s%s", line.c_str(), final ? "\n" : "");
+    } else if (final || now - last_ >= std::chrono::seconds(30)) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+      last_ = now;
+    }
+    std::fflush(stderr);
+  }
+  bool tty() const { return tty_; }
+
+ private:
+  bool tty_ = isatty(fileno(stderr)) != 0;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+void run_train(TrainArgs& a) {
+  namespace training = agents::training;
+  training::RunOptions o;
+  const bool resuming =
+      a.resume && std::filesystem::exists(std::filesystem::path(a.out) / "config.json");
+  envs::KeyValues given;
+  if (resuming) {
+    // The saved run is the default; what the command line gives must agree with it.
+    o = training::load_run_config(a.out);
+    given = agents::ppo::Params::schema().to_key_values(o.params);
+    if (a.env_option->count()) o.env_id = a.env;
+    if (a.env_arg_option->count()) o.env_args = parse_env_args(a.env_args);
+    if (a.seed_option->count()) o.seed = a.seed;
+  } else {
+    if (a.env.empty()) throw std::invalid_argument("--env is required (see surgym list-envs)");
+    o.env_id = a.env;
+    o.env_args = parse_env_args(a.env_args);
+    o.seed = a.seed;
+  }
+  for (const auto& [key, option] : a.param_options)
+    if (option->count()) given[key] = a.params[key];
+  o.params = agents::ppo::Params::schema().parse(given);
+  o.params.validate();
+  o.out = a.out;
+  o.resume = a.resume;
+  o.threads = a.threads;
+  if (a.threads > o.params.num_envs)
+    throw std::invalid_argument("--threads " + std::to_string(a.threads) + " exceeds --num-envs " +
+                                std::to_string(o.params.num_envs));
+  o.checkpoint_every = a.checkpoint_every;
+  ProgressPrinter printer;
+  if (!a.quiet) o.progress = [&printer](const std::string& line, bool f) { printer(line, f); };
+  o.stop_requested = [] { return interrupted(); };
+
+  std::fprintf(stderr, "surgym train: %s %s on %s, seed %llu, %lld updates of %d steps -> %s\n",
+               resuming ? "resuming" : "training", o.params.algo.c_str(), o.env_id.c_str(),
+               static_cast<unsigned long long>(o.seed), o.params.num_updates(),
+               o.params.batch_size(), a.out.c_str());
+  const auto result = training::train(o, env_registry());
+  if (printer.tty() && !a.quiet) std::fprintf(stderr, "\n");
+
+  // Learning curves of the whole run (also of an interrupted one: what it has so far).
+  const auto curves = std::filesystem::path(a.out) / "curves.png";
+  const std::optional<double> limit =
+      o.params.algo == "lppo" ? std::optional(o.params.cost_limit) : std::nullopt;
+  plot_training_curves(read_csv(std::filesystem::path(a.out) / "progress.csv"), curves, limit);
+  if (!result.finished)
+    throw Interrupted("interrupted at step " + std::to_string(result.global_step) +
+                      ": checkpoint " + result.checkpoint.string() +
+                      "; continue with: surgym train --out " + a.out + " --resume");
+  std::printf(
+      "trained %lld steps in %.0f s (%lld updates); learner updates took %.1f %% of the "
+      "wall time (rollouts %.1f s, updates %.1f s)\n",
+      result.global_step, result.wall_s, result.updates, 100.0 * result.update_s / result.wall_s,
+      result.rollout_s, result.update_s);
+  std::printf("wrote %s, %s/progress.csv, %s\n", result.checkpoint.string().c_str(), a.out.c_str(),
+              curves.string().c_str());
+}
+
+}  // namespace
+
+void add_train(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "train",
+      "train a policy with PPO or PPO-Lagrangian (lppo); writes OUT/{config.json, progress.csv, "
+      "latest.ckpt, final.ckpt, curves.png}");
+  auto a = std::make_shared<TrainArgs>();
+  a->env_option = cmd->add_option("--env", a->env, "env id (see list-envs)");
+  a->env_arg_option = cmd->add_option("--env-arg", a->env_args,
+                                      "env argument key=value (repeatable); see describe-env")
+                          ->type_name("KEY=VALUE")
+                          ->take_all();
+  a->seed_option =
+      cmd->add_option("--seed", a->seed, "seed of the network, the sampling and every episode")
+          ->capture_default_str();
+  cmd->add_option("--threads", a->threads,
+                  "rollout worker threads (results do not depend on it; <= num-envs)")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  cmd->add_option("--out", a->out, "run directory")->required();
+  cmd->add_flag("--resume", a->resume,
+                "continue the run in --out from its latest checkpoint (bitwise as if never "
+                "stopped); without a run there, start one");
+  cmd->add_option("--checkpoint-every", a->checkpoint_every, "updates between checkpoints")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_flag("--quiet", a->quiet, "no progress line");
+  // Every hyper-parameter is a flag: --learning-rate for learning_rate, with its default.
+  for (const auto& field : agents::ppo::Params::schema().describe()) {
+    a->param_options[field.name] = cmd->add_option(flag_name(field.name), a->params[field.name],
+                                                   field.doc + " (" + field.allowed + ")")
+                                       ->default_str(field.default_value)
+                                       ->type_name("")
+                                       ->group("Hyper-parameters");
+  }
+  cmd->footer(
+      "Examples:\n"
+      "  surgym train --env ColonNavSafe-v0 --env-arg colon=C3 --algo lppo --seed 1 "
+      "--total-steps 2000000 --num-envs 4 --threads 2 --out runs/lppo_C3_s1\n"
+      "  surgym train --out runs/lppo_C3_s1 --resume      # after Ctrl-C\n"
+      "  surgym eval --checkpoint runs/lppo_C3_s1/final.ckpt --episodes 100");
+  cmd->callback([a] { run_train(*a); });
+}
+
+}  // namespace surgym::tools
