@@ -1,4 +1,8 @@
-add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc render.cc
+add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc learner.cc render.cc
   vector_scaling.cc)
 surgym_target(surgym_benchmarks)
-target_link_libraries(surgym_benchmarks PUBLIC surgym_fixture surgym_colon nlohmann_json::nlohmann_json)
+target_link_libraries(surgym_benchmarks PUBLIC surgym_fixture surgym_colon surgym_ppo
+                      nlohmann_json::nlohmann_json)
+# learner.cc runs learner_torch.py and install_torch.sh from here.
+target_compile_definitions(surgym_benchmarks PRIVATE
+                           SURGYM_BENCHMARKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -8,6 +8,7 @@ nlohmann::json run_env_overhead(const BenchOptions& options);
 nlohmann::json run_vector_scaling(const BenchOptions& options);
 nlohmann::json run_render(const BenchOptions& options);
 nlohmann::json run_colon(const BenchOptions& options);
+nlohmann::json run_learner(const BenchOptions& options);
 
 const std::vector<Benchmark>& all_benchmarks() {
   static const std::vector<Benchmark> benchmarks = {
@@ -18,6 +19,9 @@ const std::vector<Benchmark>& all_benchmarks() {
       {"render", "frames/s at 128 and 1024 px, with and without distance culling", run_render},
       {"colon", "ColonNav-v0 / ColonNavSafe-v0 steps/s per core with a per-step breakdown",
        run_colon},
+      {"learner",
+       "PPO update and CNN encoder fwd+bwd vs PyTorch CPU, one thread each (ratio = torch/ours)",
+       run_learner},
   };
   return benchmarks;
 }

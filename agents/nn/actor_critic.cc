@@ -103,12 +103,15 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
     p += n;
     g += n;
   };
+  // The actor's parameters first, then the critic's: with separate bodies each part is one
+  // contiguous group (gradient clipping per group, see clip_groups()).
   bind(actor_body_, actor_body_.parameter_count());
-  bind(critic_body_, critic_body_.parameter_count());
   if (lstm_) bind(*lstm_, lstm_->parameter_count());
   bind(policy_head_, policy_head_.parameter_count());
-  bind(value_head_, value_head_.parameter_count());
   bind(*distribution_, distribution_->parameter_count());
+  actor_count_ = static_cast<std::size_t>(p - params_.data());
+  bind(critic_body_, critic_body_.parameter_count());
+  bind(value_head_, value_head_.parameter_count());
 }
 
 std::string ActorCritic::architecture() const {
@@ -126,6 +129,10 @@ std::size_t ActorCritic::stored_obs_bytes() const {
 }
 
 void ActorCritic::zero_grads() { grads_.setZero(); }
+
+std::size_t ActorCritic::actor_parameter_count() const {
+  return critic_body_.empty() ? 0 : actor_count_;
+}
 
 void ActorCritic::set_params(std::span<const float> values) {
   if (values.size() != static_cast<std::size_t>(params_.size()))

@@ -59,6 +59,11 @@ class ActorCritic {
   // Replaces the parameters; throws std::invalid_argument on a size mismatch.
   void set_params(std::span<const float> values);
   void zero_grads();
+  // With separate bodies, the actor's parameters are the first actor_parameter_count() ones and
+  // the critic's the rest: their gradient norms are clipped separately (a critic's large
+  // value-loss gradient would otherwise scale the policy gradient down to nothing). 0 when the
+  // body is shared: one group.
+  std::size_t actor_parameter_count() const;
   void initialize(std::uint64_t seed);
   RunningNormalizer* normalizer() { return normalizer_ ? &*normalizer_ : nullptr; }
   const RunningNormalizer* normalizer() const { return normalizer_ ? &*normalizer_ : nullptr; }
@@ -104,6 +109,7 @@ class ActorCritic {
   Sequential actor_body_, critic_body_, policy_head_, value_head_;
   std::unique_ptr<Lstm> lstm_;
   Vector params_, grads_;
+  std::size_t actor_count_ = 0;
 };
 
 }  // namespace surgym::agents::nn

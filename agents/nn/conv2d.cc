@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "agents/nn/gemm.h"
@@ -25,11 +26,12 @@ Conv2d::Conv2d(int in_h, int in_w, int in_c, int out_c, int kernel, int stride, 
       kernel_(kernel),
       stride_(stride),
       gain_(gain),
-      out_h_((in_h - kernel) / stride + 1),
-      out_w_((in_w - kernel) / stride + 1),
+      out_h_(stride > 0 ? (in_h - kernel) / stride + 1 : 0),
+      out_w_(stride > 0 ? (in_w - kernel) / stride + 1 : 0),
       patch_(kernel * kernel * in_c),
-      block_(std::max<Index>(16, kBlockFloats / patch_)) {
-  assert(kernel >= 1 && stride >= 1 && in_h >= kernel && in_w >= kernel);
+      block_(std::max<Index>(16, kBlockFloats / std::max(patch_, 1))) {
+  if (kernel < 1 || stride < 1 || in_c < 1 || out_c < 1 || in_h < kernel || in_w < kernel)
+    throw std::invalid_argument("conv2d: " + describe() + " has no valid output");
 }
 
 std::string Conv2d::describe() const {

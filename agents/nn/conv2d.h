@@ -16,6 +16,7 @@ namespace surgym::agents::nn {
 class Conv2d final : public Layer {
  public:
   // out_h = (in_h - kernel) / stride + 1, likewise out_w; `gain` scales the orthogonal weights.
+  // Throws std::invalid_argument unless the kernel fits the image and all sizes are positive.
   Conv2d(int in_h, int in_w, int in_c, int out_c, int kernel, int stride, float gain);
   // "conv2d(HxWxC,out_c,kKsS)", e.g. "conv2d(128x128x3,16,k8s4)".
   std::string describe() const override;

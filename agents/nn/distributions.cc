@@ -151,9 +151,9 @@ class DiagonalGaussian final : public ActionDistribution {
     float log_std_sum = 0;
     for (int j = 0; j < dim_; ++j) log_std_sum += log_std_[j];
     logp.resize(out.cols());
-    entropy.setConstant(out.cols(), dim_ * (0.5f + kHalfLog2Pi) + log_std_sum);
+    entropy.setConstant(out.cols(), float(dim_) * (0.5f + kHalfLog2Pi) + log_std_sum);
     for (Eigen::Index b = 0; b < out.cols(); ++b) {
-      float value = -log_std_sum - dim_ * kHalfLog2Pi;
+      float value = -log_std_sum - float(dim_) * kHalfLog2Pi;
       for (int j = 0; j < dim_; ++j) {
         const float z = (actions[b * dim_ + j] - out(j, b)) * std::exp(-log_std_[j]);
         value -= 0.5f * z * z;

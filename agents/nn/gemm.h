@@ -1,7 +1,8 @@
 // Matrix products that never touch the heap once warmed up. Eigen's own `c.noalias() = a * b`
-// packs its operands into buffers that it allocates with malloc whenever they exceed
-// EIGEN_STACK_ALLOCATION_LIMIT (128 KiB), i.e. for most products of a real network; this runs
-// the same Eigen kernel with the same blocking (so the same sums in the same order) but packs
+// packs its operands into buffers that it mallocs whenever they exceed
+// EIGEN_STACK_ALLOCATION_LIMIT (128 KiB), i.e. for most products of a real network. This runs
+// Eigen's kernel with Eigen's blocking, so the same sums in the same order (except where Eigen
+// itself leaves that kernel: a product with one row or column, or m + n + k < 20), but packs
 // into a per-thread buffer that only grows.
 #pragma once
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "agents/nn/gemm.h"
+
 namespace surgym::agents::nn {
 
 void orthogonal_init(float* w, int out, int in, float gain, envs::Rng& rng) {
@@ -44,19 +46,21 @@ void Linear::initialize(envs::Rng& rng) {
   Eigen::Map<Vector>(b_, out_).setZero();
 }
 
+// Products through gemm(): Eigen's own allocates its packing buffers for large operands.
 void Linear::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {
   y.resize(out_, x.cols());
-  y.noalias() = weight() * x;
-  y.colwise() += bias();
+  for (Eigen::Index b = 0; b < x.cols(); ++b) y.col(b) = bias();
+  gemm(weight(), false, x, false, y, true);
 }
 
 void Linear::backward(const ConstMatrixRef& x, const Matrix& /*y*/, const Matrix& dy,
                       Matrix& /*scratch*/, Matrix* dx) {
-  Eigen::Map<Matrix>(dw_, out_, in_).noalias() += dy * x.transpose();
+  Eigen::Map<Matrix> dw(dw_, out_, in_);
+  gemm(dy, false, x, true, dw, true);
   Eigen::Map<Vector>(db_, out_) += dy.rowwise().sum();
   if (dx) {
     dx->resize(in_, dy.cols());
-    dx->noalias() = weight().transpose() * dy;
+    gemm(weight(), true, dy, false, *dx, false);
   }
 }
 
@@ -69,7 +73,8 @@ void Relu::backward(const ConstMatrixRef& /*x*/, const Matrix& y, const Matrix& 
                     Matrix& /*scratch*/, Matrix* dx) {
   if (!dx) return;
   dx->resize(dy.rows(), dy.cols());
-  *dx = (y.array() > 0.0f).select(dy, 0.0f);
+  // A product with the 0/1 mask vectorises; select() would be a branchy scalar loop.
+  dx->array() = dy.array() * (y.array() > 0.0f).cast<float>();
 }
 
 void Tanh::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {

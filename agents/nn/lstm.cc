@@ -1,6 +1,7 @@
 #include "agents/nn/lstm.h"
 
 #include <cassert>
+#include <stdexcept>
 #include <string>
 
 #include "agents/nn/gemm.h"
@@ -17,7 +18,9 @@ void shape(Matrix& m, Index rows, Index cols) {
 }
 }  // namespace
 
-Lstm::Lstm(int input, int hidden) : in_(input), hidden_(hidden) {}
+Lstm::Lstm(int input, int hidden) : in_(input), hidden_(hidden) {
+  if (input < 1 || hidden < 1) throw std::invalid_argument("lstm: sizes must be positive");
+}
 
 std::string Lstm::describe() const {
   return "lstm(" + std::to_string(in_) + "," + std::to_string(hidden_) + ")";

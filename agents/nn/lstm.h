@@ -31,6 +31,7 @@ class Lstm {
     Matrix dh, dc;                      // H x batch: gradients carried to the step before
   };
 
+  // Throws std::invalid_argument unless both sizes are positive.
   Lstm(int input, int hidden);
   // "lstm(input,hidden)"; checkpoints store it and compare it on load.
   std::string describe() const;
@@ -46,8 +47,9 @@ class Lstm {
 
   // Runs `batch` sequences for steps = xs.cols() / batch steps. xs: input x (steps * batch),
   // column t * batch + b is step t of sequence b. starts[t * batch + b] != 0 means an episode
-  // starts at that step: the state is zeroed before it. h0, c0: hidden x batch. hs is resized to
-  // hidden x (steps * batch), laid out like xs.
+  // starts at that step: the state is zeroed before it. h0, c0: hidden x batch; they may be
+  // last_h(ws), last_c(ws) of this same workspace. hs is resized to hidden x (steps * batch),
+  // laid out like xs.
   void forward(const ConstMatrixRef& xs, std::span<const float> starts, const ConstMatrixRef& h0,
                const ConstMatrixRef& c0, int batch, Matrix& hs, Workspace& ws) const;
   // State after the last forward step (hidden x batch): the next segment's h0, c0.

@@ -128,7 +128,7 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   lambda_adam_ = nn::Adam(1, {float(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});
   for (const auto& name : spec.episode_metrics) {
     const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
-    if (it == spec.info_fields.end()) continue;
+    if (it == spec.info_fields.end() || metric_index_.size() == Episode::kMaxMetrics) continue;
     metric_names_.push_back(name);
     metric_index_.push_back(static_cast<int>(it - spec.info_fields.begin()));
   }
@@ -173,7 +173,9 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   mb_values_.resize(K_, M);
   dlogp_.resize(M);
   dentropy_.resize(M);
-  finished_.reserve(static_cast<std::size_t>(E_) * 4);
+  // At most one episode per env step.
+  finished_.reserve(N);
+  recent_costs_.reserve(N);
 }
 
 void Ppo::start(envs::VectorEnv& envs) {
@@ -219,8 +221,8 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     net_->forward(x_, E_, std::span(starts_).subspan(base, E_), &h_, &c_, rollout_ws_);
     const std::span<float> actions = std::span(actions_).subspan(base * A_, E_ * A_);
     dist.sample(*rollout_ws_.dist_out, rng_, actions);
-    dist.evaluate(*rollout_ws_.dist_out, actions, logp_new_, entropy_);
-    for (int i = 0; i < E_; ++i) logp_[base + i] = logp_new_[i];
+    dist.evaluate(*rollout_ws_.dist_out, actions, rollout_logp_, rollout_entropy_);
+    for (int i = 0; i < E_; ++i) logp_[base + i] = rollout_logp_[i];
     values_.middleCols(base, E_) = *rollout_ws_.values;
     if (net_->recurrent()) {
       h_ = net_->last_h(rollout_ws_);
@@ -261,9 +263,12 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     for (int i = 0; i < E_; ++i) {
       next_starts_[i] = envs.has_final(i) ? 1.0f : 0.0f;
       if (!envs.has_final(i)) continue;
-      Episode episode{episode_return_[i], episode_cost_[i], episode_length_[i], {}};
-      for (int index : metric_index_) episode.metrics.push_back(envs.final_info(i)[index]);
-      finished_.push_back(std::move(episode));
+      Episode& episode = finished_.emplace_back();
+      episode.ret = episode_return_[i];
+      episode.cost = episode_cost_[i];
+      episode.length = episode_length_[i];
+      for (int index : metric_index_)
+        episode.metrics[episode.metric_count++] = envs.final_info(i)[index];
       episode_return_[i] = episode_cost_[i] = 0;
       episode_length_[i] = 0;
       journal_[i].clear();
@@ -347,9 +352,8 @@ UpdateStats Ppo::update() {
   out.lambda = lambda_;
   // Explained variance of the reward critic over the rollout (before this update's steps).
   const auto y = returns_.row(0).cast<double>();
-  const auto v = values_.row(0).cast<double>();
+  const auto diff = (returns_.row(0) - values_.row(0)).cast<double>();
   const double var_y = (y.array() - y.mean()).square().mean();
-  const auto diff = (y - v).eval();
   const double var_diff = (diff.array() - diff.mean()).square().mean();
   out.explained_variance = var_y == 0 ? std::nan("") : 1.0 - var_diff / var_y;
   ++update_;
@@ -397,7 +401,11 @@ void Ppo::minibatch_step(std::span<const int> seqs, int steps, UpdateStats& sums
   net_->zero_grads();
   dist.backward(*ws.dist_out, mb_actions_, dlogp_, dentropy_, ws.d_dist);
   net_->backward(ws);
-  sums.grad_norm += nn::clip_grad_norm(net_->grads(), float(params_.max_grad_norm));
+  const float max_norm = float(params_.max_grad_norm);
+  const std::size_t split = net_->actor_parameter_count();
+  sums.grad_norm +=
+      nn::clip_grad_norm(net_->grads().first(split ? split : net_->grads().size()), max_norm);
+  if (split) sums.grad_norm += nn::clip_grad_norm(net_->grads().subspan(split), max_norm);
   adam_->step(net_->params(), net_->grads());
 
   sums.policy_loss += loss.policy;

@@ -12,6 +12,7 @@
 // checkpoint restores the envs by replaying them.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -72,9 +73,12 @@ struct Params {
 
 // One finished episode.
 struct Episode {
+  static constexpr int kMaxMetrics = 16;
   double ret = 0, cost = 0;
   long long length = 0;
-  std::vector<double> metrics;  // the env's episode_metrics from its final info
+  // The env's episode_metrics from its final info (fixed storage: collect() does not allocate).
+  std::array<double, kMaxMetrics> metrics{};
+  int metric_count = 0;
 };
 
 struct UpdateStats {
@@ -113,8 +117,7 @@ class Ppo {
 
   // Starts a fresh run on `envs` (num_envs of them).
   void start(envs::VectorEnv& envs);
-  // Collects one rollout; returns the episodes that finished in it. No heap allocation (apart
-  // from the returned list's episodes).
+  // Collects one rollout; returns the episodes that finished in it. No heap allocation.
   const std::vector<Episode>& collect(envs::VectorEnv& envs);
   // One PPO update on the last rollout.
   UpdateStats update();
@@ -174,7 +177,8 @@ class Ppo {
   std::vector<float> sampled_;
   std::vector<double> env_actions_;
   nn::ActorCritic::Workspace rollout_ws_, bootstrap_ws_, update_ws_;
-  Vector logp_new_, entropy_, dlogp_, dentropy_;
+  Vector rollout_logp_, rollout_entropy_;         // batch E
+  Vector logp_new_, entropy_, dlogp_, dentropy_;  // batch minibatch_size
   std::vector<int> order_;
   std::vector<float> mb_actions_, mb_starts_;
   Vector mb_logp_, mb_adv_;

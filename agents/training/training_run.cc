@@ -185,6 +185,14 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     result.checkpoint = path;
   };
   const long long first_step = algo.global_step();
+  if (o.progress)
+    o.progress((from_checkpoint ? "resuming " : "training ") + o.params.algo + " on " + o.env_id +
+                   ", seed " + std::to_string(o.seed) + ": " +
+                   std::to_string(o.params.num_updates()) + " updates of " +
+                   std::to_string(o.params.batch_size()) + " steps" +
+                   (from_checkpoint ? " from update " + std::to_string(algo.update_index()) : "") +
+                   " -> " + o.out.string(),
+               true);
   std::deque<double> recent_returns, recent_costs;
   std::vector<double> row(columns.size());
   while (!algo.done()) {
@@ -205,7 +213,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
       ret += e.ret / n;
       cost += e.cost / n;
       length += static_cast<double>(e.length) / n;
-      for (std::size_t m = 0; m < e.metrics.size(); ++m) metrics[m] += e.metrics[m] / n;
+      for (int m = 0; m < e.metric_count; ++m) metrics[m] += e.metrics[m] / n;
       recent_returns.push_back(e.ret);
       recent_costs.push_back(e.cost);
       if (recent_returns.size() > 20) {

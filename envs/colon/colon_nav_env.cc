@@ -37,7 +37,7 @@ const ConfigSchema<ColonNavConfig>& ColonNavConfig::schema() {
   using C = ColonNavConfig;
   static const auto schema =
       ConfigSchema<C>("ColonNav-v0")
-          .text("colon", &C::colon, "C0..C3 or a path to a colon.xml",
+          .text("colon", &C::colon, "C0..C3, S0 or a path to a colon.xml",
                 "colon model: a preset or a generated patient (surgym colon-gen)")
           .integer("image_size", &C::image_size, 16, 512, "observation side (pixels)")
           .boolean("lens", &C::lens, "vignetting and barrel distortion on the tip camera")

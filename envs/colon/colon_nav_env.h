@@ -14,7 +14,7 @@
 namespace surgym::envs::colon {
 
 struct ColonNavConfig {
-  std::string colon = "C0";  // preset C0..C3, or a path to a generated colon.xml
+  std::string colon = "C0";  // preset C0..C3 or S0, or a path to a generated colon.xml
   int image_size = 128;      // observation side (pixels)
   bool lens = true;          // vignetting + barrel distortion on the tip camera
   int max_steps = 10000;     // truncation

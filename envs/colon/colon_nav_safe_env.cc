@@ -48,7 +48,7 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
   using C = ColonNavSafeConfig;
   static const auto schema =
       ConfigSchema<C>("ColonNavSafe-v0")
-          .text("colon", &C::colon, "C0..C3 or a path to a colon.xml",
+          .text("colon", &C::colon, "C0..C3, S0 or a path to a colon.xml",
                 "colon model: a preset or a generated patient (surgym colon-gen)")
           .choice("reward", &C::reward, {"distance", "lumen"},
                   "distance: eq 6.2; lumen: lumen centring, eq 5.1")
@@ -143,6 +143,10 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
     r.reward = lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum ? kEndBonus : 0);
   } else if (success) {
     r.reward = kEndBonus;  // eq 6.2
+  } else if (left_rectum) {
+    // Not in eq 6.2: as eq 5.1 does, -10 for backing out, else leaving would end the
+    // distance penalty for free.
+    r.reward = -kEndBonus;
   } else if (contact) {
     r.reward = -config_.beta;
   } else {

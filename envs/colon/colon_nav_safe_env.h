@@ -15,20 +15,23 @@
 namespace surgym::envs::colon {
 
 struct ColonNavSafeConfig {
-  std::string colon = "C0";          // preset C0..C3, or a path to a generated colon.xml
-  std::string reward = "distance";   // distance: eq 6.2; lumen: eq 5.1 (the PPO_lum baseline)
-  double beta = 0.01;                // eq 6.2: penalty of a step touching the wall
-  double eta = 0.001;                // eq 6.2: weight of the centerline distance to the end
-  std::string distance_unit = "cm";  // unit of dist_t in eq 6.2 (the thesis does not say)
-  int image_size = 64;               // tip image side before the 4x4 reduction (pixels)
-  bool lens = false;                 // lens effects (off: vignetting would dim the corner cells)
-  int max_steps = 10000;             // truncation
-  double control_dt = 0.1;           // simulated seconds per step
-  int substeps = 5;                  // physics steps per env step
-  double speed = 0.003;              // constant insertion speed (m/s)
-  double turn = 0.017;               // rotation of a turning action (rad per step)
-  double start_noise = 0.05;         // random initial tip angles, +- (rad)
-  double cull_distance = 0.2;        // renderer distance cull (m); 0 = off
+  std::string colon = "C0";         // preset C0..C3 or S0, or a path to a generated colon.xml
+  std::string reward = "distance";  // distance: eq 6.2; lumen: eq 5.1 (the PPO_lum baseline)
+  double beta = 0.01;               // eq 6.2: penalty of a step touching the wall
+  double eta = 0.001;               // eq 6.2: weight of the centerline distance to the end
+  // Unit of dist_t in eq 6.2 (the thesis does not say). In metres the +10 at the end outweighs
+  // the summed distance term (about -3 over a C0 episode); in cm (about -280) it would not,
+  // and leaving the colon early would be the best policy.
+  std::string distance_unit = "m";
+  int image_size = 64;         // tip image side before the 4x4 reduction (pixels)
+  bool lens = false;           // lens effects (off: vignetting would dim the corner cells)
+  int max_steps = 10000;       // truncation
+  double control_dt = 0.1;     // simulated seconds per step
+  int substeps = 5;            // physics steps per env step
+  double speed = 0.003;        // constant insertion speed (m/s)
+  double turn = 0.017;         // rotation of a turning action (rad per step)
+  double start_noise = 0.05;   // random initial tip angles, +- (rad)
+  double cull_distance = 0.2;  // renderer distance cull (m); 0 = off
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };

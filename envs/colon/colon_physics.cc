@@ -51,11 +51,14 @@ std::string models_dir() {
 }
 
 std::string resolve_colon_model(const std::string& colon) {
-  const bool preset = colon.size() == 2 && colon[0] == 'C' && colon[1] >= '0' && colon[1] <= '3';
+  // A bare name is a preset (models/colon/<name>/colon.xml), anything else a path.
+  const bool preset = colon.find('/') == std::string::npos && !colon.ends_with(".xml");
   const std::string path = preset ? models_dir() + "/colon/" + colon + "/colon.xml" : colon;
   if (!std::filesystem::exists(path))
     throw ModelError(path + ": no such colon model" +
-                     (preset ? "" : " (colon is C0..C3 or a path to a generated colon.xml)"));
+                     (preset
+                          ? " (presets: C0..C3, S0)"
+                          : " (colon is a preset C0..C3, S0 or a path to a generated colon.xml)"));
   return path;
 }
 

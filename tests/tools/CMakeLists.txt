@@ -22,7 +22,7 @@ cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max
          --size 128 --metrics ${TMP}/cli_video.json)
 set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames"
                      FIXTURES_SETUP cli_video)
-foreach(bench env-overhead vector-scaling render colon)
+foreach(bench env-overhead vector-scaling render colon learner)
   cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
   set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
 endforeach()
@@ -76,6 +76,32 @@ cli_error(colon_gen_two_sources "--preset excludes --random-seed" colon-gen --pr
           --random-seed 1 --out ${TMP}/colon_two)
 cli_error(colon_gen_missing_spec "/nonexistent/spec.json: cannot open the colon spec" colon-gen
           --spec /nonexistent/spec.json --out ${TMP}/colon_missing)
+
+# train -> eval / video of its checkpoint. --resume makes a rerun of the test continue (a
+# finished run: nothing to do) instead of refusing the existing directory.
+cli_test(train train --env Fixture-v0 --algo lppo --total-steps 512 --num-envs 2 --num-steps 64
+         --threads 2 --out ${TMP}/cli_train --resume --quiet)
+set_tests_properties(cli.train PROPERTIES PASS_REGULAR_EXPRESSION
+                     "learner updates took .*wrote .*final.ckpt.*curves.png"
+                     FIXTURES_SETUP cli_train)
+cli_test(eval_checkpoint eval --checkpoint ${TMP}/cli_train/final.ckpt --episodes 2
+         --json ${TMP}/eval_checkpoint.json)
+cli_test(video_checkpoint video --checkpoint ${TMP}/cli_train/final.ckpt --max-frames 10
+         --size 64 --out ${TMP}/video_checkpoint.mp4)
+set_tests_properties(cli.eval_checkpoint cli.video_checkpoint PROPERTIES FIXTURES_REQUIRED cli_train)
+set_tests_properties(cli.eval_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "Fixture-v0, policy .*final.ckpt, 2 episodes")
+set_tests_properties(cli.video_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "10 frames")
+cli_error(train_unknown_algo "--algo: bad value 'sac' for 'algo': expected one of: ppo, lppo"
+          train --env Fixture-v0 --algo sac --out ${TMP}/train_bad)
+cli_error(train_negative_lr "--learning-rate: bad value '-0.1'.*expected number in" train
+          --env Fixture-v0 --learning-rate=-0.1 --out ${TMP}/train_bad)
+cli_error(train_minibatch "minibatch_size 4096 is larger than the batch" train --env Fixture-v0
+          --minibatch-size 4096 --out ${TMP}/train_bad)
+cli_error(train_unknown_flag "--bogus" train --env Fixture-v0 --bogus 1 --out ${TMP}/train_bad)
+cli_error(train_no_env "--env is required" train --out ${TMP}/train_bad)
+cli_error(eval_not_checkpoint "not a surgym checkpoint" eval
+          --checkpoint ${CMAKE_CURRENT_SOURCE_DIR}/not_a_colon.xml)
+cli_error(eval_missing_checkpoint "cannot open checkpoint" eval --checkpoint /nonexistent.ckpt)
 
 surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
 surgym_test(plots_test SOURCES plots_test.cc LIBS surgym_plots ${OpenCV_LIBS})

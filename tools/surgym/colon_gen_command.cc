@@ -54,13 +54,13 @@ void add_colon_gen(CLI::App& app) {
       "make a colon model: MJCF, wall meshes, mucosa texture, centerline.csv, spec.json");
   cmd->footer(
       "Exactly one of --spec, --preset, --random-seed. The same input gives byte-identical "
-      "files.\nThe presets' specs are models/colon/specs/C0..C3.json; regenerate a committed "
+      "files.\nThe presets' specs are models/colon/specs/{C0..C3,S0}.json; regenerate a committed "
       "preset with\n  surgym colon-gen --preset C2 --out models/colon/C2\n"
       "Spec format: see envs/colon/colon_spec.h (load_colon_spec).");
   auto a = std::make_shared<ColonGenArgs>();
   auto* spec = cmd->add_option("--spec", a->spec, "colon spec (JSON)")->type_name("FILE.json");
   auto* preset = cmd->add_option("--preset", a->preset, "a preset's spec from models/colon/specs/")
-                     ->check(CLI::IsMember({"C0", "C1", "C2", "C3"}));
+                     ->check(CLI::IsMember({"C0", "C1", "C2", "C3", "S0"}));
   auto* seed = cmd->add_option("--random-seed", a->random_seed,
                                "a random patient (perturbed average colon) from this seed");
   spec->excludes(preset)->excludes(seed);

@@ -77,9 +77,19 @@ void run_train(TrainArgs& a) {
     o.env_args = parse_env_args(a.env_args);
     o.seed = a.seed;
   }
-  for (const auto& [key, option] : a.param_options)
-    if (option->count()) given[key] = a.params[key];
-  o.params = agents::ppo::Params::schema().parse(given);
+  const auto& schema = agents::ppo::Params::schema();
+  for (const auto& [key, option] : a.param_options) {
+    if (!option->count()) continue;
+    // Each flag alone first, so that an error names the flag as typed.
+    try {
+      schema.parse({{key, a.params[key]}});
+    } catch (const envs::ConfigError& e) {
+      const std::string text = e.what();
+      throw envs::ConfigError(flag_name(key) + ": " + text.substr(text.find("bad value")));
+    }
+    given[key] = a.params[key];
+  }
+  o.params = schema.parse(given);
   o.params.validate();
   o.out = a.out;
   o.resume = a.resume;
@@ -92,10 +102,6 @@ void run_train(TrainArgs& a) {
   if (!a.quiet) o.progress = [&printer](const std::string& line, bool f) { printer(line, f); };
   o.stop_requested = [] { return interrupted(); };
 
-  std::fprintf(stderr, "surgym train: %s %s on %s, seed %llu, %lld updates of %d steps -> %s\n",
-               resuming ? "resuming" : "training", o.params.algo.c_str(), o.env_id.c_str(),
-               static_cast<unsigned long long>(o.seed), o.params.num_updates(),
-               o.params.batch_size(), a.out.c_str());
   const auto result = training::train(o, env_registry());
   if (printer.tty() && !a.quiet) std::fprintf(stderr, "\n");
 

@@ -10,6 +10,7 @@
 #include <memory>
 #include <ostream>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -345,6 +346,8 @@ TEST(Conv2d, DescribesAndShapes) {
   const Conv2d wide(9, 20, 2, 5, 3, 2, 1.0f);
   EXPECT_EQ(wide.out_h(), 4);
   EXPECT_EQ(wide.out_w(), 9);
+  EXPECT_THROW(Conv2d(4, 8, 1, 2, 5, 1, 1.0f), std::invalid_argument);  // kernel taller
+  EXPECT_THROW(Conv2d(8, 8, 1, 2, 3, 0, 1.0f), std::invalid_argument);
 }
 
 TEST(Conv2d, BackwardAddsToGradientsAndSkipsDxOnRequest) {
@@ -439,6 +442,7 @@ TEST(Lstm, DescribesAndCountsParameters) {
   EXPECT_EQ(lstm.input_size(), 10);
   EXPECT_EQ(lstm.hidden_size(), 6);
   EXPECT_EQ(lstm.parameter_count(), 24u * 10 + 24u * 6 + 24);
+  EXPECT_THROW(Lstm(0, 4), std::invalid_argument);
 }
 
 TEST(Lstm, InitialisesOrthogonalWeightsAndForgetBiasOne) {
@@ -482,7 +486,8 @@ TEST(Lstm, ForwardMatchesTheDefinition) {
 }
 
 TEST(Lstm, LastStateContinuesTheSequence) {
-  // Two segments run back to back with the carried state = one segment of both lengths.
+  // Two segments run back to back with the carried state = one segment of both lengths. The
+  // second reads its initial state from the workspace it runs on.
   LstmCase c{3, 5, 6, 2, std::vector<float>(12, 0.0f)};
   c.starts[3 * 2 + 1] = 1;
   Lstm lstm(c.input, c.hidden);
@@ -492,15 +497,15 @@ TEST(Lstm, LastStateContinuesTheSequence) {
   const Matrix xs = random_normal(c.input, 12, rng);
   const Matrix h0 = random_normal(c.hidden, 2, rng), c0 = random_normal(c.hidden, 2, rng);
   Matrix whole, first, second;
-  Lstm::Workspace ws, ws1, ws2;
+  Lstm::Workspace ws, ws1;
   lstm.forward(xs, c.starts, h0, c0, 2, whole, ws);
   const std::span<const float> starts(c.starts);
   lstm.forward(xs.leftCols(6), starts.first(6), h0, c0, 2, first, ws1);
   lstm.forward(xs.rightCols(6), starts.last(6), Lstm::last_h(ws1), Lstm::last_c(ws1), 2, second,
-               ws2);
+               ws1);
   EXPECT_TRUE(whole.leftCols(6).isApprox(first, 1e-6f));
   EXPECT_TRUE(whole.rightCols(6).isApprox(second, 1e-6f));
-  EXPECT_TRUE(Lstm::last_c(ws).isApprox(Lstm::last_c(ws2), 1e-6f));
+  EXPECT_TRUE(Lstm::last_c(ws).isApprox(Lstm::last_c(ws1), 1e-6f));
 }
 
 TEST(Lstm, EpisodeStartsCutTheStateAndItsGradient) {

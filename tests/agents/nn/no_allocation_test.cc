@@ -15,7 +15,9 @@
 #include "agents/nn/gemm.h"
 #include "agents/nn/layer.h"
 #include "agents/nn/lstm.h"
+#include "agents/ppo/ppo.h"
 #include "envs/core/rng.h"
+#include "tests/agents/toy_env.h"
 
 extern "C" {
 void* __libc_malloc(std::size_t size);
@@ -136,9 +138,8 @@ TEST(NoAllocation, LinearAtSmallSizes) {
   EXPECT_EQ(layer_allocations(layer, 16), 0u);
 }
 
-// Linear uses Eigen's product, which mallocs its packing buffers above 128 KiB: enable once
-// Linear runs on gemm().
-TEST(NoAllocation, DISABLED_LinearAtEncoderSize) {
+// Eigen's own product mallocs its packing buffers above 128 KiB; Linear runs on gemm().
+TEST(NoAllocation, LinearAtEncoderSize) {
   Linear layer(14 * 14 * 32, 128, 1.0f);
   EXPECT_EQ(layer_allocations(layer, 64), 0u);
 }
@@ -195,6 +196,30 @@ TEST(NoAllocation, Lstm) {
               lstm.backward(dhs, ws, nullptr);
             }),
             0u);
+}
+
+// A whole PPO / L-PPO iteration (rollout with env steps, GAE, minibatch updates) of an MLP and
+// of a recurrent policy on Target-v0, after a warm-up iteration.
+TEST(NoAllocation, PpoCollectAndUpdate) {
+  for (const int lstm : {0, 8}) {
+    ppo::Params p;
+    p.algo = "lppo";
+    p.num_envs = 4;
+    p.num_steps = 32;
+    p.minibatch_size = 32;
+    p.bptt = 8;
+    p.lstm = lstm;
+    p.total_steps = 4 * 32 * 10;
+    envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"cost", "1"}}), 4);
+    ppo::Ppo algo(p, vector.spec(), 1);
+    algo.start(vector);
+    EXPECT_EQ(allocations_after_warm_up([&] {
+                algo.collect(vector);
+                algo.update();
+              }),
+              0u)
+        << "lstm " << lstm;
+  }
 }
 
 }  // namespace
