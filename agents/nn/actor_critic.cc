@@ -34,6 +34,7 @@ void build_mlp(Sequential& net, int in, const NetworkConfig& config) {
 ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
                          const NetworkConfig& config, int value_heads)
     : config_(config), value_heads_(value_heads) {
+  fix_eigen_blocking();  // the same products on every machine
   using Kind = envs::Space::Kind;
   if (obs.kind() != Kind::kBox)
     throw std::invalid_argument("observation space " + obs.describe() +

@@ -91,6 +91,11 @@ cli_test(video_checkpoint video --checkpoint ${TMP}/cli_train/final.ckpt --max-f
 set_tests_properties(cli.eval_checkpoint cli.video_checkpoint PROPERTIES FIXTURES_REQUIRED cli_train)
 set_tests_properties(cli.eval_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "Fixture-v0, policy .*final.ckpt, 2 episodes")
 set_tests_properties(cli.video_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "10 frames")
+# The CNN + LSTM policy on ColonNav-v0's images (small images, a tiny budget).
+cli_test(train_cnn_lstm train --env ColonNav-v0 --env-arg image_size=32 --env-arg max_steps=100
+         --lstm 16 --bptt 8 --total-steps 128 --num-envs 2 --num-steps 32 --minibatch-size 32
+         --threads 2 --out ${TMP}/cli_train_cnn --resume --quiet)
+set_tests_properties(cli.train_cnn_lstm PROPERTIES PASS_REGULAR_EXPRESSION "trained 128 steps")
 cli_error(train_unknown_algo "--algo: bad value 'sac' for 'algo': expected one of: ppo, lppo"
           train --env Fixture-v0 --algo sac --out ${TMP}/train_bad)
 cli_error(train_negative_lr "--learning-rate: bad value '-0.1'.*expected number in" train
