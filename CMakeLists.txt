@@ -25,6 +25,10 @@ endif()
 if(SURGYM_ARCH)
   add_compile_options(-march=${SURGYM_ARCH})
 endif()
+# No implicit fused multiply-adds (GCC contracts C++ by default once FMA exists): our scalar
+# code then gives the same bits for any -march, e.g. the committed colon presets. Eigen's
+# explicit FMA kernels are unaffected.
+add_compile_options(-ffp-contract=off)
 
 option(SURGYM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(SURGYM_SANITIZE)

@@ -110,17 +110,21 @@ TEST(ColonPhysicsTest, NotAColonModelIsAClearError) {
 }
 
 TEST(ColonNavSafeTest, DistanceRewardFollowsEquation62) {
-  auto env = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}});
-  const auto& spec = env->spec();
-  std::vector<std::byte> obs(spec.observation_space.byte_size());
-  std::vector<double> info(spec.info_fields.size());
-  env->reset(0, obs, info);
-  const double action[] = {ColonNavSafeEnv::kCentre};
-  const StepResult r = env->step(action, obs, info);
-  ASSERT_EQ(info[spec.info_index("wall_contact")], 0.0);
-  // -eta * dist_t with dist_t in centimetres (the default unit).
-  EXPECT_NEAR(r.reward, -0.001 * info[spec.info_index("distance_to_end")] * 100, 1e-12);
-  EXPECT_EQ(r.cost, 0.0);
+  // -eta * dist_t with dist_t in metres (the default unit), or in the unit asked for.
+  for (const auto& [unit, scale] : {std::pair{"", 1.0}, std::pair{"cm", 100.0}}) {
+    KeyValues args = {{"start_noise", "0"}};
+    if (*unit) args["distance_unit"] = unit;
+    auto env = registry().make("ColonNavSafe-v0", args);
+    const auto& spec = env->spec();
+    std::vector<std::byte> obs(spec.observation_space.byte_size());
+    std::vector<double> info(spec.info_fields.size());
+    env->reset(0, obs, info);
+    const double action[] = {ColonNavSafeEnv::kCentre};
+    const StepResult r = env->step(action, obs, info);
+    ASSERT_EQ(info[spec.info_index("wall_contact")], 0.0);
+    EXPECT_NEAR(r.reward, -0.001 * info[spec.info_index("distance_to_end")] * scale, 1e-12);
+    EXPECT_EQ(r.cost, 0.0);
+  }
 }
 
 TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
