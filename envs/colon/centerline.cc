@@ -203,13 +203,21 @@ Centerline::Projection Centerline::project(const Vec3& p, int hint) const {
   };
   double t = 0;
   if (hint >= 0 && hint < segments) {
-    const int lo = std::max(0, hint - kHintWindow);
-    const int hi = std::min(segments - 1, hint + kHintWindow);
-    const Projection local = search(lo, hi, &t);
-    // The closest point on the window's boundary may continue outside it: search everything.
-    const bool at_edge = (local.segment == lo && lo > 0 && t <= 0) ||
-                         (local.segment == hi && hi < segments - 1 && t >= 1);
-    if (!at_edge) return local;
+    // Follow the curve from the hint: while the closest point lies on the window's boundary,
+    // slide the window on. A global search there could jump to another part of the colon that
+    // passes close by (the sigmoid loop near the rectum), making progress leap or fall to 0.
+    int centre = hint;
+    Projection local;
+    for (int moves = 0; moves <= segments / kHintWindow + 1; ++moves) {
+      const int lo = std::max(0, centre - kHintWindow);
+      const int hi = std::min(segments - 1, centre + kHintWindow);
+      local = search(lo, hi, &t);
+      const bool at_edge = (local.segment == lo && lo > 0 && t <= 0) ||
+                           (local.segment == hi && hi < segments - 1 && t >= 1);
+      if (!at_edge) break;
+      centre = local.segment;
+    }
+    return local;
   }
   return search(0, segments - 1, &t);
 }

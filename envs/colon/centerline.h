@@ -37,7 +37,9 @@ class Centerline {
   double radius_at(double s) const;
 
   // The closest point of the polyline to p. `hint` (a segment index from an earlier call)
-  // restricts the search to nearby segments, so tracking a moving tip is O(1); -1 searches all.
+  // makes it a local search that follows the curve from there (tracking a moving tip stays
+  // continuous and O(1), never leaping to another part of the colon that passes close); -1
+  // searches all.
   struct Projection {
     double s = 0;         // arc length of the closest point
     double distance = 0;  // from p to it (m)

@@ -118,7 +118,7 @@ TEST(CenterlineTest, ProjectsOntoThePolyline) {
   EXPECT_NEAR(line.project({1.5, 0.1, 0}).distance, std::hypot(0.5, 0.1), 1e-9);
 }
 
-TEST(CenterlineTest, HintKeepsTheTrackedBranchAndFallsBackAtTheWindowEdge) {
+TEST(CenterlineTest, HintKeepsTheTrackedBranchAndFollowsTheCurvePastTheWindow) {
   // A hairpin: out along +x for 0.5 m, a U-turn of radius 0.05, back along -x at y = 0.1.
   const Centerline hairpin = Path().straight(0.5).arc(0.05, 180).straight(0.5).build();
   const double back_s = hairpin.length() - 0.3;  // on the way back, above x = 0.3
@@ -133,10 +133,15 @@ TEST(CenterlineTest, HintKeepsTheTrackedBranchAndFallsBackAtTheWindowEdge) {
   const auto local = hairpin.project(on_back, out_segment);
   EXPECT_NEAR(local.s, 0.3, 1e-6);
   EXPECT_NEAR(local.distance, 0.1, 1e-4);  // the U-turn's chords shift the way back a little
-  // A point far along from the hint ends at the window's edge: a full search finds it.
+  // A point far along from the hint is past the search window: the window slides on to it.
   const auto far = hairpin.project({0.45, 0, 0}, hairpin.project({0.05, 0, 0}).segment);
   EXPECT_NEAR(far.s, 0.45, 1e-9);
   EXPECT_NEAR(far.distance, 0, 1e-9);
+  // Past the window and nearer the other leg (0.04 m vs 0.06 m): the tracked branch still wins
+  // (a full search here made a capsule's progress leap to the other leg).
+  const auto between = hairpin.project({0.45, 0.06, 0}, hairpin.project({0.05, 0, 0}).segment);
+  EXPECT_NEAR(between.s, 0.45, 1e-9);
+  EXPECT_NEAR(between.distance, 0.06, 1e-9);
 }
 
 TEST(CenterlineTest, CountsAcuteBends) {
