@@ -58,32 +58,33 @@ class Linear final : public Layer {
   float *w_ = nullptr, *b_ = nullptr, *dw_ = nullptr, *db_ = nullptr;
 };
 
-class Relu final : public Layer {
+// An element-wise activation: y_i = f(x_i), no parameters.
+class Activation : public Layer {
  public:
-  explicit Relu(int size) : size_(size) {}
-  std::string describe() const override { return "relu"; }
+  explicit Activation(int size) : size_(size) {}
   int input_size() const override { return size_; }
   int output_size() const override { return size_; }
-  void forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const override;
-  void backward(const ConstMatrixRef& x, const Matrix& y, const Matrix& dy, Matrix& scratch,
-                Matrix* dx) override;
 
  private:
   int size_;
 };
 
-class Tanh final : public Layer {
+class Relu final : public Activation {
  public:
-  explicit Tanh(int size) : size_(size) {}
-  std::string describe() const override { return "tanh"; }
-  int input_size() const override { return size_; }
-  int output_size() const override { return size_; }
+  using Activation::Activation;
+  std::string describe() const override { return "relu"; }
   void forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const override;
   void backward(const ConstMatrixRef& x, const Matrix& y, const Matrix& dy, Matrix& scratch,
                 Matrix* dx) override;
+};
 
- private:
-  int size_;
+class Tanh final : public Activation {
+ public:
+  using Activation::Activation;
+  std::string describe() const override { return "tanh"; }
+  void forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const override;
+  void backward(const ConstMatrixRef& x, const Matrix& y, const Matrix& dy, Matrix& scratch,
+                Matrix* dx) override;
 };
 
 // Fills the out x in column-major array `w` with a (semi-)orthogonal matrix times `gain`

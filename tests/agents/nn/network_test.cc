@@ -4,13 +4,16 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "agents/nn/actor_critic.h"
 #include "agents/nn/checkpoint.h"
 #include "agents/nn/distributions.h"
+#include "agents/nn/nnet_export.h"
 #include "agents/nn/optimizer.h"
 #include "tests/error_of.h"
 
@@ -246,6 +249,70 @@ TEST(Checkpoint, RoundTripsAndRejectsDamage) {
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
   EXPECT_EQ(Checkpoint::load(path).floats("f"), f);
   std::filesystem::remove(path);
+}
+
+// Reads the numbers of a .nnet text (skipping // comments) and evaluates it the way
+// Reluplex-style tools do: clip, normalise, ReLU hidden layers, linear output.
+std::vector<double> eval_nnet(const std::string& text, const std::vector<double>& x) {
+  std::istringstream in(text);
+  std::vector<double> v;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("//", 0) == 0) continue;
+    std::istringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');)
+      if (!cell.empty()) v.push_back(std::stod(cell));
+  }
+  std::size_t k = 0;
+  const int layers = int(v[k++]), inputs = int(v[k++]);
+  k += 2;  // outputs, max layer size
+  std::vector<int> sizes;
+  for (int i = 0; i <= layers; ++i) sizes.push_back(int(v[k++]));
+  ++k;  // unused flag
+  std::vector<double> a(inputs);
+  const std::size_t mins = k, maxs = k + inputs, means = k + 2 * inputs,
+                    ranges = k + 3 * inputs + 1;
+  for (int i = 0; i < inputs; ++i)
+    a[i] = (std::clamp(x[i], v[mins + i], v[maxs + i]) - v[means + i]) / v[ranges + i];
+  k = ranges + inputs + 1;
+  for (int l = 0; l < layers; ++l) {
+    std::vector<double> next(sizes[l + 1], 0.0);
+    for (int r = 0; r < sizes[l + 1]; ++r)
+      for (int c = 0; c < sizes[l]; ++c) next[r] += v[k++] * a[c];
+    for (int r = 0; r < sizes[l + 1]; ++r) {
+      next[r] += v[k++];
+      if (l + 1 < layers) next[r] = std::max(0.0, next[r]);
+    }
+    a = next;
+  }
+  EXPECT_EQ(k, v.size()) << "the .nnet has numbers left over";
+  return a;
+}
+
+TEST(NnetExport, EvaluatesLikeTheNetworkWithItsNormaliser) {
+  NetworkConfig config;
+  config.hidden = {7, 5};
+  ActorCritic net(envs::Space::box({4}, -5, 5), envs::Space::discrete(3), config, 2);
+  net.initialize(4);
+  for (float& p : net.params()) p *= 20;  // beyond the small head init: logits that differ
+  net.normalizer()->update(random_matrix(4, 30, 12, 3));
+  const std::string text = to_nnet(net, "test");
+  const Matrix x = random_matrix(4, 6, 13, 4);
+  Matrix normalised;
+  net.normalizer()->apply(x, normalised);
+  ActorCritic::Workspace ws;
+  net.forward(normalised, 6, {}, nullptr, nullptr, ws);
+  for (int b = 0; b < 6; ++b) {
+    std::vector<double> input(4);
+    for (int i = 0; i < 4; ++i) input[i] = x(i, b);
+    const auto out = eval_nnet(text, input);
+    ASSERT_EQ(out.size(), 3u);
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(out[j], (*ws.dist_out)(j, b), 1e-3 * (1 + std::abs(out[j])));
+  }
+  NetworkConfig tanh = config;
+  tanh.activation = "tanh";
+  ActorCritic smooth(envs::Space::box({4}, -5, 5), envs::Space::discrete(3), tanh, 1);
+  EXPECT_NE(error_of([&] { to_nnet(smooth, ""); }).find("ReLU hidden layers"), std::string::npos);
 }
 
 }  // namespace
