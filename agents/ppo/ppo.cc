@@ -129,7 +129,6 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   for (const auto& name : spec.episode_metrics) {
     const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
     if (it == spec.info_fields.end() || metric_index_.size() == Episode::kMaxMetrics) continue;
-    metric_names_.push_back(name);
     metric_index_.push_back(static_cast<int>(it - spec.info_fields.begin()));
   }
 
@@ -160,7 +159,6 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   const long long steps = spec.max_episode_steps > 0 ? spec.max_episode_steps : 10000;
   for (auto& j : journal_) j.reserve(static_cast<std::size_t>(steps) * A_);
   stage_.resize(std::max<std::size_t>(N, E_) * obs_bytes_);
-  sampled_.resize(static_cast<std::size_t>(E_) * A_);
   env_actions_.resize(static_cast<std::size_t>(E_) * A_);
   zeros_.assign(std::max<std::size_t>(N, E_), 0.0f);
   last_gae_.setZero(E_);

@@ -142,7 +142,6 @@ class Ppo {
   int E_, T_, A_, K_;  // envs, steps, action size, critics
   std::size_t obs_bytes_;
   envs::Space action_space_;
-  std::vector<std::string> metric_names_;
   std::vector<int> metric_index_;  // episode metric -> info field index
   std::unique_ptr<nn::ActorCritic> net_;
   std::unique_ptr<nn::Adam> adam_;
@@ -174,7 +173,6 @@ class Ppo {
   Vector last_gae_;
   std::vector<float> zeros_;
   std::vector<std::byte> stage_;
-  std::vector<float> sampled_;
   std::vector<double> env_actions_;
   nn::ActorCritic::Workspace rollout_ws_, bootstrap_ws_, update_ws_;
   Vector rollout_logp_, rollout_entropy_;         // batch E

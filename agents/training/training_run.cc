@@ -255,7 +255,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                     "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s",
                     algo.global_step(), total, 100.0 * double(algo.global_step()) / double(total),
                     sps, duration_text(double(total - algo.global_step()) / sps).c_str(),
-                    n + double(recent_returns.size()) > 0 ? cell(mean_ret).c_str() : "-",
+                    recent_returns.empty() ? "-" : cell(mean_ret).c_str(),
                     recent_costs.empty() ? "-" : cell(mean_cost).c_str(),
                     algo.lagrangian() ? (" | lambda " + cell(stats.lambda)).c_str() : "");
       o.progress(line, false);
