@@ -40,21 +40,10 @@ std::string Conv2d::describe() const {
          "s" + std::to_string(stride_) + ")";
 }
 
-std::size_t Conv2d::parameter_count() const {
-  return static_cast<std::size_t>(out_c_) * patch_ + out_c_;
-}
+std::size_t Conv2d::parameter_count() const { return AffineSlices::count(out_c_, patch_); }
 
-void Conv2d::bind(float* params, float* grads) {
-  w_ = params;
-  b_ = params + static_cast<std::size_t>(out_c_) * patch_;
-  dw_ = grads;
-  db_ = grads + static_cast<std::size_t>(out_c_) * patch_;
-}
-
-void Conv2d::initialize(envs::Rng& rng) {
-  orthogonal_init(w_, out_c_, patch_, gain_, rng);
-  Eigen::Map<Vector>(b_, out_c_).setZero();
-}
+void Conv2d::bind(float* params, float* grads) { p_.bind(params, grads, out_c_, patch_); }
+void Conv2d::initialize(envs::Rng& rng) { p_.initialize(out_c_, patch_, gain_, rng); }
 
 void Conv2d::size_scratch(Matrix& scratch) const {
   // Patches, their gradients (backward with dx only) and dW^T: one size for both passes and
@@ -114,8 +103,8 @@ void Conv2d::forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const 
   y.resize(output_size(), x.cols());
   // out_c x (positions * batch), column-major: exactly the HWC output, one sample after another.
   Eigen::Map<Matrix> out(y.data(), out_c_, y.size() / out_c_);
-  const Eigen::Map<const Matrix> w(w_, out_c_, patch_);
-  const Eigen::Map<const Vector> b(b_, out_c_);
+  const Eigen::Map<const Matrix> w(p_.w, out_c_, patch_);
+  const Eigen::Map<const Vector> b(p_.b, out_c_);
   for (Index first = 0; first < out.cols(); first += block_) {
     const Index count = std::min(block_, out.cols() - first);
     im2col(x, first, count, scratch.data());
@@ -135,12 +124,12 @@ void Conv2d::backward(const ConstMatrixRef& x, const Matrix& /*y*/, const Matrix
     dx->setZero();
   }
   const Eigen::Map<const Matrix> grad_out(dy.data(), out_c_, dy.size() / out_c_);
-  const Eigen::Map<const Matrix> w(w_, out_c_, patch_);
+  const Eigen::Map<const Matrix> w(p_.w, out_c_, patch_);
   // dW^T = patches * dY^T runs Eigen's kernel on tall panels (patch rows), a quarter faster
   // than dW = dY * patches^T with only out_c rows.
   auto dw_t = scratch.rightCols(out_c_);
   dw_t.setZero();
-  Eigen::Map<Vector> db(db_, out_c_);
+  Eigen::Map<Vector> db(p_.db, out_c_);
   for (Index first = 0; first < grad_out.cols(); first += block_) {
     const Index count = std::min(block_, grad_out.cols() - first);
     const auto g = grad_out.middleCols(first, count);
@@ -155,7 +144,7 @@ void Conv2d::backward(const ConstMatrixRef& x, const Matrix& /*y*/, const Matrix
       col2im(patch_grads.data(), first, count, *dx);
     }
   }
-  Eigen::Map<Matrix>(dw_, out_c_, patch_) += dw_t.transpose();
+  Eigen::Map<Matrix>(p_.dw, out_c_, patch_) += dw_t.transpose();
 }
 
 }  // namespace surgym::agents::nn

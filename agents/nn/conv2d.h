@@ -34,8 +34,8 @@ class Conv2d final : public Layer {
   int out_w() const { return out_w_; }
   int out_c() const { return out_c_; }
   // Views for exporters and verifiers: weight (out_c x kernel*kernel*in_c) and bias (out_c).
-  Eigen::Map<const Matrix> weight() const { return {w_, out_c_, patch_}; }
-  Eigen::Map<const Vector> bias() const { return {b_, out_c_}; }
+  Eigen::Map<const Matrix> weight() const { return {p_.w, out_c_, patch_}; }
+  Eigen::Map<const Vector> bias() const { return {p_.b, out_c_}; }
 
  private:
   // Copies the patches of output positions [first, first + count) of the batch (position j is
@@ -49,7 +49,7 @@ class Conv2d final : public Layer {
   float gain_;
   int out_h_, out_w_, patch_;
   Eigen::Index block_;  // output positions per product
-  float *w_ = nullptr, *b_ = nullptr, *dw_ = nullptr, *db_ = nullptr;
+  AffineSlices p_;
 };
 
 }  // namespace surgym::agents::nn

@@ -32,19 +32,22 @@ std::string Linear::describe() const {
   return "linear(" + std::to_string(in_) + "," + std::to_string(out_) + ")";
 }
 
-std::size_t Linear::parameter_count() const { return static_cast<std::size_t>(out_) * in_ + out_; }
-
-void Linear::bind(float* params, float* grads) {
-  w_ = params;
-  b_ = params + static_cast<std::size_t>(out_) * in_;
-  dw_ = grads;
-  db_ = grads + static_cast<std::size_t>(out_) * in_;
+void AffineSlices::bind(float* params, float* grads, int rows, int cols) {
+  const std::size_t weights = std::size_t(rows) * cols;
+  w = params;
+  b = params + weights;
+  dw = grads;
+  db = grads + weights;
 }
 
-void Linear::initialize(envs::Rng& rng) {
-  orthogonal_init(w_, out_, in_, gain_, rng);
-  Eigen::Map<Vector>(b_, out_).setZero();
+void AffineSlices::initialize(int rows, int cols, float gain, envs::Rng& rng) const {
+  orthogonal_init(w, rows, cols, gain, rng);
+  Eigen::Map<Vector>(b, rows).setZero();
 }
+
+std::size_t Linear::parameter_count() const { return AffineSlices::count(out_, in_); }
+void Linear::bind(float* params, float* grads) { p_.bind(params, grads, out_, in_); }
+void Linear::initialize(envs::Rng& rng) { p_.initialize(out_, in_, gain_, rng); }
 
 // Products through gemm(): Eigen's own allocates its packing buffers for large operands.
 void Linear::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {
@@ -55,9 +58,9 @@ void Linear::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) co
 
 void Linear::backward(const ConstMatrixRef& x, const Matrix& /*y*/, const Matrix& dy,
                       Matrix& /*scratch*/, Matrix* dx) {
-  Eigen::Map<Matrix> dw(dw_, out_, in_);
+  Eigen::Map<Matrix> dw(p_.dw, out_, in_);
   gemm(dy, false, x, true, dw, true);
-  Eigen::Map<Vector>(db_, out_) += dy.rowwise().sum();
+  Eigen::Map<Vector>(p_.db, out_) += dy.rowwise().sum();
   if (dx) {
     dx->resize(in_, dy.cols());
     gemm(weight(), true, dy, false, *dx, false);

@@ -33,6 +33,17 @@ class Layer {
                         Matrix* dx) = 0;
 };
 
+// Where an affine layer's weight (rows x cols, column-major) and bias (rows) sit in the
+// network's parameter and gradient arrays: what Linear and Conv2d share.
+struct AffineSlices {
+  float *w = nullptr, *b = nullptr, *dw = nullptr, *db = nullptr;
+  static std::size_t count(int rows, int cols) { return std::size_t(rows) * cols + rows; }
+  // The weight first, then the bias.
+  void bind(float* params, float* grads, int rows, int cols);
+  // Orthogonal weights times gain, zero bias.
+  void initialize(int rows, int cols, float gain, envs::Rng& rng) const;
+};
+
 // y = W x + b. Orthogonal initialisation scaled by `gain` (CleanRL: sqrt(2) for hidden layers,
 // 0.01 for the policy logits, 1 for values), zero bias.
 class Linear final : public Layer {
@@ -49,13 +60,13 @@ class Linear final : public Layer {
                 Matrix* dx) override;
 
   // Row-major views for exporters and verifiers: weight (out x in) and bias (out).
-  Eigen::Map<const Matrix> weight() const { return {w_, out_, in_}; }
-  Eigen::Map<const Vector> bias() const { return {b_, out_}; }
+  Eigen::Map<const Matrix> weight() const { return {p_.w, out_, in_}; }
+  Eigen::Map<const Vector> bias() const { return {p_.b, out_}; }
 
  private:
   int in_, out_;
   float gain_;
-  float *w_ = nullptr, *b_ = nullptr, *dw_ = nullptr, *db_ = nullptr;
+  AffineSlices p_;
 };
 
 // An element-wise activation: y_i = f(x_i), no parameters.
