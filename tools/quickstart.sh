@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 out=${1:-runs/quickstart}
 ./tools/build.sh
 build/bin/surgym train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --seed 1 \
-  --total-steps 120000 --num-envs 4 --threads 2 --out "$out/train" --resume
+  --total-steps 250000 --num-envs 4 --threads 2 --out "$out/train" --resume
 cp "$out/train/curves.png" "$out/curves.png"
 build/bin/surgym eval --checkpoint "$out/train/final.ckpt" --episodes 3 --json "$out/metrics.json"
 build/bin/surgym video --checkpoint "$out/train/final.ckpt" --camera tip+overview --size 384 \
