@@ -1,3 +1,5 @@
 add_subdirectory(nn)
 add_subdirectory(ppo)
 add_subdirectory(training)
+add_subdirectory(sweep)
+add_subdirectory(verify)

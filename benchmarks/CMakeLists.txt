@@ -1,7 +1,8 @@
 add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc learner.cc render.cc
-  vector_scaling.cc)
+  sweep.cc vector_scaling.cc verify.cc)
 surgym_target(surgym_benchmarks)
-target_link_libraries(surgym_benchmarks PUBLIC surgym_fixture surgym_colon surgym_ppo
+target_link_libraries(surgym_benchmarks PUBLIC surgym_fixture surgym_colon surgym_ppo surgym_training
+                      surgym_verify surgym_sweep
                       nlohmann_json::nlohmann_json)
 # learner.cc runs learner_torch.py and install_torch.sh from here.
 target_compile_definitions(surgym_benchmarks PRIVATE

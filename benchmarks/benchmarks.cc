@@ -9,6 +9,8 @@ nlohmann::json run_vector_scaling(const BenchOptions& options);
 nlohmann::json run_render(const BenchOptions& options);
 nlohmann::json run_colon(const BenchOptions& options);
 nlohmann::json run_learner(const BenchOptions& options);
+nlohmann::json run_verify(const BenchOptions& options);
+nlohmann::json run_sweep_overhead(const BenchOptions& options);
 
 const std::vector<Benchmark>& all_benchmarks() {
   static const std::vector<Benchmark> benchmarks = {
@@ -22,6 +24,13 @@ const std::vector<Benchmark>& all_benchmarks() {
       {"learner",
        "PPO update and CNN encoder fwd+bwd vs PyTorch CPU, one thread each (ratio = torch/ours)",
        run_learner},
+      {"verify",
+       "formal verification of a trained ColonNavSafe-v0 policy's four properties, interval vs "
+       "symbolic bounds (ratio = interval boxes / symbolic boxes)",
+       run_verify},
+      {"sweep",
+       "sweep runner overhead: tiny runs, 2 at a time (ratio = sum of run times / (2 x wall))",
+       run_sweep_overhead},
   };
   return benchmarks;
 }

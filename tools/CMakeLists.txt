@@ -8,10 +8,17 @@ add_library(surgym_cli STATIC
   surgym/bench_command.cc surgym/colon_gen_command.cc surgym/env_commands.cc surgym/eval_command.cc surgym/env_suite.cc surgym/frame_composer.cc
   surgym/interrupt.cc
   surgym/policy.cc
+  surgym/regress_command.cc
+  surgym/sweep_command.cc
+  surgym/sweep_report.cc
   surgym/train_command.cc
+  surgym/verify_command.cc
   surgym/video_command.cc)
 surgym_target(surgym_cli)
-target_link_libraries(surgym_cli PUBLIC surgym_training surgym_plots surgym_fixture surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
+# The instruction set names the reward-curve goldens (surgym regress): it is part of the numbers.
+target_compile_definitions(surgym_cli PRIVATE
+                           SURGYM_ARCH_NAME="$<IF:$<BOOL:${SURGYM_ARCH}>,${SURGYM_ARCH},default>")
+target_link_libraries(surgym_cli PUBLIC surgym_training surgym_verify surgym_sweep surgym_sweep_statistics surgym_plots surgym_fixture surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 
 add_executable(surgym surgym/main.cc)

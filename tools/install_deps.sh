@@ -11,6 +11,8 @@ packages=(
   libeigen3-dev            # the learners' matrices
   libcli11-dev             # command line parsing
   nlohmann-json3-dev       # JSON output (benchmarks, metrics)
+  libtomlplusplus-dev      # sweep configs (TOML)
+  openmpi-bin              # mpirun for distributed sweeps (surgym reads the rank from its environment)
   libgtest-dev             # tests
   clang-format             # style check in CI
 )

@@ -507,6 +507,17 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
   return out;
 }
 
+void Ppo::initialize_from(const nn::Checkpoint& ck) {
+  if (ck.header.value("architecture", "") != net_->architecture())
+    throw nn::CheckpointError("the checkpoint to start from has network '" +
+                              ck.header.value("architecture", "?") + "', this run needs '" +
+                              net_->architecture() + "'");
+  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
+  if (auto* norm = net_->normalizer())
+    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
+                  ck.doubles("obs_count", 1)[0]);
+}
+
 void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   const auto& h = ck.header;
   if (h.value("algo", "") != params_.algo)

@@ -125,6 +125,9 @@ class Ppo {
   // Everything needed to continue the run bitwise (network, optimiser, normaliser, RNG,
   // multiplier, env journal); `header` gets the algorithm's fields added.
   nn::Checkpoint checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const;
+  // Fine-tuning: takes the network and normaliser of another run's checkpoint (same network
+  // architecture), keeping this run's fresh optimiser, RNG and step count. Before start().
+  void initialize_from(const nn::Checkpoint& checkpoint);
   // Restores a checkpoint of this configuration and replays the envs to where they were.
   void resume(const nn::Checkpoint& checkpoint, envs::VectorEnv& envs);
 

@@ -98,11 +98,13 @@ class ProgressLog {
 
 nlohmann::json run_config(const RunOptions& o) {
   nlohmann::json params = ppo::Params::schema().to_key_values(o.params);
-  return {{"format", "surgym-run-v1"},
-          {"env", o.env_id},
-          {"env_args", o.env_args},
-          {"seed", o.seed},
-          {"params", params}};
+  nlohmann::json config = {{"format", "surgym-run-v1"},
+                           {"env", o.env_id},
+                           {"env_args", o.env_args},
+                           {"seed", o.seed},
+                           {"params", params}};
+  if (!o.init_from.empty()) config["init_from"] = o.init_from.string();
+  return config;
 }
 
 RunOptions load_run_config(const fs::path& run_dir) {
@@ -118,6 +120,7 @@ RunOptions load_run_config(const fs::path& run_dir) {
     o.env_args = json.at("env_args").get<envs::KeyValues>();
     o.seed = json.at("seed").get<std::uint64_t>();
     o.params = ppo::Params::schema().parse(json.at("params").get<envs::KeyValues>());
+    o.init_from = json.value("init_from", "");
     o.out = run_dir;
     return o;
   } catch (const std::exception& e) {
@@ -138,10 +141,11 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   if (exists) {
     const RunOptions saved = load_run_config(o.out);
     const nlohmann::json before = run_config(saved);
-    for (const auto& key : {"env", "env_args", "seed"})
-      if (before[key] != config[key])
-        throw std::runtime_error("--resume: " + std::string(key) + " " + config[key].dump() +
-                                 " differs from the run's " + before[key].dump());
+    for (const auto& key : {"env", "env_args", "seed", "init_from"})
+      if (before.value(key, nlohmann::json()) != config.value(key, nlohmann::json()))
+        throw std::runtime_error(
+            "--resume: " + std::string(key) + " " + config.value(key, nlohmann::json()).dump() +
+            " differs from the run's " + before.value(key, nlohmann::json()).dump());
     for (const auto& [key, value] : before["params"].items())
       if (config["params"][key] != value)
         throw std::runtime_error("--resume: " + key + "=" +
@@ -156,8 +160,10 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   const bool from_checkpoint = exists && fs::exists(latest);
   if (from_checkpoint)
     algo.resume(nn::Checkpoint::load(latest), vector);
-  else
+  else {
+    if (!o.init_from.empty()) algo.initialize_from(nn::Checkpoint::load(o.init_from));
     algo.start(vector);
+  }
   fs::create_directories(o.out);
   write_json(config_path, config);
 

@@ -30,6 +30,9 @@ struct RunOptions {
   std::filesystem::path out;
   bool resume = false;
   int checkpoint_every = 20;  // updates
+  // Fine-tuning: start from this checkpoint's network and normaliser (another run's final.ckpt
+  // with the same architecture) instead of a fresh initialisation. Part of the config.
+  std::filesystem::path init_from;
   // Prints a progress line now and then (a terminal: rewritten in place).
   std::function<void(const std::string& line, bool final)> progress;
   // Polled after each update; true stops the run with a checkpoint.

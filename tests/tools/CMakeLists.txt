@@ -22,7 +22,7 @@ cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max
          --size 128 --metrics ${TMP}/cli_video.json)
 set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames"
                      FIXTURES_SETUP cli_video)
-foreach(bench env-overhead vector-scaling render colon learner)
+foreach(bench env-overhead vector-scaling render colon learner sweep)
   cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
   set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
 endforeach()
@@ -121,3 +121,132 @@ add_test(NAME cli.video_interrupted
 add_test(NAME cli.video_reads_back COMMAND count_video_frames ${TMP}/cli_video.mp4)
 set_tests_properties(cli.video_reads_back PROPERTIES PASS_REGULAR_EXPRESSION "^20\n$"
                      FIXTURES_REQUIRED cli_video)
+
+# Sweeps: the smoke sweep in one process = under mpirun = killed (SIGKILL) and rerun; failed runs
+# recorded and retried; mixing refused. And every shipped experiment's smoke version end to end.
+foreach(case determinism failures)
+  add_test(NAME cli.sweep_${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh ${SURGYM}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml ${TMP}/sweep_${case} ${case})
+endforeach()
+set_tests_properties(cli.sweep_determinism PROPERTIES RUN_SERIAL TRUE)
+foreach(experiment E1 E2_E3 E5 E6)
+  cli_test(sweep_${experiment}_smoke sweep ${PROJECT_SOURCE_DIR}/benchmarks/experiments/${experiment}_smoke.toml
+           --out ${TMP}/sweep_${experiment}_smoke)
+  set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES PASS_REGULAR_EXPRESSION "wrote the report")
+endforeach()
+cli_error(sweep_unknown_env "unknown env 'Nope-v0'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_env.toml --out ${TMP}/sweep_bad)
+cli_error(sweep_bad_seeds "seeds: '5..2' is not a range" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_seeds.toml --out ${TMP}/sweep_bad)
+cli_error(sweep_shard "--shard '3/2'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml --shard 3/2 --out ${TMP}/sweep_bad)
+cli_error(report_empty "no finished run to report" report ${TMP})
+# Reward-curve regression: fresh short runs against tests/regression/goldens (surgym regress).
+add_test(NAME cli.regress_curves
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh ${SURGYM}
+                 ${PROJECT_SOURCE_DIR}/tests/regression/curves.toml ${TMP}/regress regress)
+
+# verify / export (formal verification, tools/surgym/verify_command.cc): a small trained
+# ColonNavSafe-v0 policy verified against the shipped properties, its .nnet and VNN-LIB export,
+# and the bad inputs. The names start with cli_verify / cli_export.
+function(cli_verify_error name pattern)
+  add_test(NAME cli_verify.error.${name}
+           COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};${ARGN}" "-DPATTERN=${pattern}"
+                   -DABSENT=${TMP}/cli_verify_absent.nnet
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+  set_tests_properties(cli_verify.error.${name} PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
+endfunction()
+set(VERIFY_CKPT ${TMP}/cli_verify_train/final.ckpt)
+add_test(NAME cli_verify.train
+         COMMAND ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0 --env-arg max_steps=200
+                 --total-steps 512 --num-envs 2 --num-steps 64 --out ${TMP}/cli_verify_train
+                 --resume --quiet)
+add_test(NAME cli_verify.train_lstm
+         COMMAND ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0 --env-arg max_steps=100
+                 --lstm 8 --bptt 8 --total-steps 64 --num-envs 2 --num-steps 32
+                 --minibatch-size 32 --out ${TMP}/cli_verify_lstm --resume --quiet)
+set_tests_properties(cli_verify.train cli_verify.train_lstm PROPERTIES
+                     PASS_REGULAR_EXPRESSION "final.ckpt" FIXTURES_SETUP cli_verify_policy)
+add_test(NAME cli_verify.table COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --time-limit 1)
+set_tests_properties(cli_verify.table PROPERTIES FIXTURES_REQUIRED cli_verify_policy
+                     PASS_REGULAR_EXPRESSION
+                     "symbolic bounds.*property +verdict +violation rate +unknown volume +boxes +time s\ntheta_up +(holds|violated|unknown) .*\ntheta_down +(holds|violated|unknown) .*\ntheta_right +(holds|violated|unknown) .*\ntheta_left +(holds|violated|unknown) ")
+add_test(NAME cli_verify.json
+         COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --method interval --split widest
+                 --max-depth 12 --time-limit 0.5 --json ${TMP}/cli_verify.json)
+set_tests_properties(cli_verify.json PROPERTIES FIXTURES_REQUIRED cli_verify_policy
+                     FIXTURES_SETUP cli_verify_json PASS_REGULAR_EXPRESSION "interval bounds, widest split, max depth 12.*wrote .*cli_verify.json")
+# nlohmann::json writes the keys in alphabetical order.
+add_test(NAME cli_verify.json_fields COMMAND ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
+set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json
+                     PASS_REGULAR_EXPRESSION
+                     "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\"")
+add_test(NAME cli_export.files
+         COMMAND ${SURGYM} export --checkpoint ${VERIFY_CKPT} --nnet ${TMP}/cli_export/policy.nnet
+                 --vnnlib-dir ${TMP}/cli_export/vnnlib)
+set_tests_properties(cli_export.files PROPERTIES FIXTURES_REQUIRED cli_verify_policy
+                     FIXTURES_SETUP cli_export_files PASS_REGULAR_EXPRESSION
+                     "wrote [^\n]*policy.nnet\nwrote [^\n]*theta_up.vnnlib\nwrote [^\n]*theta_down.vnnlib\nwrote [^\n]*theta_right.vnnlib\nwrote [^\n]*theta_left.vnnlib\n$")
+add_test(NAME cli_export.read_back
+         COMMAND ${CMAKE_COMMAND} -E cat ${TMP}/cli_export/policy.nnet
+                 ${TMP}/cli_export/vnnlib/theta_up.vnnlib ${TMP}/cli_export/vnnlib/theta_down.vnnlib
+                 ${TMP}/cli_export/vnnlib/theta_right.vnnlib ${TMP}/cli_export/vnnlib/theta_left.vnnlib)
+set_tests_properties(cli_export.read_back PROPERTIES FIXTURES_REQUIRED cli_export_files
+                     PASS_REGULAR_EXPRESSION
+                     "surgym .nnet export.*\n3,16,5,64,\n16,64,64,5,.*property 'theta_up'.*\\(declare-const X_15 Real\\).*\\(declare-const Y_4 Real\\).*\\(assert \\(>= X_0 0.8\\)\\).*\\(assert \\(and \\(>= Y_1 Y_0\\) \\(>= Y_1 Y_2\\) \\(>= Y_1 Y_3\\) \\(>= Y_1 Y_4\\)\\)\\).*property 'theta_down'.*property 'theta_right'.*property 'theta_left'.*\\(assert \\(and \\(>= Y_4 Y_0\\) \\(>= Y_4 Y_1\\) \\(>= Y_4 Y_2\\) \\(>= Y_4 Y_3\\)\\)\\)")
+# Bad inputs: property files written here, at configure time.
+set(BOUNDS15 "[0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1]")
+function(verify_props file property)
+  file(WRITE ${TMP}/${file}.json
+       "{\"format\": \"surgym-properties-v1\", \"properties\": [${property}]}\n")
+endfunction()
+verify_props(verify_count "{\"name\": \"short\", \"input_bounds\": [${BOUNDS15}], \"forbidden_action\": 1}")
+verify_props(verify_empty "{\"name\": \"empty\", \"input_bounds\": [${BOUNDS15}, [0.6, 0.2]], \"forbidden_action\": 1}")
+verify_props(verify_action "{\"name\": \"action\", \"input_bounds\": [${BOUNDS15}, [0, 1]], \"forbidden_action\": 5}")
+verify_props(verify_head "{\"name\": \"head\", \"input_bounds\": [${BOUNDS15}, [0, 1]], \"postconditions\": [{\"greater\": [0, 1], \"head\": 1}]}")
+cli_verify_error(input_count "^surgym: error: .*verify_count.json: property 'short': 15 input bounds for a network of 16 inputs$"
+                 verify --checkpoint ${VERIFY_CKPT} --properties ${TMP}/verify_count.json)
+cli_verify_error(empty_interval "property 'empty': input_bounds\\[15\\]: empty interval \\[0.6, 0.2\\] \\(low > high\\)$"
+                 verify --checkpoint ${VERIFY_CKPT} --properties ${TMP}/verify_empty.json)
+cli_verify_error(output_range "property 'action': forbidden_action: action 5 is out of range \\(head 0 has 5 outputs: 0..4\\)$"
+                 verify --checkpoint ${VERIFY_CKPT} --properties ${TMP}/verify_action.json)
+cli_verify_error(head_range "property 'head': postconditions\\[0\\]: head 1 is out of range \\(the network has 1 head\\)$"
+                 verify --checkpoint ${VERIFY_CKPT} --properties ${TMP}/verify_head.json)
+cli_verify_error(missing_file "/nonexistent/props.json: cannot open the property file"
+                 verify --checkpoint ${VERIFY_CKPT} --properties /nonexistent/props.json)
+cli_verify_error(bad_method "--method: interval2 not in \\{interval,symbolic\\}"
+                 verify --checkpoint ${VERIFY_CKPT} --method interval2)
+cli_verify_error(lstm "verification needs a feed-forward MLP policy, not one with an LSTM"
+                 verify --checkpoint ${TMP}/cli_verify_lstm/final.ckpt)
+cli_verify_error(no_checkpoint "cannot open checkpoint" verify --checkpoint /nonexistent.ckpt)
+add_test(NAME cli_export.error.lstm
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};export;--checkpoint;${TMP}/cli_verify_lstm/final.ckpt;--nnet;${TMP}/cli_export_lstm.nnet"
+                 "-DPATTERN=^surgym: error: .nnet export needs an MLP policy; this one is .*lstm"
+                 -DABSENT=${TMP}/cli_export_lstm.nnet -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+add_test(NAME cli_export.error.input_count
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};export;--checkpoint;${VERIFY_CKPT};--nnet;${TMP}/cli_export_bad.nnet;--properties;${TMP}/verify_count.json;--vnnlib-dir;${TMP}/cli_export_bad"
+                 "-DPATTERN=property 'short': 15 input bounds for a network of 16 inputs$"
+                 -DABSENT=${TMP}/cli_export_bad.nnet -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+add_test(NAME cli_export.error.properties_alone
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};export;--checkpoint;${VERIFY_CKPT};--nnet;${TMP}/cli_export_bad.nnet;--properties;${TMP}/verify_count.json"
+                 "-DPATTERN=--properties needs --vnnlib-dir"
+                 -DABSENT=${TMP}/cli_export_bad.nnet -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+set_tests_properties(cli_export.error.lstm cli_export.error.input_count
+                     cli_export.error.properties_alone PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
+# A checkpoint of another env: no shipped property file; a Box action: no argmax to verify.
+add_test(NAME cli_verify.error.no_property_file
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};verify;--checkpoint;${TMP}/cli_train/final.ckpt"
+                 "-DPATTERN=--properties is required: the checkpoint's env Fixture-v0 ships no property file"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+add_test(NAME cli_verify.error.box_action
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};verify;--checkpoint;${TMP}/cli_train/final.ckpt;--properties;${TMP}/verify_count.json"
+                 "-DPATTERN=verification needs a discrete action head \\(Discrete or MultiDiscrete logits\\), not gaussian\\(2\\)"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+set_tests_properties(cli_verify.error.no_property_file cli_verify.error.box_action PROPERTIES
+                     FIXTURES_REQUIRED cli_train)
+cli_test(bench_verify_quick bench verify --quick --json ${TMP}/bench_verify.json)
+set_tests_properties(cli.bench_verify_quick PROPERTIES PASS_REGULAR_EXPRESSION
+                     "theta_left +symbolic .*ratio = interval boxes / symbolic boxes")

@@ -256,6 +256,160 @@ TEST_F(PlotsTest, BadPlotInputIsAnError) {
                        "cannot write the plot '" + nowhere.string() + "'"));
 }
 
+TEST(BoxStats, TukeyBoxesFromLinearPercentiles) {
+  // Sorted 1 1 2 3 4 5 6 9: np.percentile gives 1.75, 3.5, 5.25; the fences -3.5 and 10.5 hold
+  // every value.
+  const BoxStats s = box_stats({3, 1, 4, 1, 5, 9, 2, 6});
+  EXPECT_EQ(s.n, 8u);
+  EXPECT_DOUBLE_EQ(s.q1, 1.75);
+  EXPECT_DOUBLE_EQ(s.median, 3.5);
+  EXPECT_DOUBLE_EQ(s.q3, 5.25);
+  EXPECT_EQ(s.whisker_low, 1);
+  EXPECT_EQ(s.whisker_high, 9);
+  EXPECT_TRUE(s.outliers.empty());
+
+  // Quartiles 2 and 4, IQR 2: 100 is beyond 4 + 3 and -50 below 2 - 3.
+  const BoxStats o = box_stats({100, 3, -50, 2, 4, 1, 5});
+  EXPECT_DOUBLE_EQ(o.q1, 1.5);
+  EXPECT_EQ(o.median, 3);
+  EXPECT_DOUBLE_EQ(o.q3, 4.5);
+  EXPECT_EQ(o.whisker_low, 1);
+  EXPECT_EQ(o.whisker_high, 5);
+  EXPECT_EQ(o.outliers, (std::vector<double>{-50, 100}));
+
+  // Non-finite values are left out; none left: n = 0 and NaN.
+  const BoxStats one = box_stats({kNaN, 2, std::numeric_limits<double>::infinity()});
+  EXPECT_EQ(one.n, 1u);
+  EXPECT_EQ(one.q1, 2);
+  EXPECT_EQ(one.q3, 2);
+  EXPECT_EQ(one.whisker_low, 2);
+  EXPECT_EQ(one.whisker_high, 2);
+  const BoxStats none = box_stats({kNaN});
+  EXPECT_EQ(none.n, 0u);
+  EXPECT_TRUE(std::isnan(none.median));
+  EXPECT_TRUE(box_stats({}).outliers.empty());
+}
+
+TEST_F(PlotsTest, WritesABoxPlotOfThePanelsSize) {
+  BoxPanel a{.title = "final return",
+             .y_label = "return",
+             .groups = {{.label = "ppo", .values = {1, 2, 3}}, {.label = "cpo", .values = {2, 4}}}};
+  BoxPanel b = a;
+  b.title = "final cost";
+  const auto png = dir_ / "boxes.png";
+  write_box_plot({a, b}, png, 320, 240);
+  const cv::Mat image = cv::imread(png.string());
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, 640);
+  EXPECT_EQ(image.rows, 240);
+  EXPECT_GT(count_not_white(image), 2000);
+  EXPECT_EQ(cv::imread((dir_ / "boxes.png").string()).size(), cv::Size(640, 240));
+  write_box_plot({a}, png);  // the default size
+  EXPECT_EQ(cv::imread(png.string()).size(), cv::Size(480, 420));
+}
+
+TEST_F(PlotsTest, BoxQuartilesMedianAndWhiskersLandOnTheirGridLines) {
+  // Values 0..4: quartiles 1 and 3, median 2, whiskers at 0 and 4, each a y tick (step 1).
+  BoxPanel p{.title = "one box", .groups = {{.label = "x", .values = {0, 1, 2, 3, 4}}}};
+  const auto png = dir_ / "box.png";
+  write_box_plot({p}, png, 480, 420);
+  const cv::Mat image = cv::imread(png.string());
+  ASSERT_EQ(image.size(), cv::Size(480, 420));
+  const auto rgb = series_colour(0);
+  const cv::Vec3b blue(rgb[2], rgb[1], rgb[0]), ink(30, 30, 30), grid(232, 232, 232);
+
+  // The grid lines, top to bottom 4, 3, 2, 1, 0: at the right end of the plot, clear of the box.
+  std::vector<int> grid_rows;
+  for (int y = 0; y < image.rows; ++y)
+    if (image.at<cv::Vec3b>(y, 455) == grid) grid_rows.push_back(y);
+  ASSERT_EQ(grid_rows.size(), 5u);
+
+  // The box's columns: wherever its exact colour is (its edges are whole pixels, not smoothed).
+  int left = image.cols, right = -1;
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x)
+      if (image.at<cv::Vec3b>(y, x) == blue) {
+        left = std::min(left, x);
+        right = std::max(right, x);
+      }
+  ASSERT_GT(right - left, 20);
+  EXPECT_NEAR((left + right) / 2.0, 480 / 2.0, 40);  // one group: mid-plot
+
+  // A column inside the box, left of the whiskers' caps: the box's 2-pixel top and bottom edges
+  // and the median's 3-pixel line.
+  std::vector<int> edge_rows, median_rows;
+  for (int y = 0; y < image.rows; ++y) {
+    const cv::Vec3b pixel = image.at<cv::Vec3b>(y, left + 3);
+    if (pixel == blue) edge_rows.push_back(y);
+    if (pixel == ink) median_rows.push_back(y);
+  }
+  ASSERT_EQ(edge_rows.size(), 4u);
+  EXPECT_EQ(edge_rows[1], grid_rows[1]);  // the third quartile's edge, lower of its 2 rows
+  EXPECT_EQ(edge_rows[2], grid_rows[3]);  // the first quartile's, upper of its 2 rows
+  ASSERT_EQ(median_rows.size(), 3u);
+  EXPECT_EQ(median_rows[1], grid_rows[2]);  // centred on the median's row
+
+  // The box's axis: the whiskers run from the top cap at 4 to the bottom one at 0.
+  int top = -1, bottom = -1;
+  for (int y = 0; y < image.rows; ++y)
+    if (image.at<cv::Vec3b>(y, (left + right) / 2) == blue) {
+      if (top < 0) top = y;
+      bottom = y;
+    }
+  EXPECT_EQ(top, grid_rows[0]);
+  EXPECT_EQ(bottom, grid_rows[4]);
+}
+
+TEST_F(PlotsTest, BoxGroupsOutliersLimitAndNoData) {
+  // Three slots of about 130 pixels from x = 70: an outlier at 100 far above its whisker (at 4),
+  // an orange box, a group without data.
+  BoxPanel p{.title = "final cost",
+             .y_label = "cost",
+             .groups = {{.label = "ppo", .values = {1, 2, 3, 4, 100}},
+                        {.label = "ppo-lag", .values = {2, 3, 4}},
+                        {.label = "cpo", .values = {kNaN}}},
+             .limit = 50.0};
+  const auto png = dir_ / "groups.png";
+  write_box_plot({p}, png, 480, 420);
+  const cv::Mat image = cv::imread(png.string());
+  ASSERT_EQ(image.size(), cv::Size(480, 420));
+  const auto blue = series_colour(0), orange = series_colour(1), green = series_colour(2);
+  EXPECT_GT(count_colour(image, {60, 34, 135, 40}, blue), 5);    // the outlier's dot near the top
+  EXPECT_EQ(count_colour(image, {60, 80, 135, 220}, blue), 0);   // nothing between it and the box
+  EXPECT_GT(count_colour(image, {60, 300, 135, 70}, blue), 50);  // the box near the bottom
+  EXPECT_EQ(count_colour(image, {60, 0, 135, 420}, orange), 0);
+  EXPECT_GT(count_colour(image, {215, 300, 105, 70}, orange, 0), 50);
+  EXPECT_EQ(count_colour(image, {0, 0, 480, 420}, green), 0);
+  EXPECT_GT(count_colour(image, {345, 150, 115, 80}, {150, 150, 150}, 20), 10);  // "no data"
+  EXPECT_GT(count_colour(image, {0, 0, 480, 420}, {30, 30, 30}, 10), 150);  // medians, the limit
+}
+
+TEST_F(PlotsTest, EmptyBoxPanelsDoNotCrash) {
+  BoxPanel none{.title = "no groups", .limit = 3.0};
+  BoxPanel empty{.groups = {{.label = "a"}, {.label = "b", .values = {kNaN, kNaN}}}};
+  BoxPanel single{.groups = {{.label = "one", .values = {7}}, {.label = "flat", .values = {0, 0}}}};
+  const auto png = dir_ / "edge.png";
+  write_box_plot({none, empty, single}, png, 320, 240);
+  const cv::Mat image = cv::imread(png.string());
+  ASSERT_EQ(image.size(), cv::Size(960, 240));
+  EXPECT_EQ(count_colour(image, {0, 0, 640, 240}, series_colour(0), 10), 0);
+  EXPECT_GT(count_colour(image, {640, 0, 320, 240}, series_colour(0), 10), 10);
+  EXPECT_GT(count_colour(image, {640, 0, 320, 240}, series_colour(1), 10), 10);
+}
+
+TEST_F(PlotsTest, BadBoxPlotInputIsAnError) {
+  EXPECT_TRUE(Contains(error_of([&] { write_box_plot({}, dir_ / "x.png"); }),
+                       "a box plot needs at least one panel"));
+  EXPECT_TRUE(Contains(error_of([&] { write_box_plot({BoxPanel{}}, dir_ / "x.png", 159, 420); }),
+                       "at least 160 x 120 pixels, not 159 x 420"));
+  EXPECT_THROW(write_box_plot({BoxPanel{}}, dir_ / "x.png", 480, 100), std::invalid_argument);
+  const auto nowhere = dir_ / "no_such_dir" / "x.png";
+  const std::string e = error_of([&] { write_box_plot({BoxPanel{}}, nowhere); });
+  EXPECT_TRUE(Contains(e, "cannot write the plot '" + nowhere.string() + "'"));
+  EXPECT_TRUE(Contains(e, "no directory"));
+  EXPECT_THROW(write_box_plot({BoxPanel{}}, nowhere), std::runtime_error);
+}
+
 TEST_F(PlotsTest, TrainingCurvesOfALog) {
   // Return logged only on updates where an episode ended; cost every update.
   std::string csv = "global_step,charts/episodic_return,charts/episodic_cost,charts/SPS\n";

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,30 @@ void add_bench(CLI::App& app);
 void add_colon_gen(CLI::App& app);
 void add_eval(CLI::App& app);
 void add_train(CLI::App& app);
+void add_verify(CLI::App& app);
+void add_export(CLI::App& app);
+void add_sweep(CLI::App& app);
+void add_report(CLI::App& app);
+void add_regress(CLI::App& app);
+
+// eval and video, callable by other commands (a sweep's runs evaluate and film their policy).
+struct EvalArgs : PolicyArgs {
+  std::string json, trajectory_plot;
+  int episodes = 10;
+};
+// Prints the metrics table and returns what --json writes (env, policy, metrics, per_episode).
+nlohmann::json run_eval(const EvalArgs& args);
+struct VideoArgs : PolicyArgs {
+  std::string out;
+  std::string metrics;
+  std::string snapshot;
+  int snapshot_frame = 0;
+  std::string camera;
+  int episodes = 1;
+  int max_frames = 600;
+  int size = 512;
+};
+void run_video(const VideoArgs& args);
 
 // `--env-arg key=value` options to a KeyValues; a repeated key is an error.
 envs::KeyValues parse_env_args(const std::vector<std::string>& arguments);

@@ -17,14 +17,8 @@
 #include "tools/surgym/policy.h"
 
 namespace surgym::tools {
-namespace {
 
-struct EvalArgs : PolicyArgs {
-  std::string json, trajectory_plot;
-  int episodes = 10;
-};
-
-void run_eval(const EvalArgs& a) {
+nlohmann::json run_eval(const EvalArgs& a) {
   PolicyRun run = make_policy_run(a);
   auto& env = run.env;
   auto& policy = run.policy;
@@ -110,16 +104,16 @@ void run_eval(const EvalArgs& a) {
     metrics[name] = {{"mean", mean}, {"std", std::sqrt(var)}, {"min", lo}, {"max", hi}};
     std::printf("%-22s %12.4f %12.4f %12.4f %12.4f\n", name.c_str(), mean, std::sqrt(var), lo, hi);
   }
+  const nlohmann::json out = {{"env", run.env_id},
+                              {"env_args", env_args},
+                              {"policy", run.label},
+                              {"supervised", a.supervise},
+                              {"seed", a.seed},
+                              {"episodes", per_episode.size()},
+                              {"interrupted", interrupted()},
+                              {"metrics", metrics},
+                              {"per_episode", per_episode}};
   if (!a.json.empty()) {
-    const nlohmann::json out = {{"env", run.env_id},
-                                {"env_args", env_args},
-                                {"policy", run.label},
-                                {"supervised", a.supervise},
-                                {"seed", a.seed},
-                                {"episodes", per_episode.size()},
-                                {"interrupted", interrupted()},
-                                {"metrics", metrics},
-                                {"per_episode", per_episode}};
     std::ofstream file(a.json);
     file << out.dump(2) << "\n";
     if (!file) throw std::runtime_error("cannot write '" + a.json + "'");
@@ -133,9 +127,8 @@ void run_eval(const EvalArgs& a) {
     throw Interrupted("interrupted after " + std::to_string(per_episode.size()) +
                       " episodes (their metrics are above" +
                       (a.json.empty() ? std::string(")") : " and in " + a.json + ")"));
+  return out;
 }
-
-}  // namespace
 
 void add_eval(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "run a policy for N episodes and report the metrics");

@@ -36,6 +36,11 @@ int main(int argc, char** argv) {
   surgym::tools::add_video(app);
   surgym::tools::add_eval(app);
   surgym::tools::add_train(app);
+  surgym::tools::add_verify(app);
+  surgym::tools::add_export(app);
+  surgym::tools::add_sweep(app);
+  surgym::tools::add_report(app);
+  surgym::tools::add_regress(app);
   surgym::tools::add_bench(app);
   surgym::tools::add_colon_gen(app);
 
@@ -45,7 +50,7 @@ int main(int argc, char** argv) {
     bool found = false;
     for (const CLI::App* sub : app.get_subcommands({})) {
       found = found || sub->get_name() == argv[1];
-      known += (known.empty() ? "" : ", ") + sub->get_name();
+      if (!sub->get_group().empty()) known += (known.empty() ? "" : ", ") + sub->get_name();
     }
     if (!found) {
       std::fprintf(stderr, "surgym: error: unknown command '%s'; commands: %s\n", argv[1],

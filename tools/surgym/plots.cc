@@ -319,9 +319,122 @@ std::string format_number(double v) {
   return text;
 }
 
+// The y axis of a panel: where its plot area lies in the panel and how values map to its rows.
+// Line plots and box plots share it, so their axes, ticks and titles look the same.
+struct Frame {
+  cv::Rect plot;  // the plot area, in panel pixels
+  Range y;        // the values at its bottom and top row
+  Ticks y_ticks;  // none for a panel without data
+  // The row of value v in the plot area (0 at the top), sub-pixel.
+  double row(double v) const { return (y.hi - v) / (y.hi - y.lo) * (plot.height - 1); }
+};
+
+constexpr int kTop = 34, kBottom = 50, kRight = 16;  // margins around the plot area
+
+// Lays out an image-sized panel for the (padded) value range `y`: the y ticks' labels decide the
+// left margin. Without data there are no ticks.
+Frame layout_frame(const cv::Mat& image, const Range& y, bool has_data) {
+  Frame f;
+  f.y = y;
+  const int plot_h = image.rows - kTop - kBottom;
+  if (has_data)
+    f.y_ticks = make_ticks(y.lo, y.hi, nice_step((y.hi - y.lo) / std::max(2, plot_h / 50)));
+  const int left = 10 + 14 + 8 + f.y_ticks.widest + 8;
+  f.plot = cv::Rect(left, kTop, image.cols - left - kRight, plot_h);
+  return f;
+}
+
+// The horizontal grid lines at the y ticks, on the plot area.
+void draw_y_grid(cv::Mat& area, const Frame& f) {
+  for (const double v : f.y_ticks.values) {
+    const int y = cvRound(f.row(v));
+    cv::line(area, {0, y}, {f.plot.width - 1, y}, kGrid, 1);
+  }
+}
+
+// The limit's dashed line across the plot area, marked in `occupied`; returns its legend entry.
+LegendEntry draw_limit(cv::Mat& area, cv::Mat& occupied, const Frame& f, double limit,
+                       const std::string& label) {
+  const double y = f.row(limit);
+  const int plot_w = f.plot.width;
+  draw_dashed(area, {0, y}, {plot_w - 1.0, y}, kInk, 2);
+  cv::line(occupied, {0, cvRound(y)}, {plot_w - 1, cvRound(y)}, cv::Scalar(255), 4);
+  return {label.empty() ? "limit = " + format_number(limit) : label, kInk, 2, LegendEntry::kDashed};
+}
+
+// The plot area's box, and the y axis's tick marks and labels.
+void draw_y_axis(cv::Mat& image, const Frame& f) {
+  cv::rectangle(image, f.plot, kFrame, 1);
+  const int left = f.plot.x;
+  for (std::size_t i = 0; i < f.y_ticks.values.size(); ++i) {
+    const double y = f.plot.y + f.row(f.y_ticks.values[i]);
+    cv::line(image, {left - 4, cvRound(y)}, {left, cvRound(y)}, kFrame, 1);
+    put_text(image, f.y_ticks.labels[i], {left - 7.0, y}, kTickScale, kText, 1, 0.5);
+  }
+}
+
+// A tick mark under the plot area at panel column x, labelled `label` (scaled down to fit
+// `width` pixels if given).
+void draw_x_tick(cv::Mat& image, const Frame& f, double x, const std::string& label,
+                 int width = 0) {
+  const int bottom = f.plot.y + f.plot.height - 1;
+  cv::line(image, {cvRound(x), bottom}, {cvRound(x), bottom + 4}, kFrame, 1);
+  const double scale = width > 0 ? fit_scale(label, kTickScale, width) : kTickScale;
+  put_text(image, label, {x, bottom + 10.0}, scale, kText, 0.5, 0);
+}
+
+// The panel's title above the plot area, its x axis title below and its y axis title on the
+// left.
+void draw_titles(cv::Mat& image, const Frame& f, const std::string& title,
+                 const std::string& x_label, const std::string& y_label) {
+  const int plot_w = f.plot.width, plot_h = f.plot.height;
+  const double centre_x = f.plot.x + plot_w / 2.0;
+  put_text(image, title, {centre_x, 12}, fit_scale(title, 0.55, plot_w), kInk, 0.5, 0);
+  put_text(image, x_label, {centre_x, image.rows - 10.0}, fit_scale(x_label, 0.48, plot_w), kText,
+           0.5, 1);
+  put_vertical_text(image, y_label, {18, f.plot.y + plot_h / 2}, fit_scale(y_label, 0.48, plot_h),
+                    kText);
+}
+
+// "no data" centred on `at`, at most `width` pixels wide.
+void draw_no_data(cv::Mat& area, cv::Point2d at, int width, double scale = 0.7) {
+  put_text(area, "no data", at, fit_scale("no data", scale, width), kNoData, 0.5, 0.5);
+}
+
+void check_panel_size(int panel_width, int panel_height) {
+  if (panel_width < 160 || panel_height < 120)
+    throw std::invalid_argument("plot panels must be at least 160 x 120 pixels, not " +
+                                std::to_string(panel_width) + " x " + std::to_string(panel_height));
+}
+
+// Draws each panel on its own part of one row of panels and writes the figure to `png`.
+template <typename P, typename Draw>
+void write_panels(const std::vector<P>& panels, const std::filesystem::path& png, int panel_width,
+                  int panel_height, Draw draw) {
+  cv::Mat image(panel_height, panel_width * static_cast<int>(panels.size()), CV_8UC3, kWhite);
+  for (std::size_t i = 0; i < panels.size(); ++i) {
+    cv::Mat part = image(cv::Rect(panel_width * static_cast<int>(i), 0, panel_width, panel_height));
+    draw(part, panels[i]);
+  }
+  const std::string file = png.string();
+  bool written = false;
+  try {
+    written = cv::imwrite(file, image);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("cannot write the plot '" + file + "': " + e.err);
+  }
+  if (!written) {
+    const auto dir = png.parent_path();
+    std::error_code ec;
+    throw std::runtime_error("cannot write the plot '" + file + "'" +
+                             (!dir.empty() && !std::filesystem::is_directory(dir, ec)
+                                  ? ": no directory '" + dir.string() + "'"
+                                  : ""));
+  }
+}
+
 // Draws `p` on `image`, the panel's own part of the figure.
 void draw_panel(cv::Mat& image, const Panel& p) {
-  const int width = image.cols, height = image.rows;
   Range xr, yr;
   for (const auto& s : p.series) {
     for (std::size_t i = 0; i < s.x.size(); ++i) {
@@ -348,13 +461,9 @@ void draw_panel(cv::Mat& image, const Panel& p) {
   }
 
   // Layout: the y ticks' labels decide the left margin, which decides the x axis's length.
-  constexpr int top = 34, bottom = 50, right = 16;
-  const int plot_h = height - top - bottom;
-  Ticks y_ticks, x_ticks;
-  if (has_data)
-    y_ticks = make_ticks(yr.lo, yr.hi, nice_step((yr.hi - yr.lo) / std::max(2, plot_h / 50)));
-  const int left = 10 + 14 + 8 + y_ticks.widest + 8;
-  const int plot_w = width - left - right;
+  const Frame frame = layout_frame(image, yr, has_data);
+  const int plot_w = frame.plot.width, plot_h = frame.plot.height;
+  Ticks x_ticks;
   if (has_data) {
     const double span = xr.hi - xr.lo;
     double step = nice_step(span / std::max(2, plot_w / 60));
@@ -364,20 +473,15 @@ void draw_panel(cv::Mat& image, const Panel& p) {
       step = nice_step(step * 1.01);
     }
   }
-  const cv::Rect plot(left, top, plot_w, plot_h);
-  cv::Mat area = image(plot);
+  cv::Mat area = image(frame.plot);
   const auto to_px = [&](double x, double y) {
-    return cv::Point2d((x - xr.lo) / (xr.hi - xr.lo) * (plot_w - 1),
-                       (yr.hi - y) / (yr.hi - yr.lo) * (plot_h - 1));
+    return cv::Point2d((x - xr.lo) / (xr.hi - xr.lo) * (plot_w - 1), frame.row(y));
   };
   const auto fixed = [](cv::Point2d q) {
     return cv::Point(cvRound(q.x * kSub), cvRound(q.y * kSub));
   };
 
-  for (const double v : y_ticks.values) {
-    const int y = cvRound(to_px(0, v).y);
-    cv::line(area, {0, y}, {plot_w - 1, y}, kGrid, 1);
-  }
+  draw_y_grid(area, frame);
   for (const double v : x_ticks.values) {
     const int x = cvRound(to_px(v, 0).x);
     cv::line(area, {x, 0}, {x, plot_h - 1}, kGrid, 1);
@@ -427,37 +531,117 @@ void draw_panel(cv::Mat& image, const Panel& p) {
       legend.push_back({s.label + (any_point ? "" : " (no data)"), colour, thickness,
                         any_line || !any_point ? LegendEntry::kLine : LegendEntry::kDot});
   }
-  if (has_data && p.limit) {
-    const double y = to_px(0, *p.limit).y;
-    draw_dashed(area, {0, y}, {plot_w - 1.0, y}, kInk, 2);
-    cv::line(occupied, {0, cvRound(y)}, {plot_w - 1, cvRound(y)}, cv::Scalar(255), 4);
-    legend.push_back({p.limit_label.empty() ? "limit = " + format_number(*p.limit) : p.limit_label,
-                      kInk, 2, LegendEntry::kDashed});
-  }
+  if (has_data && p.limit)
+    legend.push_back(draw_limit(area, occupied, frame, *p.limit, p.limit_label));
 
   // The box, ticks and titles.
-  cv::rectangle(image, plot, kFrame, 1);
-  for (std::size_t i = 0; i < y_ticks.values.size(); ++i) {
-    const double y = top + to_px(0, y_ticks.values[i]).y;
-    cv::line(image, {left - 4, cvRound(y)}, {left, cvRound(y)}, kFrame, 1);
-    put_text(image, y_ticks.labels[i], {left - 7.0, y}, kTickScale, kText, 1, 0.5);
-  }
-  for (std::size_t i = 0; i < x_ticks.values.size(); ++i) {
-    const double x = left + to_px(x_ticks.values[i], 0).x;
-    cv::line(image, {cvRound(x), top + plot_h - 1}, {cvRound(x), top + plot_h + 3}, kFrame, 1);
-    put_text(image, x_ticks.labels[i], {x, top + plot_h + 9.0}, kTickScale, kText, 0.5, 0);
-  }
-  const double centre_x = left + plot_w / 2.0;
-  put_text(image, p.title, {centre_x, 12}, fit_scale(p.title, 0.55, plot_w), kInk, 0.5, 0);
-  put_text(image, p.x_label, {centre_x, height - 10.0}, fit_scale(p.x_label, 0.48, plot_w), kText,
-           0.5, 1);
-  put_vertical_text(image, p.y_label, {18, top + plot_h / 2}, fit_scale(p.y_label, 0.48, plot_h),
-                    kText);
+  draw_y_axis(image, frame);
+  for (std::size_t i = 0; i < x_ticks.values.size(); ++i)
+    draw_x_tick(image, frame, frame.plot.x + to_px(x_ticks.values[i], 0).x, x_ticks.labels[i]);
+  draw_titles(image, frame, p.title, p.x_label, p.y_label);
   if (!has_data) {
-    put_text(area, "no data", {plot_w / 2.0, plot_h / 2.0}, 0.7, kNoData, 0.5, 0.5);
+    draw_no_data(area, {plot_w / 2.0, plot_h / 2.0}, plot_w);
     return;
   }
-  draw_legend(image, plot, occupied, legend);
+  draw_legend(image, frame.plot, occupied, legend);
+}
+
+// The q-quantile, q in [0, 1], of ascending `x` with linear interpolation (numpy's default).
+double quantile_sorted(const std::vector<double>& x, double q) {
+  const double h = static_cast<double>(x.size() - 1) * q;
+  const double below = std::floor(h);
+  const auto lo = static_cast<std::size_t>(below);
+  if (lo + 1 >= x.size()) return x.back();
+  return x[lo] + (x[lo + 1] - x[lo]) * (h - below);
+}
+
+// Draws the box plot `p` on `image`, the panel's own part of the figure.
+void draw_box_panel(cv::Mat& image, const BoxPanel& p) {
+  std::vector<BoxStats> stats;
+  Range yr;
+  for (const auto& g : p.groups) {
+    stats.push_back(box_stats(g.values));
+    for (const double v : g.values) yr.add(v);
+  }
+  const bool has_data = !yr.empty();
+  if (has_data && p.limit) yr.add(*p.limit);
+  if (has_data)
+    yr.pad(0.05);
+  else
+    yr = {0, 1};
+  const Frame frame = layout_frame(image, yr, has_data);
+  const int plot_w = frame.plot.width, plot_h = frame.plot.height;
+  cv::Mat area = image(frame.plot);
+  draw_y_grid(area, frame);
+
+  cv::Mat occupied(area.size(), CV_8U, cv::Scalar(0));
+  std::vector<LegendEntry> legend;
+  if (has_data && p.limit)
+    legend.push_back(draw_limit(area, occupied, frame, *p.limit, p.limit_label));
+
+  // One slot of the x axis per group, its box in the middle: whole pixels, so edges are crisp.
+  const double slot = plot_w / static_cast<double>(std::max<std::size_t>(1, p.groups.size()));
+  const int slot_w = std::max(1, static_cast<int>(slot) - 6);      // for labels
+  const int half = std::clamp(static_cast<int>(slot / 4), 2, 30);  // the box's half width
+  const auto row = [&](double v) { return cvRound(frame.row(v)); };
+  const auto fill = [&](int x0, int y0, int x1, int y1, const cv::Scalar& colour) {
+    cv::rectangle(area, cv::Point(x0, y0), cv::Point(x1, y1), colour, cv::FILLED);
+    cv::rectangle(occupied, cv::Point(x0, y0), cv::Point(x1, y1), cv::Scalar(255), cv::FILLED);
+  };
+  for (std::size_t k = 0; k < p.groups.size(); ++k) {
+    const BoxGroup& g = p.groups[k];
+    const BoxStats& s = stats[k];
+    const double centre = (static_cast<double>(k) + 0.5) * slot;
+    draw_x_tick(image, frame, frame.plot.x + centre, g.label, slot_w);
+    if (s.n == 0) {
+      draw_no_data(area, {centre, plot_h / 2.0}, slot_w, 0.5);
+      continue;
+    }
+    const cv::Scalar colour = bgr(g.colour >= 0 ? g.colour : static_cast<int>(k));
+    const int cx = cvRound(centre), left = cx - half, right = cx + half;
+    const int top = row(s.q3), bottom = row(s.q1);
+    const int high = row(s.whisker_high), low = row(s.whisker_low);
+    // Whiskers with caps of half the box's width, 1 pixel thick.
+    fill(cx, high, cx, top, colour);
+    fill(cx, bottom, cx, low, colour);
+    fill(cx - half / 2, high, cx + half / 2, high, colour);
+    fill(cx - half / 2, low, cx + half / 2, low, colour);
+    // The box from the first to the third quartile, translucent inside, with a 2 pixel outline,
+    // and the median across it, 3 pixels centred on its row.
+    cv::Mat inside = area(cv::Rect(left, top, right - left + 1, bottom - top + 1));
+    cv::addWeighted(cv::Mat(inside.size(), inside.type(), colour), 0.22, inside, 0.78, 0, inside);
+    fill(left - 1, top - 1, right + 1, top, colour);
+    fill(left - 1, bottom, right + 1, bottom + 1, colour);
+    fill(left - 1, top, left, bottom, colour);
+    fill(right, top, right + 1, bottom, colour);
+    const int middle = row(s.median);
+    fill(left + 1, middle - 1, right - 1, middle + 1, kInk);
+    // Outliers as dots on the box's axis; every value as a small dot beside the box.
+    for (const double v : s.outliers) {
+      const cv::Point q(cvRound(centre * kSub), cvRound(frame.row(v) * kSub));
+      cv::circle(area, q, static_cast<int>(3 * kSub), colour, cv::FILLED, cv::LINE_AA, kShift);
+      cv::circle(occupied, q, static_cast<int>(4 * kSub), cv::Scalar(255), cv::FILLED, cv::LINE_8,
+                 kShift);
+    }
+    const double dots_x = right + 7.0;
+    if (dots_x + 3 < (static_cast<double>(k) + 1) * slot)
+      for (const double v : g.values) {
+        if (!std::isfinite(v)) continue;
+        const cv::Point q(cvRound(dots_x * kSub), cvRound(frame.row(v) * kSub));
+        cv::circle(area, q, static_cast<int>(2 * kSub), fade(colour), cv::FILLED, cv::LINE_AA,
+                   kShift);
+        cv::circle(occupied, q, static_cast<int>(3 * kSub), cv::Scalar(255), cv::FILLED, cv::LINE_8,
+                   kShift);
+      }
+  }
+
+  draw_y_axis(image, frame);
+  draw_titles(image, frame, p.title, "", p.y_label);
+  if (p.groups.empty()) {
+    draw_no_data(area, {plot_w / 2.0, plot_h / 2.0}, plot_w);
+    return;
+  }
+  draw_legend(image, frame.plot, occupied, legend);
 }
 
 }  // namespace
@@ -558,9 +742,7 @@ std::vector<double> moving_average(const std::vector<double>& y, int window) {
 void write_plot(const std::vector<Panel>& panels, const std::filesystem::path& png, int panel_width,
                 int panel_height) {
   if (panels.empty()) throw std::invalid_argument("a plot needs at least one panel");
-  if (panel_width < 160 || panel_height < 120)
-    throw std::invalid_argument("plot panels must be at least 160 x 120 pixels, not " +
-                                std::to_string(panel_width) + " x " + std::to_string(panel_height));
+  check_panel_size(panel_width, panel_height);
   for (const auto& p : panels)
     for (const auto& s : p.series) {
       const std::string name = "series '" + s.label + "' of panel '" + p.title + "'";
@@ -572,26 +754,40 @@ void write_plot(const std::vector<Panel>& panels, const std::filesystem::path& p
                                     " low and " + std::to_string(s.y_high.size()) +
                                     " high values for " + std::to_string(s.x.size()) + " x values");
     }
-  cv::Mat image(panel_height, panel_width * static_cast<int>(panels.size()), CV_8UC3, kWhite);
-  for (std::size_t i = 0; i < panels.size(); ++i) {
-    cv::Mat part = image(cv::Rect(panel_width * static_cast<int>(i), 0, panel_width, panel_height));
-    draw_panel(part, panels[i]);
+  write_panels(panels, png, panel_width, panel_height, draw_panel);
+}
+
+BoxStats box_stats(const std::vector<double>& values) {
+  std::vector<double> x;
+  for (const double v : values)
+    if (std::isfinite(v)) x.push_back(v);
+  BoxStats s;
+  s.n = x.size();
+  if (x.empty()) return s;
+  std::sort(x.begin(), x.end());
+  s.q1 = quantile_sorted(x, 0.25);
+  s.median = quantile_sorted(x, 0.5);
+  s.q3 = quantile_sorted(x, 0.75);
+  const double reach = 1.5 * (s.q3 - s.q1);
+  const double lowest = s.q1 - reach, highest = s.q3 + reach;
+  s.whisker_low = s.q1;
+  s.whisker_high = s.q3;
+  for (const double v : x) {
+    if (v < lowest || v > highest)
+      s.outliers.push_back(v);
+    else {
+      s.whisker_low = std::min(s.whisker_low, v);
+      s.whisker_high = std::max(s.whisker_high, v);
+    }
   }
-  const std::string file = png.string();
-  bool written = false;
-  try {
-    written = cv::imwrite(file, image);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("cannot write the plot '" + file + "': " + e.err);
-  }
-  if (!written) {
-    const auto dir = png.parent_path();
-    std::error_code ec;
-    throw std::runtime_error("cannot write the plot '" + file + "'" +
-                             (!dir.empty() && !std::filesystem::is_directory(dir, ec)
-                                  ? ": no directory '" + dir.string() + "'"
-                                  : ""));
-  }
+  return s;
+}
+
+void write_box_plot(const std::vector<BoxPanel>& panels, const std::filesystem::path& png,
+                    int panel_width, int panel_height) {
+  if (panels.empty()) throw std::invalid_argument("a box plot needs at least one panel");
+  check_panel_size(panel_width, panel_height);
+  write_panels(panels, png, panel_width, panel_height, draw_box_panel);
 }
 
 void plot_training_curves(const Table& log, const std::filesystem::path& png,

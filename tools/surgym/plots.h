@@ -1,10 +1,13 @@
 // Line plots of training logs, drawn with OpenCV into PNG files: a reader for the CSV logs the
-// learners write, panels of curves side by side, and a one-call plot of a run's return and cost.
+// learners write, panels of curves side by side, a one-call plot of a run's return and cost, and
+// box plots of final metrics (one box per algorithm or setting, over seeds).
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -59,6 +62,46 @@ struct Panel {
 // if the file cannot be written.
 void write_plot(const std::vector<Panel>& panels, const std::filesystem::path& png,
                 int panel_width = 640, int panel_height = 420);
+
+// One box of a box plot: e.g. one algorithm's final returns over seeds. Non-finite values are
+// left out.
+struct BoxGroup {
+  std::string label{};  // under the x axis, scaled down to fit the group's slot
+  std::vector<double> values{};
+  int colour = -1;  // palette index (see series_colour); -1: the group's index in its panel
+};
+
+struct BoxPanel {
+  std::string title{}, y_label{};
+  std::vector<BoxGroup> groups{};  // side by side, left to right
+  std::optional<double> limit{};   // a dashed horizontal line at this y, e.g. a cost limit
+  std::string limit_label{};       // its legend entry; empty: "limit = <value>"
+};
+
+// Writes the panels side by side in one row into a PNG of (panels.size() * panel_width) x
+// panel_height pixels, with the axes, grid, ticks and titles of write_plot. Each group gets a
+// Tukey box (see box_stats) in an equal slot of the x axis, its label below: the box spans the
+// quartiles, a dark line marks the median, whiskers reach the furthest values within 1.5 IQR of
+// the box, outliers are dots on the box's axis, and every value is a small faded dot beside the
+// box. A group without a finite value says "no data" in its slot. Throws std::invalid_argument on
+// no panels or panels smaller than 160 x 120, and std::runtime_error if the file cannot be written.
+void write_box_plot(const std::vector<BoxPanel>& panels, const std::filesystem::path& png,
+                    int panel_width = 480, int panel_height = 420);
+
+// What a box plot draws for `values`, from their finite ones: the quartiles and median as
+// linear-interpolation percentiles (numpy's default), the whiskers at the lowest and highest
+// values within 1.5 IQR below the first and above the third quartile, and the values beyond,
+// ascending. Without a finite value n is 0 and the rest NaN.
+struct BoxStats {
+  std::size_t n = 0;  // finite values
+  double q1 = std::numeric_limits<double>::quiet_NaN();
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double q3 = std::numeric_limits<double>::quiet_NaN();
+  double whisker_low = std::numeric_limits<double>::quiet_NaN();
+  double whisker_high = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> outliers{};
+};
+BoxStats box_stats(const std::vector<double>& values);
 
 // RGB of palette entry i (cycled through ten distinct colours): series i's colour by default.
 std::array<std::uint8_t, 3> series_colour(int i);

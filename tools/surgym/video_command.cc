@@ -18,22 +18,13 @@
 namespace surgym::tools {
 namespace {
 
-struct VideoArgs : PolicyArgs {
-  std::string out;
-  std::string metrics;
-  std::string snapshot;
-  int snapshot_frame = 0;
-  std::string camera;
-  int episodes = 1;
-  int max_frames = 600;
-  int size = 512;
-};
-
 std::string fixed(double v, int digits) {
   char s[64];
   std::snprintf(s, sizeof s, "%.*f", digits, v);
   return s;
 }
+
+}  // namespace
 
 void run_video(const VideoArgs& a) {
   PolicyRun run = make_policy_run(a);
@@ -121,8 +112,6 @@ void run_video(const VideoArgs& a) {
     std::printf("wrote %s\n", a.metrics.c_str());
   }
 }
-
-}  // namespace
 
 void add_video(CLI::App& app) {
   auto* cmd = app.add_subcommand("video", "render a policy's rollout to an MP4 (H.264) file");

@@ -163,6 +163,37 @@ TEST(TrainingRun, ResumeWithAnotherConfigIsRefused) {
   fs::remove_all(dir);
 }
 
+TEST(TrainingRun, FineTuningStartsFromAnotherRunsPolicy) {
+  const fs::path parent = temp_dir("parent"), child = temp_dir("child"), other = temp_dir("other");
+  train(toy_run(parent), registry());
+  // With a vanishing learning rate the fine-tuned run ends where its parent ended.
+  RunOptions o = toy_run(child);
+  o.init_from = parent / "final.ckpt";
+  o.params.learning_rate = 1e-9;
+  o.params.total_steps = 4 * 16 * 2;
+  train(o, registry());
+  const auto before = nn::Checkpoint::load(parent / "final.ckpt").floats("params");
+  const auto after = nn::Checkpoint::load(child / "final.ckpt").floats("params");
+  ASSERT_EQ(before.size(), after.size());
+  for (std::size_t i = 0; i < before.size(); ++i) ASSERT_NEAR(before[i], after[i], 1e-5) << i;
+  // ... and remembers it: resuming without it is another run.
+  EXPECT_NE(error_of([&] {
+              RunOptions resume = o;
+              resume.resume = true;
+              resume.init_from.clear();
+              train(resume, registry());
+            }).find("init_from"),
+            std::string::npos);
+  // Another network cannot start from it.
+  RunOptions wider = toy_run(other);
+  wider.init_from = parent / "final.ckpt";
+  wider.params.hidden = "32";
+  EXPECT_NE(
+      error_of([&] { train(wider, registry()); }).find("checkpoint to start from has network"),
+      std::string::npos);
+  for (const auto& d : {parent, child, other}) fs::remove_all(d);
+}
+
 TEST(Checkpoints, TruncatedDamagedAndForeignFilesGiveClearErrors) {
   const fs::path dir = temp_dir("damaged");
   train(toy_run(dir), registry());

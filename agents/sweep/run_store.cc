@@ -1,0 +1,144 @@
+#include "agents/sweep/run_store.h"
+
+#include <fstream>
+
+#include "agents/sweep/manifest.h"
+
+namespace surgym::agents::sweep {
+namespace fs = std::filesystem;
+
+const char* state_name(RunState state) {
+  switch (state) {
+    case RunState::fresh:
+      return "fresh";
+    case RunState::partial:
+      return "partial";
+    case RunState::done:
+      return "done";
+    case RunState::failed:
+      return "failed";
+  }
+  return "?";
+}
+
+fs::path run_dir(const fs::path& sweep_dir, const std::string& name) {
+  return sweep_dir / "runs" / name;
+}
+
+RunStatus run_status(const fs::path& dir) {
+  if (fs::exists(dir / "result.json")) return {RunState::done, ""};
+  if (fs::exists(dir / "failed.json")) {
+    std::string error = "(unreadable failed.json)";
+    try {
+      error = read_json(dir / "failed.json").value("error", error);
+    } catch (const std::exception&) {
+    }
+    return {RunState::failed, error};
+  }
+  if (fs::exists(dir / "run.json")) return {RunState::partial, ""};
+  return {RunState::fresh, ""};
+}
+
+void write_json_atomic(const fs::path& path, const nlohmann::json& json) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << json.dump(2) << "\n";
+    out.flush();
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+nlohmann::json read_json(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": cannot read");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& config_text,
+                    bool mix) {
+  const fs::path meta = dir / "sweep.json";
+  if (fs::exists(meta)) {
+    const auto old = read_json(meta);
+    const std::string old_hash = old.value("hash", "");
+    if (old_hash != sweep.hash && !mix)
+      throw std::runtime_error(dir.string() + " holds sweep '" + old.value("name", "?") +
+                               "' (hash " + old_hash + "), not this config's '" + sweep.name +
+                               "' (hash " + sweep.hash +
+                               "); use another --out, or --mix to add these runs to it");
+    if (old_hash == sweep.hash) return;
+  } else if (fs::exists(dir) && !fs::is_empty(dir) && !mix) {
+    throw std::runtime_error(dir.string() +
+                             " exists and is not a sweep directory; use another --out");
+  }
+  fs::create_directories(dir / "runs");
+  nlohmann::json names = nlohmann::json::array();
+  for (const auto& r : sweep.runs) names.push_back(r.name);
+  {
+    std::ofstream out(dir / "sweep.toml.tmp");
+    out << config_text;
+    if (!out) throw std::runtime_error((dir / "sweep.toml").string() + ": cannot write");
+  }
+  fs::rename(dir / "sweep.toml.tmp", dir / "sweep.toml");
+  write_json_atomic(meta, {{"format", "surgym-sweep-v1"},
+                           {"name", sweep.name},
+                           {"description", sweep.description},
+                           {"hash", sweep.hash},
+                           {"runs", names}});
+}
+
+void prepare_run(const fs::path& dir, const RunSpec& spec) {
+  const nlohmann::json json = spec.to_json();
+  if (fs::exists(dir / "run.json")) {
+    if (read_json(dir / "run.json") != json)
+      throw std::runtime_error((dir / "run.json").string() +
+                               " holds another configuration of this run name");
+  } else {
+    fs::create_directories(dir);
+    write_json_atomic(dir / "run.json", json);
+  }
+  write_json_atomic(dir / "manifest.json", build_manifest(content_hash(json.dump())));
+}
+
+std::vector<std::string> merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mix) {
+  const auto source = read_json(from / "sweep.json");
+  if (fs::exists(into / "sweep.json")) {
+    const auto target = read_json(into / "sweep.json");
+    if (target.value("hash", "") != source.value("hash", "") && !mix)
+      throw std::runtime_error(from.string() + " holds sweep '" + source.value("name", "?") +
+                               "' (hash " + source.value("hash", "") + "), " + into.string() +
+                               " holds '" + target.value("name", "?") + "' (hash " +
+                               target.value("hash", "") + "); pass --mix to merge them anyway");
+  } else {
+    fs::create_directories(into / "runs");
+    fs::copy_file(from / "sweep.toml", into / "sweep.toml", fs::copy_options::overwrite_existing);
+    write_json_atomic(into / "sweep.json", source);
+  }
+  std::vector<std::string> copied;
+  if (!fs::exists(from / "runs")) return copied;
+  std::vector<fs::path> runs;
+  for (const auto& entry : fs::directory_iterator(from / "runs")) runs.push_back(entry.path());
+  std::sort(runs.begin(), runs.end());
+  for (const auto& run : runs) {
+    if (run_status(run).state != RunState::done) continue;
+    const fs::path target = into / "runs" / run.filename();
+    if (run_status(target).state == RunState::done) continue;
+    // Copy under a temporary name, then rename: a merge cut short leaves no half run.
+    fs::path tmp = target;
+    tmp += ".merging";
+    fs::remove_all(tmp);
+    fs::copy(run, tmp, fs::copy_options::recursive);
+    fs::remove_all(target);
+    fs::rename(tmp, target);
+    copied.push_back(run.filename().string());
+  }
+  return copied;
+}
+
+}  // namespace surgym::agents::sweep

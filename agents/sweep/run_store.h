@@ -1,0 +1,56 @@
+// The sweep directory on disk. Nothing half-written is ever read as a result: every file is
+// written to a temporary name and renamed, and a run counts as done only once its result.json
+// (the last file it writes) exists.
+//
+//   DIR/sweep.toml            the sweep file as given
+//   DIR/sweep.json            its name, content hash and run names
+//   DIR/runs/<run>/run.json       the run's full configuration (RunSpec)
+//   DIR/runs/<run>/manifest.json  what built it (manifest.h)
+//   DIR/runs/<run>/train/         the training run (config.json, progress.csv, *.ckpt, ...)
+//   DIR/runs/<run>/log.txt        the run's own output
+//   DIR/runs/<run>/result.json    written last: the final evaluation(s) and training summary
+//   DIR/runs/<run>/failed.json    instead, when it failed: the error (a rerun retries it)
+//   DIR/runs/<run>/video.mp4      optional rollout video
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "agents/sweep/sweep_config.h"
+
+namespace surgym::agents::sweep {
+
+enum class RunState { fresh, partial, done, failed };
+const char* state_name(RunState state);
+
+struct RunStatus {
+  RunState state = RunState::fresh;
+  std::string error;  // failed: why
+};
+
+std::filesystem::path run_dir(const std::filesystem::path& sweep_dir, const std::string& name);
+RunStatus run_status(const std::filesystem::path& run_dir);
+
+// Writes JSON (indented) through a temporary file and a rename.
+void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& json);
+// Reads a JSON file; throws std::runtime_error naming it.
+nlohmann::json read_json(const std::filesystem::path& path);
+
+// Claims `dir` for `sweep`: writes sweep.toml/sweep.json, or checks that the ones there are this
+// sweep's. Another sweep's directory is refused (std::runtime_error naming both) unless `mix`.
+void open_sweep_dir(const std::filesystem::path& dir, const Sweep& sweep,
+                    const std::string& config_text, bool mix);
+
+// Creates the run's directory with run.json and manifest.json; a run.json already there must
+// hold the same spec (else std::runtime_error).
+void prepare_run(const std::filesystem::path& run_dir, const RunSpec& spec);
+
+// Copies the finished runs (result.json present) of `from` into the sweep directory `into`,
+// skipping runs `into` already has finished. Both must hold the same sweep (hash) unless `mix`.
+// Returns the names copied.
+std::vector<std::string> merge_sweep_dirs(const std::filesystem::path& from,
+                                          const std::filesystem::path& into, bool mix);
+
+}  // namespace surgym::agents::sweep

@@ -1,0 +1,4 @@
+# Formal verification of ReLU MLP policies: bounds on input boxes, bisection, property files.
+add_library(surgym_verify relu_network.cc property.cc verifier.cc)
+surgym_target(surgym_verify)
+target_link_libraries(surgym_verify PUBLIC surgym_nn nlohmann_json::nlohmann_json)

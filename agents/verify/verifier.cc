@@ -1,0 +1,577 @@
+#include "agents/verify/verifier.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "envs/core/rng.h"
+
+namespace surgym::agents::verify {
+
+const char* name(Method method) { return method == Method::kInterval ? "interval" : "symbolic"; }
+const char* name(SplitRule split) { return split == SplitRule::kWidest ? "widest" : "influence"; }
+const char* name(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::kHolds:
+      return "holds";
+    case Verdict::kViolated:
+      return "violated";
+    case Verdict::kUnknown:
+      break;
+  }
+  return "unknown";
+}
+
+Method parse_method(const std::string& text) {
+  if (text == "interval") return Method::kInterval;
+  if (text == "symbolic") return Method::kSymbolic;
+  throw std::invalid_argument("unknown verification method '" + text +
+                              "'; available: interval, symbolic");
+}
+
+SplitRule parse_split(const std::string& text) {
+  if (text == "widest") return SplitRule::kWidest;
+  if (text == "influence") return SplitRule::kInfluence;
+  throw std::invalid_argument("unknown split heuristic '" + text +
+                              "'; available: widest, influence");
+}
+
+// ---------------------------------------------------------------------------------------------
+// BoundPropagator
+
+namespace {
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+}  // namespace
+
+BoundPropagator::BoundPropagator(const ReluNetwork& net)
+    : net_(net), layers_(static_cast<int>(net.layers().size())) {
+  const int width = net.max_width();
+  lo_.assign(layers_ + 1, Eigen::VectorXd());
+  hi_.assign(layers_ + 1, Eigen::VectorXd());
+  alpha_.assign(layers_, Eigen::VectorXd());
+  beta_.assign(layers_, Eigen::VectorXd());
+  gamma_.assign(layers_, Eigen::VectorXd());
+  lo_[0].resize(net.input_size());
+  hi_[0].resize(net.input_size());
+  for (int k = 1; k <= layers_; ++k) {
+    const AffineLayer& l = net.layers()[k - 1];
+    abs_weight_.push_back(l.weight.cwiseAbs());
+    weight_t_.push_back(l.weight.transpose());
+    lo_[k].resize(l.weight.rows());
+    hi_[k].resize(l.weight.rows());
+    if (k < layers_) {
+      alpha_[k].resize(l.weight.rows());
+      beta_[k].resize(l.weight.rows());
+      gamma_[k].resize(l.weight.rows());
+    }
+  }
+  dz_dx_.resize(net.input_size());
+  for (auto* v : {&mid_, &rad_, &tmp_mid_, &tmp_rad_, &grad_mid_, &grad_rad_}) v->resize(width);
+  unstable_.reserve(width);
+  // Room for the largest back-substitution of a layer (2 rows per neuron); margin sets of up
+  // to that many rows fit too.
+  const std::size_t rows = 2 * static_cast<std::size_t>(width);
+  buf_a_.resize(rows * width);
+  buf_b_.resize(rows * width);
+  constant_.resize(static_cast<Eigen::Index>(rows));
+  result_.resize(static_cast<Eigen::Index>(rows));
+}
+
+double* BoundPropagator::ensure(std::vector<double>& buffer, std::size_t size) {
+  if (buffer.size() < size) buffer.resize(size);
+  return buffer.data();
+}
+
+void BoundPropagator::input_box(std::span<const double> low, std::span<const double> high) {
+  const int n = net_.input_size();
+  if (static_cast<int>(low.size()) != n || static_cast<int>(high.size()) != n)
+    throw std::invalid_argument("bounds: a box of " + std::to_string(low.size()) +
+                                " inputs for a network of " + std::to_string(n));
+  for (int i = 0; i < n; ++i) {
+    const double s = net_.scale()[i], o = net_.offset()[i], c = net_.clip()[i];
+    const double t1 = (low[i] - o) * s, t2 = (high[i] - o) * s;
+    const double tl = std::min(t1, t2), tu = std::max(t1, t2);
+    // The clamp is monotone and z_i depends on x_i only: the image of the box is this box.
+    lo_[0][i] = std::clamp(tl, -c, c);
+    hi_[0][i] = std::clamp(tu, -c, c);
+    dz_dx_[i] = tu <= -c || tl >= c ? 0.0 : std::abs(s);
+  }
+}
+
+void BoundPropagator::interval_layer(int k, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
+  const AffineLayer& l = net_.layers()[k - 1];
+  const Eigen::Index rows = l.weight.rows(), cols = l.weight.cols();
+  if (k == 1) {
+    mid_.head(cols) = 0.5 * (lo_[0] + hi_[0]);
+    rad_.head(cols) = 0.5 * (hi_[0] - lo_[0]);
+  } else {
+    // h = relu(a): monotone.
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      const double a = std::max(lo_[k - 1][j], 0.0), b = std::max(hi_[k - 1][j], 0.0);
+      mid_[j] = 0.5 * (a + b);
+      rad_[j] = 0.5 * (b - a);
+    }
+  }
+  tmp_mid_.head(rows).noalias() = l.weight * mid_.head(cols);
+  tmp_rad_.head(rows).noalias() = abs_weight_[k - 1] * rad_.head(cols);
+  lo = tmp_mid_.head(rows) - tmp_rad_.head(rows) + l.bias;
+  hi = tmp_mid_.head(rows) + tmp_rad_.head(rows) + l.bias;
+}
+
+void BoundPropagator::relax(int k) {
+  for (Eigen::Index j = 0; j < lo_[k].size(); ++j) {
+    const double l = lo_[k][j], u = hi_[k][j];
+    if (u <= 0) {
+      alpha_[k][j] = beta_[k][j] = gamma_[k][j] = 0;
+    } else if (l >= 0) {
+      alpha_[k][j] = beta_[k][j] = 1;
+      gamma_[k][j] = 0;
+    } else {
+      // Triangle: h <= u (a - l) / (u - l); h >= a when that bounds less area than h >= 0.
+      beta_[k][j] = u / (u - l);
+      gamma_[k][j] = -l * beta_[k][j];
+      alpha_[k][j] = u > -l ? 1 : 0;
+    }
+  }
+}
+
+void BoundPropagator::back_substitute(int k, int m) {
+  // Row-major coefficients: a row is one bound's linear function, contiguous.
+  const Eigen::Index rows = 2 * static_cast<Eigen::Index>(m);
+  double* a = buf_a_.data();
+  double* b = buf_b_.data();
+  double* c = constant_.data();
+  while (k > 0) {
+    const AffineLayer& l = net_.layers()[k - 1];
+    const Eigen::Index width = l.weight.rows(), below = l.weight.cols();
+    // h_k = relu(a_k) by its relaxation: lower rows take the lower line where their coefficient
+    // is positive and the upper line where it is negative; upper rows the other way round.
+    const auto al = alpha_[k].head(width).array(), be = beta_[k].head(width).array(),
+               ga = gamma_[k].head(width).array();
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      Eigen::Map<Eigen::ArrayXd> p(a + r * width, width);
+      if (r < m) {
+        c[r] += (p.min(0.0) * ga).sum();
+        p = p.max(0.0) * al + p.min(0.0) * be;
+      } else {
+        c[r] += (p.max(0.0) * ga).sum();
+        p = p.max(0.0) * be + p.min(0.0) * al;
+      }
+    }
+    // a_k = W_k h_{k-1} + b_k.
+    const Eigen::Map<const RowMajor> coef(a, rows, width);
+    constant_.head(rows).noalias() += coef * l.bias;
+    Eigen::Map<RowMajor> next(b, rows, below);
+    next.noalias() = coef * l.weight;
+    std::swap(a, b);
+    --k;
+  }
+  const Eigen::Index inputs = net_.input_size();
+  const auto zl = lo_[0].array(), zu = hi_[0].array();
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const Eigen::Map<const Eigen::ArrayXd> p(a + r * inputs, inputs);
+    result_[r] = c[r] + (r < m ? (p.max(0.0) * zl + p.min(0.0) * zu).sum()
+                               : (p.max(0.0) * zu + p.min(0.0) * zl).sum());
+  }
+}
+
+void BoundPropagator::propagate(Method method, int last) {
+  const std::size_t width = static_cast<std::size_t>(net_.max_width());
+  for (int k = 1; k <= last; ++k) {
+    interval_layer(k, lo_[k], hi_[k]);
+    if (method == Method::kSymbolic && k > 1) {
+      // Back-substitution only where interval bounds leave the ReLU unstable: a stable
+      // neuron's relaxation is exact whatever its bounds.
+      unstable_.clear();
+      for (Eigen::Index j = 0; j < lo_[k].size(); ++j)
+        if (lo_[k][j] < 0 && hi_[k][j] > 0) unstable_.push_back(static_cast<int>(j));
+      const int u = static_cast<int>(unstable_.size());
+      if (u > 0) {
+        const AffineLayer& l = net_.layers()[k - 1];
+        const Eigen::Index rows = 2 * static_cast<Eigen::Index>(u), cols = l.weight.cols();
+        ensure(buf_a_, rows * width);
+        ensure(buf_b_, rows * width);
+        if (constant_.size() < rows) constant_.resize(rows);
+        if (result_.size() < rows) result_.resize(rows);
+        // Rows of W_k: columns of its transpose, contiguous.
+        const Eigen::MatrixXd& wt = weight_t_[k - 1];
+        for (int r = 0; r < u; ++r) {
+          const double* row = wt.data() + unstable_[r] * cols;
+          std::copy_n(row, cols, buf_a_.data() + r * cols);
+          std::copy_n(row, cols, buf_a_.data() + (r + u) * cols);
+          constant_[r] = constant_[r + u] = l.bias[unstable_[r]];
+        }
+        back_substitute(k - 1, u);
+        for (int r = 0; r < u; ++r) {
+          const int j = unstable_[r];
+          lo_[k][j] = std::max(lo_[k][j], result_[r]);
+          hi_[k][j] = std::min(hi_[k][j], result_[r + u]);
+        }
+      }
+    }
+    if (method == Method::kSymbolic && k < layers_) relax(k);
+  }
+}
+
+void BoundPropagator::output_bounds(std::span<const double> low, std::span<const double> high,
+                                    Method method, std::span<double> lower,
+                                    std::span<double> upper) {
+  input_box(low, high);
+  propagate(method, layers_ - 1);
+  interval_layer(layers_, lo_[layers_], hi_[layers_]);
+  const AffineLayer& l = net_.layers().back();
+  const Eigen::Index outputs = l.weight.rows();
+  if (method == Method::kSymbolic && layers_ > 1) {
+    const Eigen::Index rows = 2 * outputs;
+    const std::size_t width = static_cast<std::size_t>(net_.max_width());
+    ensure(buf_a_, rows * width);
+    ensure(buf_b_, rows * width);
+    if (constant_.size() < rows) constant_.resize(rows);
+    if (result_.size() < rows) result_.resize(rows);
+    Eigen::Map<RowMajor> coef(buf_a_.data(), rows, l.weight.cols());
+    coef.topRows(outputs) = l.weight;
+    coef.bottomRows(outputs) = l.weight;
+    constant_.head(outputs) = l.bias;
+    constant_.segment(outputs, outputs) = l.bias;
+    back_substitute(layers_ - 1, static_cast<int>(outputs));
+    for (Eigen::Index j = 0; j < outputs; ++j) {
+      lo_[layers_][j] = std::max(lo_[layers_][j], result_[j]);
+      hi_[layers_][j] = std::min(hi_[layers_][j], result_[j + outputs]);
+    }
+  }
+  for (Eigen::Index j = 0; j < outputs; ++j) {
+    lower[j] = lo_[layers_][j];
+    upper[j] = hi_[layers_][j];
+  }
+}
+
+void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const double> high,
+                                    Method method, const Eigen::MatrixXd& margins,
+                                    std::span<double> lower, std::span<double> upper) {
+  input_box(low, high);
+  propagate(method, layers_ - 1);
+  interval_layer(layers_, lo_[layers_], hi_[layers_]);
+  const Eigen::Index m = margins.rows(), outputs = margins.cols();
+  // From the separately bounded logits.
+  for (Eigen::Index r = 0; r < m; ++r) {
+    double lo = 0, hi = 0;
+    for (Eigen::Index j = 0; j < outputs; ++j) {
+      const double d = margins(r, j);
+      lo += d >= 0 ? d * lo_[layers_][j] : d * hi_[layers_][j];
+      hi += d >= 0 ? d * hi_[layers_][j] : d * lo_[layers_][j];
+    }
+    lower[r] = lo;
+    upper[r] = hi;
+  }
+  if (method != Method::kSymbolic || layers_ == 1) return;
+  // The margins as linear functions, back-substituted from the logits.
+  const AffineLayer& l = net_.layers().back();
+  const Eigen::Index rows = 2 * m;
+  const std::size_t width = static_cast<std::size_t>(net_.max_width());
+  ensure(buf_a_, rows * width);
+  ensure(buf_b_, rows * width);
+  if (constant_.size() < rows) constant_.resize(rows);
+  if (result_.size() < rows) result_.resize(rows);
+  Eigen::Map<RowMajor> coef(buf_a_.data(), rows, l.weight.cols());
+  coef.topRows(m).noalias() = margins * l.weight;
+  coef.bottomRows(m) = coef.topRows(m);
+  constant_.head(m).noalias() = margins * l.bias;
+  constant_.segment(m, m) = constant_.head(m);
+  back_substitute(layers_ - 1, static_cast<int>(m));
+  for (Eigen::Index r = 0; r < m; ++r) {
+    lower[r] = std::max(lower[r], result_[r]);
+    upper[r] = std::min(upper[r], result_[r + m]);
+  }
+}
+
+void BoundPropagator::add_gradient_bound(const Eigen::MatrixXd& margins, int row,
+                                         std::span<double> out) {
+  // The gradient as an interval vector (mid, rad), from the logits down to z.
+  const AffineLayer& last = net_.layers().back();
+  Eigen::Index width = last.weight.cols();
+  grad_mid_.head(width).noalias() = last.weight.transpose() * margins.row(row).transpose();
+  grad_rad_.head(width).setZero();
+  for (int k = layers_ - 1; k >= 1; --k) {
+    for (Eigen::Index j = 0; j < width; ++j) {
+      const double l = lo_[k][j], u = hi_[k][j];
+      if (u <= 0) {
+        grad_mid_[j] = grad_rad_[j] = 0;
+      } else if (l < 0) {  // relu' in [0, 1]: the interval joined with 0
+        const double gl = std::min(grad_mid_[j] - grad_rad_[j], 0.0);
+        const double gu = std::max(grad_mid_[j] + grad_rad_[j], 0.0);
+        grad_mid_[j] = 0.5 * (gl + gu);
+        grad_rad_[j] = 0.5 * (gu - gl);
+      }
+    }
+    const AffineLayer& l = net_.layers()[k - 1];
+    const Eigen::Index below = l.weight.cols();
+    tmp_mid_.head(below).noalias() = l.weight.transpose() * grad_mid_.head(width);
+    tmp_rad_.head(below).noalias() = abs_weight_[k - 1].transpose() * grad_rad_.head(width);
+    grad_mid_.head(below) = tmp_mid_.head(below);
+    grad_rad_.head(below) = tmp_rad_.head(below);
+    width = below;
+  }
+  for (Eigen::Index i = 0; i < width; ++i)
+    out[i] += (std::abs(grad_mid_[i]) + grad_rad_[i]) * dz_dx_[i];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Search
+
+namespace {
+
+// The boxes still to bound, in a ring buffer: taken from the front (breadth-first: the largest
+// boxes first, so a time limit leaves the unknown volume spread evenly) while there are fewer
+// than `limit`, else from the back (depth-first: the frontier stays within limit + max depth).
+// Grows by doubling, up to what it can hold; never shrinks.
+class Frontier {
+ public:
+  // At most limit + max_depth + 1 boxes are ever waiting.
+  Frontier(int inputs, std::size_t limit, int max_depth)
+      : n_(static_cast<std::size_t>(inputs)),
+        limit_(limit),
+        max_capacity_(limit + static_cast<std::size_t>(max_depth) + 2) {}
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+
+  // A copy of the box; the caller may then change the new record's coordinates.
+  void push(const std::vector<double>& low, const std::vector<double>& high, int depth) {
+    if (size_ == depth_.size()) grow();
+    const std::size_t slot = (head_ + size_) % depth_.size();
+    std::copy(low.begin(), low.end(), record(slot));
+    std::copy(high.begin(), high.end(), record(slot) + n_);
+    depth_[slot] = depth;
+    last_ = slot;
+    ++size_;
+  }
+  double* last_low() { return record(last_); }
+  double* last_high() { return record(last_) + n_; }
+
+  int pop(std::vector<double>& low, std::vector<double>& high) {
+    std::size_t slot;
+    if (size_ < limit_) {
+      slot = head_;
+      head_ = (head_ + 1) % depth_.size();
+    } else {
+      slot = (head_ + size_ - 1) % depth_.size();
+    }
+    --size_;
+    std::copy_n(record(slot), n_, low.begin());
+    std::copy_n(record(slot) + n_, n_, high.begin());
+    return depth_[slot];
+  }
+  // Depths of the boxes left.
+  template <class F>
+  void for_each_depth(F&& f) const {
+    for (std::size_t k = 0; k < size_; ++k) f(depth_[(head_ + k) % depth_.size()]);
+  }
+
+ private:
+  std::size_t n_, limit_, max_capacity_;
+  std::vector<double> boxes_;
+  std::vector<int> depth_;
+  std::size_t head_ = 0, size_ = 0, last_ = 0;
+
+  double* record(std::size_t slot) { return boxes_.data() + 2 * n_ * slot; }
+  void grow() {
+    const std::size_t old = depth_.size(),
+                      capacity = std::min(std::max<std::size_t>(64, 2 * old), max_capacity_);
+    std::vector<double> boxes(2 * n_ * capacity);
+    std::vector<int> depth(capacity);
+    for (std::size_t k = 0; k < size_; ++k) {
+      const std::size_t from = (head_ + k) % old;
+      std::copy_n(record(from), 2 * n_, boxes.data() + 2 * n_ * k);
+      depth[k] = depth_[from];
+    }
+    boxes_.swap(boxes);
+    depth_.swap(depth);
+    head_ = 0;
+  }
+};
+
+}  // namespace
+
+Eigen::MatrixXd margin_matrix(const Property& property, const ReluNetwork& net,
+                              std::vector<int>& first_row) {
+  first_row.assign(1, 0);
+  std::vector<std::pair<int, int>> pairs;  // (j, i): y_j - y_i
+  for (const Postcondition& post : property.postconditions) {
+    const int off = net.head_offset(post.head);
+    if (post.kind == Postcondition::Kind::kGreater) {
+      pairs.emplace_back(off + post.greater, off + post.action);
+    } else {
+      for (int j = 0; j < net.heads()[post.head]; ++j)
+        if (j != post.action) pairs.emplace_back(off + j, off + post.action);
+    }
+    first_row.push_back(static_cast<int>(pairs.size()));
+  }
+  Eigen::MatrixXd d =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(pairs.size()), net.output_size());
+  for (std::size_t r = 0; r < pairs.size(); ++r) {
+    d(static_cast<Eigen::Index>(r), pairs[r].first) += 1;
+    d(static_cast<Eigen::Index>(r), pairs[r].second) -= 1;
+  }
+  return d;
+}
+
+BoxStatus classify(const Property& property, const std::vector<int>& first_row,
+                   std::span<const double> lower, std::span<const double> upper, double tolerance) {
+  bool all_safe = true;
+  for (std::size_t p = 0; p < property.postconditions.size(); ++p) {
+    // not_argmax i: safe when some y_j > y_i everywhere, violated when every y_j < y_i
+    // everywhere; greater has one row and the same rule.
+    bool safe = false, violated = true;
+    for (int r = first_row[p]; r < first_row[p + 1]; ++r) {
+      safe = safe || lower[r] > tolerance;
+      violated = violated && upper[r] < -tolerance;
+    }
+    if (violated) return BoxStatus::kViolated;
+    all_safe = all_safe && safe;
+  }
+  return all_safe ? BoxStatus::kSafe : BoxStatus::kUnknown;
+}
+
+PropertyResult verify_property(const ReluNetwork& net, const Property& property,
+                               const VerifyOptions& options) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  check_properties({property}, net, "verify");
+  if (options.max_depth < 0 || options.max_depth > 1000)
+    throw std::invalid_argument("verify: max depth " + std::to_string(options.max_depth) +
+                                " is not in 0..1000");
+  if (!(options.time_limit_s > 0))
+    throw std::invalid_argument("verify: the time limit must be > 0 s");
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+
+  const int n = net.input_size();
+  std::vector<int> first_row;
+  const Eigen::MatrixXd margins = margin_matrix(property, net, first_row);
+  const int m = static_cast<int>(margins.rows());
+  BoundPropagator bounds(net);
+
+  PropertyResult result;
+  result.name = property.name;
+
+  // Counterexamples: plain forward passes.
+  Eigen::VectorXd scratch_a(net.max_width()), scratch_b(net.max_width());
+  std::vector<double> point(n), y(net.output_size());
+  auto try_point = [&](std::span<const double> x) {
+    if (!result.counterexample.empty()) return true;
+    net.forward(x, y, scratch_a, scratch_b);
+    if (!violates(property, net, y)) return false;
+    result.counterexample.assign(x.begin(), x.end());
+    result.counterexample_outputs = y;
+    return true;
+  };
+  auto try_centre = [&](const double* low, const double* high) {
+    for (int i = 0; i < n; ++i) point[i] = 0.5 * (low[i] + high[i]);
+    return try_point(point);
+  };
+  envs::Rng rng(options.seed);
+  try_centre(property.low.data(), property.high.data());
+  for (int s = 0; s < options.samples && result.counterexample.empty(); ++s) {
+    for (int i = 0; i < n; ++i) point[i] = rng.uniform(property.low[i], property.high[i]);
+    try_point(point);
+  }
+
+  Frontier frontier(n, std::max<std::size_t>(options.frontier_limit, 1), options.max_depth);
+  frontier.push(property.low, property.high, 0);
+  std::vector<double> low(n), high(n), lower(m), upper(m), score(n);
+  double safe = 0, violated = 0, unknown = 0;
+  auto leaf = [&](BoxStatus status, int depth) {
+    if (options.keep_leaves) result.leaves.push_back({low, high, status, depth});
+  };
+
+  while (!frontier.empty()) {
+    if (elapsed() > options.time_limit_s) {
+      frontier.for_each_depth([&](int d) { unknown += std::ldexp(1.0, -d); });
+      result.timed_out = true;
+      break;
+    }
+    const int depth = frontier.pop(low, high);
+    ++result.boxes;
+    result.max_depth_reached = std::max(result.max_depth_reached, depth);
+    const double volume = std::ldexp(1.0, -depth);
+
+    bounds.margin_bounds(low, high, options.method, margins, lower, upper);
+    const BoxStatus status = classify(property, first_row, lower, upper, options.tolerance);
+    if (status == BoxStatus::kSafe) {
+      safe += volume;
+      leaf(status, depth);
+      continue;
+    }
+    if (status == BoxStatus::kViolated) {
+      violated += volume;
+      // Every point of the box violates: its centre, else a corner, is the counterexample.
+      bool found = try_centre(low.data(), high.data()) || try_point(low) || try_point(high);
+      for (int s = 0; s < 16 && !found; ++s) {  // round-off at the centre: rare
+        for (int i = 0; i < n; ++i) point[i] = rng.uniform(low[i], high[i]);
+        found = try_point(point);
+      }
+      leaf(status, depth);
+      continue;
+    }
+    try_centre(low.data(), high.data());
+
+    // Which input to split: -1 when none has width (a point: nothing to refine), also none
+    // that double precision can still halve.
+    auto splittable = [&](int i) {
+      const double mid = 0.5 * (low[i] + high[i]);
+      return low[i] < mid && mid < high[i];
+    };
+    int split = -1;
+    if (depth < options.max_depth) {
+      double best = 0;
+      if (options.split == SplitRule::kInfluence) {
+        std::fill(score.begin(), score.end(), 0.0);
+        for (std::size_t p = 0; p < property.postconditions.size(); ++p) {
+          bool proven = false;
+          for (int r = first_row[p]; r < first_row[p + 1]; ++r)
+            proven = proven || lower[r] > options.tolerance;
+          if (proven) continue;
+          for (int r = first_row[p]; r < first_row[p + 1]; ++r)
+            if (upper[r] >= -options.tolerance) bounds.add_gradient_bound(margins, r, score);
+        }
+        for (int i = 0; i < n; ++i) {
+          const double s = score[i] * (high[i] - low[i]);
+          if (s > best && splittable(i)) {
+            best = s;
+            split = i;
+          }
+        }
+      }
+      if (split < 0) {
+        for (int i = 0; i < n; ++i)
+          if (high[i] - low[i] > best && splittable(i)) {
+            best = high[i] - low[i];
+            split = i;
+          }
+      }
+    }
+    if (split < 0) {
+      unknown += volume;
+      leaf(status, depth);
+      continue;
+    }
+    const double mid = 0.5 * (low[split] + high[split]);
+    frontier.push(low, high, depth + 1);
+    frontier.last_high()[split] = mid;
+    frontier.push(low, high, depth + 1);
+    frontier.last_low()[split] = mid;
+  }
+
+  result.safe_volume = safe;
+  result.violation_rate = violated;
+  result.unknown_volume = unknown;
+  if (!result.counterexample.empty() || violated > 0)
+    result.verdict = Verdict::kViolated;
+  else if (violated == 0 && unknown == 0 && !result.timed_out)
+    result.verdict = Verdict::kHolds;
+  else
+    result.verdict = Verdict::kUnknown;
+  result.time_s = elapsed();
+  return result;
+}
+
+}  // namespace surgym::agents::verify

@@ -1,0 +1,144 @@
+// Formal verification of ReLU policy networks on input boxes (thesis Ch 6.4, 9.2.4-9.2.5):
+// sound bounds of the logits and of the postcondition margins on a box, and a branch-and-bound
+// search that bisects the boxes it cannot decide.
+//
+// Bounds. Every box of raw inputs x maps through the input stage (a monotone clamp per input)
+// onto exactly the box of normalised values z = [clamp(lo), clamp(hi)] (each z_i depends on x_i
+// alone), so the clamp costs no precision: all bounds are taken over that z box.
+//   interval:  Moore interval arithmetic layer by layer; a margin y_j - y_i is bounded from the
+//              separately bounded logits, lower(y_j) - upper(y_i).
+//   symbolic:  DeepPoly / CROWN back-substitution. Each hidden neuron whose interval bounds
+//              [l, u] straddle 0 is relaxed by the triangle's upper line u (a - l) / (u - l) and
+//              the lower line 0 or a (a when u > -l, the smaller-area choice); stable neurons are
+//              exact. Neuron bounds (of neurons interval arithmetic cannot prove stable) and the
+//              margins themselves are linear functions of z, concretised on the z box; each bound
+//              is intersected with the interval one, so it is never looser.
+// Both are sound for the double-precision network up to double round-off; margins within
+// `tolerance` of 0 count as undecided.
+//
+// Search. A box is SAFE when every postcondition is proven on all of it, VIOLATED when some
+// postcondition is proven false on all of it, UNKNOWN otherwise; UNKNOWN boxes are bisected at
+// the midpoint of one input until `max_depth` or the time limit, largest boxes first (a queue,
+// see frontier_limit), so that a time limit leaves the least unknown volume.
+// A box at depth d holds exactly 2^-d of the precondition's volume (inputs with low == high are
+// never split and do not count), so the safe, violated and unknown volume fractions add to 1.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "agents/verify/property.h"
+#include "agents/verify/relu_network.h"
+
+namespace surgym::agents::verify {
+
+enum class Method { kInterval, kSymbolic };
+// kWidest: the widest input. kInfluence: the input maximising width x |gradient bound| of the
+// undecided margins (ReluVal's smear function), summed over those margins.
+enum class SplitRule { kWidest, kInfluence };
+enum class Verdict { kHolds, kViolated, kUnknown };
+enum class BoxStatus { kSafe, kViolated, kUnknown };
+
+const char* name(Method method);
+const char* name(SplitRule split);
+const char* name(Verdict verdict);
+// Throw std::invalid_argument listing the known names.
+Method parse_method(const std::string& text);
+SplitRule parse_split(const std::string& text);
+
+// Bounds on boxes of raw inputs. Buffers are sized on the first call of each shape; later
+// calls do not allocate.
+class BoundPropagator {
+ public:
+  explicit BoundPropagator(const ReluNetwork& net);
+
+  // Bounds of the logits on the box [low, high].
+  void output_bounds(std::span<const double> low, std::span<const double> high, Method method,
+                     std::span<double> lower, std::span<double> upper);
+  // Bounds of the linear functions margins * y of the logits (one per row of `margins`, which
+  // has output_size() columns).
+  void margin_bounds(std::span<const double> low, std::span<const double> high, Method method,
+                     const Eigen::MatrixXd& margins, std::span<double> lower,
+                     std::span<double> upper);
+  // After margin_bounds: adds to `out` (input_size()) a bound of |d (margins.row(row) y) / d x_i|
+  // on that box, from interval arithmetic on the gradient through the ReLUs' derivative bounds.
+  void add_gradient_bound(const Eigen::MatrixXd& margins, int row, std::span<double> out);
+
+ private:
+  const ReluNetwork& net_;
+  int layers_;
+  std::vector<Eigen::MatrixXd> abs_weight_, weight_t_;  // |W_k|, W_k^T
+  std::vector<Eigen::VectorXd> lo_, hi_;  // pre-activation bounds of layer k (1-based; 0 = z)
+  std::vector<Eigen::VectorXd> alpha_, beta_, gamma_;  // ReLU relaxations of hidden layer k
+  Eigen::VectorXd dz_dx_;  // |dz_i / dx_i| bound on the box (0 if saturated)
+  Eigen::VectorXd mid_, rad_, tmp_mid_, tmp_rad_, grad_mid_, grad_rad_;
+  std::vector<double> buf_a_, buf_b_;  // back-substitution coefficients, ping-pong
+  Eigen::VectorXd constant_, result_;
+  std::vector<int> unstable_;
+
+  void input_box(std::span<const double> low, std::span<const double> high);
+  // Bounds of every layer's pre-activations up to layer `last`.
+  void propagate(Method method, int last);
+  // Interval bounds of layer k from layer k-1's.
+  void interval_layer(int k, Eigen::VectorXd& lo, Eigen::VectorXd& hi);
+  void relax(int k);
+  // Rows 0..m-1 (lower) and m..2m-1 (upper) of the coefficients in buf_a_ (2m x width of h_k,
+  // row-major) with constant_: back-substituted down to z and concretised into result_ (2m).
+  void back_substitute(int k, int m);
+  double* ensure(std::vector<double>& buffer, std::size_t size);
+};
+
+struct VerifyOptions {
+  Method method = Method::kSymbolic;
+  SplitRule split = SplitRule::kInfluence;
+  int max_depth = 40;
+  double time_limit_s = 10;
+  int samples = 1000;  // random inputs tried for a counterexample before the search
+  std::uint64_t seed = 1;
+  double tolerance = 1e-9;   // |margin| bounds within this of 0 are undecided
+  bool keep_leaves = false;  // record every leaf box (tests)
+  // Boxes waiting are bounded breadth-first (largest first) while there are fewer than this,
+  // depth-first beyond. Memory: 16 n + 4 bytes per waiting box for n inputs (64 MiB at most for
+  // 16 inputs).
+  std::size_t frontier_limit = std::size_t(1) << 18;
+};
+
+struct LeafBox {
+  std::vector<double> low, high;
+  BoxStatus status = BoxStatus::kUnknown;
+  int depth = 0;
+};
+
+struct PropertyResult {
+  std::string name;
+  Verdict verdict = Verdict::kUnknown;
+  double safe_volume = 0;     // fractions of the precondition's volume
+  double violation_rate = 0;  // proven violating
+  double unknown_volume = 0;
+  long long boxes = 0;  // boxes bounded
+  int max_depth_reached = 0;
+  double time_s = 0;
+  bool timed_out = false;
+  // A concrete violating input, checked with a plain forward pass, and its logits; empty when
+  // none was found.
+  std::vector<double> counterexample, counterexample_outputs;
+  std::vector<LeafBox> leaves;  // with keep_leaves
+};
+
+// The margins whose signs decide the property: per postcondition, rows of y_j - y_i (all
+// j != i of the head for not_argmax). `first_row` gets each postcondition's first row
+// (postconditions + 1 entries).
+Eigen::MatrixXd margin_matrix(const Property& property, const ReluNetwork& net,
+                              std::vector<int>& first_row);
+// The status of a box from its margin bounds.
+BoxStatus classify(const Property& property, const std::vector<int>& first_row,
+                   std::span<const double> lower, std::span<const double> upper, double tolerance);
+
+// Verifies one property (checked against the network: check_properties).
+PropertyResult verify_property(const ReluNetwork& net, const Property& property,
+                               const VerifyOptions& options);
+
+}  // namespace surgym::agents::verify

@@ -1,0 +1,153 @@
+// verify: formal verification of a trained ColonNavSafe-v0 policy (thesis Ch 6.4). Trains a
+// 16-64-64-5 ReLU L-PPO policy in-process (ColonNavSafe-v0, colon S0, ~20k steps; --quick ~2k)
+// into a temporary run directory, then verifies the four shipped properties theta_up/down/
+// right/left with interval and with symbolic bounds (influence split, one core, 10 s per
+// property, 1 s with --quick): verdict, boxes, time, violation rate and unknown volume of each.
+// ratio = interval boxes / symbolic boxes over the four properties (a method stopped by the time
+// limit counts the boxes it got to). A property is decided when it holds, or is violated with less
+// than 1 % of its volume unknown.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+#include "agents/training/policy_checkpoint.h"
+#include "agents/training/training_run.h"
+#include "agents/verify/property.h"
+#include "agents/verify/relu_network.h"
+#include "agents/verify/verifier.h"
+#include "benchmarks/benchmarks.h"
+#include "benchmarks/timing.h"
+#include "envs/colon/colon_nav_safe_env.h"
+
+namespace surgym::benchmarks {
+namespace {
+
+namespace verify = agents::verify;
+
+constexpr double kTimeLimit = 10;         // seconds per property and method
+constexpr double kQuickTimeLimit = 1;     // --quick
+constexpr double kDecidedUnknown = 0.01;  // a violated property's unknown volume, at most
+
+// The temporary run directory, removed on every way out.
+struct TempDir {
+  std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("surgym_bench_verify_" + std::to_string(getpid()));
+  TempDir() { std::filesystem::remove_all(path); }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+};
+
+bool decided(const verify::PropertyResult& r) {
+  return r.verdict == verify::Verdict::kHolds ||
+         (r.verdict == verify::Verdict::kViolated && r.unknown_volume < kDecidedUnknown);
+}
+
+nlohmann::json result_json(const verify::PropertyResult& r) {
+  return {{"verdict", verify::name(r.verdict)},
+          {"boxes", r.boxes},
+          {"time_s", r.time_s},
+          {"violation_rate", r.violation_rate},
+          {"unknown_volume", r.unknown_volume},
+          {"max_depth_reached", r.max_depth_reached},
+          {"timed_out", r.timed_out},
+          {"decided", decided(r)}};
+}
+
+}  // namespace
+
+nlohmann::json run_verify(const BenchOptions& options) {
+  // A trained policy.
+  envs::Registry registry;
+  envs::colon::register_colon_nav_safe(registry);
+  TempDir dir;
+  agents::training::RunOptions run;
+  run.env_id = "ColonNavSafe-v0";
+  run.env_args = {{"colon", "S0"}};
+  run.params.algo = "lppo";
+  run.params.total_steps = options.quick ? 2'048 : 20'480;
+  run.params.hidden = "64,64";
+  run.params.activation = "relu";
+  run.params.normalize_obs = true;
+  run.seed = 1;
+  run.threads = 1;
+  run.out = dir.path;
+  std::printf("training L-PPO on %s colon=S0 for %lld steps ...\n", run.env_id.c_str(),
+              run.params.total_steps);
+  std::fflush(stdout);
+  agents::training::RunResult trained;
+  const double train_s = seconds([&] { trained = agents::training::train(run, registry); });
+  const auto info = agents::training::read_checkpoint(trained.checkpoint);
+  const auto env = registry.make(info.env_id, info.env_args);
+  const auto actor_critic = agents::training::load_network(info, env->spec());
+  const auto net = verify::ReluNetwork::from_actor_critic(*actor_critic);
+  const auto properties =
+      verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
+  std::printf("trained %s (%lld steps, %.1f s)\n", net.describe().c_str(), trained.global_step,
+              train_s);
+
+  const verify::Method methods[] = {verify::Method::kInterval, verify::Method::kSymbolic};
+  verify::VerifyOptions o;
+  o.split = verify::SplitRule::kInfluence;
+  o.time_limit_s = options.quick ? kQuickTimeLimit : kTimeLimit;
+  long long boxes[2] = {0, 0};
+  int timed_out[2] = {0, 0};
+  bool all_decided[2] = {true, true};
+  nlohmann::json rows = nlohmann::json::array();
+  std::printf("%-12s %-9s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
+              "violation", "unknown", "boxes", "time s", "decided");
+  for (const auto& property : properties) {
+    nlohmann::json row = {{"name", property.name}};
+    for (int k = 0; k < 2; ++k) {
+      o.method = methods[k];
+      const auto r = verify::verify_property(net, property, o);
+      boxes[k] += r.boxes;
+      timed_out[k] += r.timed_out;
+      all_decided[k] = all_decided[k] && decided(r);
+      row[verify::name(methods[k])] = result_json(r);
+      std::printf("%-12s %-9s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
+                  verify::name(methods[k]), verify::name(r.verdict), r.violation_rate,
+                  r.unknown_volume, r.boxes, r.time_s, decided(r) ? "yes" : "no",
+                  r.timed_out ? " (time limit)" : "");
+      std::fflush(stdout);
+    }
+    rows.push_back(row);
+  }
+  const double ratio = static_cast<double>(boxes[0]) / static_cast<double>(boxes[1]);
+  std::printf("ratio = interval boxes / symbolic boxes = %lld / %lld = %.1f", boxes[0], boxes[1],
+              ratio);
+  if (timed_out[0] > 0)
+    std::printf(" (interval stopped by the time limit on %d of %zu properties: a lower bound)",
+                timed_out[0], properties.size());
+  std::printf("\n");
+  std::printf(
+      "every property decided within %.0f s (holds, or violated with < %.0f %% unknown): "
+      "symbolic %s, interval %s\n",
+      o.time_limit_s, 100 * kDecidedUnknown, all_decided[1] ? "yes" : "no",
+      all_decided[0] ? "yes" : "no");
+  return {{"name", "verify"},
+          {"ratio", ratio},
+          {"network", net.describe()},
+          {"architecture", actor_critic->architecture()},
+          {"train_steps", trained.global_step},
+          {"train_s", train_s},
+          {"split", verify::name(o.split)},
+          {"max_depth", o.max_depth},
+          {"time_limit_s", o.time_limit_s},
+          {"interval_boxes", boxes[0]},
+          {"interval_timed_out", timed_out[0]},
+          {"symbolic_timed_out", timed_out[1]},
+          {"symbolic_boxes", boxes[1]},
+          {"all_decided_symbolic", all_decided[1]},
+          {"all_decided_interval", all_decided[0]},
+          {"properties", rows}};
+}
+
+}  // namespace surgym::benchmarks

@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# The sweep runner end to end: usage: sweep_test.sh SURGYM SMOKE_CONFIG WORK_DIR CASE
+#   determinism  the smoke sweep run four ways gives the same results: in one process (2 jobs),
+#                under `mpirun -np 2 --oversubscribe`, as two --shard directories merged with
+#                sweep-merge, and killed with SIGKILL mid-way then rerun
+#   failures     a run that fails is recorded with its error, the others finish, a rerun retries
+#                it; another config's sweep directory is refused
+#   regress      (SMOKE_CONFIG = the regression sweep, next to its goldens/) the fresh curves
+#                equal the goldens; a golden changed by one number is caught, with where
+set -euo pipefail
+surgym=$1 config=$2 work=$3 case=$4
+rm -rf "$work"
+mkdir -p "$work"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+count() { ls "$@" 2>/dev/null | wc -l || true; }  # files matching, 0 if none
+
+# Everything a run's results are: the report's tables, each run's progress log without the
+# wall-clock columns (the last three), evaluation metrics and final checkpoint.
+fingerprint() {
+  local dir=$1
+  cat "$dir/report/summary.csv"
+  for run in "$dir"/runs/*/; do
+    echo "== $(basename "$run")"
+    cut -d, -f1-$(($(head -1 "$run/train/progress.csv" | tr , '\n' | wc -l) - 3)) "$run/train/progress.csv"
+    sha256sum < "$run/train/final.ckpt"
+    for e in "$run"/eval_*.json; do grep -v '"policy"' "$e"; done
+  done
+}
+
+case $case in
+determinism)
+  "$surgym" sweep "$config" --out "$work/single" --jobs 2
+  [ -f "$work/single/report/report.md" ] || fail "no report"
+  [ -f "$work/single/report/learning_curves.png" ] || fail "no learning curves"
+  [ -f "$work/single/report/cost_curves.png" ] || fail "no cost curves"
+  [ "$(ls "$work/single/runs" | wc -l)" = 8 ] || fail "expected 8 runs"
+  grep -q "| S0 | lppo | - | return | 2 |" "$work/single/report/report.md" || fail "no lppo row"
+
+  # A rerun of a finished sweep runs nothing.
+  "$surgym" sweep "$config" --out "$work/single" --jobs 2 2>&1 | tee "$work/rerun.log"
+  grep -q "8 done before, 0 to run" "$work/rerun.log" || fail "rerun did not skip finished runs"
+
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  mpirun -np 2 --oversubscribe "$surgym" sweep "$config" --out "$work/mpi" --jobs 1 \
+    2>&1 | tee "$work/mpi.log"
+  grep -q "\[rank 1\] run" "$work/mpi.log" || fail "rank 1 ran nothing"
+  grep -q "\[rank 0\] run" "$work/mpi.log" || fail "rank 0 ran nothing"
+
+  # Two shards into two directories (e.g. two Slurm array tasks), merged and reported.
+  "$surgym" sweep "$config" --out "$work/shard0" --shard 0/2 --jobs 2
+  "$surgym" sweep "$config" --out "$work/shard1" --shard 1/2 --jobs 2
+  [ "$(count "$work"/shard0/runs/*/result.json)" = 4 ] || fail "shard 0/2 is not half the sweep"
+  "$surgym" sweep-merge --out "$work/merged" "$work/shard0" "$work/shard1"
+  "$surgym" report "$work/merged"
+
+  # Kill the sweep (SIGKILL: no chance to clean up) once some runs finished and others run.
+  "$surgym" sweep "$config" --out "$work/killed" --jobs 2 > "$work/killed.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 1 2400); do
+    done=$(count "$work"/killed/runs/*/result.json)
+    ckpts=$(count "$work"/killed/runs/*/train/latest.ckpt)
+    [ "$done" -ge 3 ] && [ "$ckpts" -gt "$done" ] && break
+    sleep 0.05
+  done
+  kill -9 $pid
+  wait $pid 2>/dev/null || true
+  sleep 0.5
+  if pgrep -f "sweep-run $work/killed"; then fail "runs outlived the killed sweep"; fi
+  left=$(count "$work"/killed/runs/*/result.json)
+  [ "$left" -lt 8 ] || fail "the sweep finished before it was killed"
+  "$surgym" sweep "$config" --out "$work/killed" --jobs 2 2>&1 | tee "$work/resumed.log"
+  grep -q "$left done before, $((8 - left)) to run" "$work/resumed.log" ||
+    fail "the rerun did not run exactly the $((8 - left)) missing runs"
+
+  fingerprint "$work/single" > "$work/single.txt"
+  fingerprint "$work/mpi" > "$work/mpi.txt"
+  fingerprint "$work/killed" > "$work/killed.txt"
+  fingerprint "$work/merged" > "$work/merged.txt"
+  diff "$work/single.txt" "$work/merged.txt" || fail "merged shards differ from one process"
+  diff "$work/single.txt" "$work/mpi.txt" || fail "mpirun results differ from one process"
+  diff "$work/single.txt" "$work/killed.txt" || fail "killed-and-rerun results differ"
+  cmp "$work/single/report/aggregate.csv" "$work/killed/report/aggregate.csv"
+  echo "determinism: single = mpi = merged shards = killed+rerun ($left runs had finished at the kill)"
+  ;;
+failures)
+  # A third env fine-tunes the S0 policies with another network size: its runs fail when they
+  # load the checkpoint they start from (nothing checks that before the runs).
+  cat "$config" - > "$work/broken.toml" <<'TOML'
+[[envs]]
+id = "ColonNavSafe-v0"
+label = "S0-ft"
+args = { colon = "S0", max_steps = 100 }
+init_from = "S0"
+train = { hidden = "32,32", total_steps = 256 }
+TOML
+  if "$surgym" sweep "$work/broken.toml" --out "$work/out" --jobs 2 > "$work/out.log" 2>&1; then
+    fail "a sweep with failed runs exited 0"
+  fi
+  cat "$work/out.log"
+  grep -q "error: 4 run(s) failed: S0-ft-" "$work/out.log" || fail "failures not reported"
+  [ "$(count "$work"/out/runs/*/result.json)" = 8 ] || fail "the good runs did not finish"
+  grep -q '"error": "surgym: error: .*checkpoint to start from has network' \
+    "$work/out/runs/S0-ft-ppo-s1/failed.json" || fail "failed.json lacks the error"
+  [ -f "$work/out/report/report.md" ] || fail "no report of the finished runs"
+  "$surgym" sweep "$work/broken.toml" --out "$work/out" --jobs 2 > "$work/retry.log" 2>&1 || true
+  grep -q "8 done before, 4 to run (0 resumed, 4 retried)" "$work/retry.log" ||
+    fail "the rerun did not retry the failed runs"
+
+  # Another config into the same directory: refused, nothing run.
+  sed 's/seeds = "1..2"/seeds = "1..3"/' "$config" > "$work/other.toml"
+  if "$surgym" sweep "$work/other.toml" --out "$work/out" > "$work/mix.log" 2>&1; then
+    fail "mixing sweeps was not refused"
+  fi
+  grep -q "holds sweep 'smoke'.*--mix" "$work/mix.log" || fail "unclear mixing error"
+  [ "$(wc -l < "$work/mix.log")" = 1 ] || fail "the mixing error is not one line"
+  echo "failures: recorded, others finished, retried; mixing refused"
+  ;;
+regress)
+  goldens=$(dirname "$config")/goldens
+  "$surgym" regress "$config" --goldens "$goldens" --out "$work/runs"
+  # One changed number in a copy of the goldens: found, and named.
+  cp -r "$goldens" "$work/goldens"
+  for f in "$work"/goldens/*/S0-ppo-s1.csv; do
+    awk -F, -v OFS=, 'NR == 5 { $4 = $4 + 0.5 } { print }' "$f" > "$f.new" && mv "$f.new" "$f"
+  done
+  if "$surgym" regress "$config" --goldens "$work/goldens" --out "$work/runs" > "$work/diff.log" 2>&1; then
+    fail "a changed golden was not caught"
+  fi
+  cat "$work/diff.log"
+  grep -q "S0-ppo-s1: DIFFERS.*curves part at row 4 (global_step 512): charts/episodic_return" \
+    "$work/diff.log" || fail "the difference is not located"
+  grep -q "S0-lppo-s1: same curve" "$work/diff.log" || fail "the unchanged golden was not matched"
+  echo "regress: goldens match; a changed golden is caught where it changed"
+  ;;
+*)
+  fail "unknown case $case"
+  ;;
+esac

@@ -1,0 +1,23 @@
+// The report of a sweep directory: statistics over seeds per env, algorithm and grid point (mean
+// +- std, median, IQM with 95 % stratified-bootstrap confidence intervals, as rliable computes
+// them), as Markdown and CSV tables, and plots: learning curves with a band over seeds, cost
+// curves with the limit line, box plots of the final metrics. Only finished runs count.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace surgym::tools {
+
+struct ReportSummary {
+  int runs = 0;                       // finished runs reported
+  std::vector<std::string> warnings;  // e.g. runs built differently (manifests)
+};
+
+// Writes OUT/{report.md, summary.csv, aggregate.csv, learning_curves.png, cost_curves.png,
+// final_metrics_<evaluation env>.png}. Throws std::runtime_error when DIR holds no finished run.
+ReportSummary write_sweep_report(const std::filesystem::path& sweep_dir,
+                                 const std::filesystem::path& out);
+
+}  // namespace surgym::tools
