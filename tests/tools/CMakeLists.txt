@@ -250,3 +250,17 @@ set_tests_properties(cli_verify.error.no_property_file cli_verify.error.box_acti
 cli_test(bench_verify_quick bench verify --quick --json ${TMP}/bench_verify.json)
 set_tests_properties(cli.bench_verify_quick PROPERTIES PASS_REGULAR_EXPRESSION
                      "theta_left +symbolic .*ratio = interval boxes / symbolic boxes")
+# select: Table 6.2 over a sweep's policies (the E5 smoke sweep's); a sweep of CNN policies
+# (E1's) cannot be verified: one line naming the run.
+set_tests_properties(cli.sweep_E5_smoke PROPERTIES FIXTURES_SETUP sweep_e5_smoke)
+set_tests_properties(cli.sweep_E1_smoke PROPERTIES FIXTURES_SETUP sweep_e1_smoke)
+add_test(NAME cli_verify.select
+         COMMAND ${SURGYM} select ${TMP}/sweep_E5_smoke --time-limit 1 --json ${TMP}/select.json)
+set_tests_properties(cli_verify.select PROPERTIES FIXTURES_REQUIRED sweep_e5_smoke
+                     PASS_REGULAR_EXPRESSION
+                     "Table 6.2: policies of .*\ngroup +policies +theta_up +theta_down +theta_right +theta_left +violate none\nS0 lppo +2 .*\nS0 ppo +2 .*violating no property, S0 lppo:.*\nviolating no property, S0 ppo:.*wrote .*select.json")
+add_test(NAME cli_verify.error.select_cnn
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};select;${TMP}/sweep_E1_smoke"
+                 "-DPATTERN=^surgym: error: run C0-ppo-s1: verification needs an MLP policy on"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+set_tests_properties(cli_verify.error.select_cnn PROPERTIES FIXTURES_REQUIRED sweep_e1_smoke)

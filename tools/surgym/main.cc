@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   surgym::tools::add_train(app);
   surgym::tools::add_verify(app);
   surgym::tools::add_export(app);
+  surgym::tools::add_select(app);
   surgym::tools::add_sweep(app);
   surgym::tools::add_report(app);
   surgym::tools::add_regress(app);

@@ -1,14 +1,20 @@
 // verify: formal verification of a trained MLP policy's safety properties (agents/verify);
+// select: every policy of a sweep verified, the thesis's Table 6.2 model selection;
 // export: the policy as a .nnet file and its properties as VNN-LIB queries, for external
 // verifiers (Marabou, nnenum, alpha-beta-CROWN, ...).
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <thread>
 
 #include "agents/nn/nnet_export.h"
+#include "agents/sweep/run_store.h"
 #include "agents/training/policy_checkpoint.h"
 #include "agents/verify/property.h"
 #include "agents/verify/relu_network.h"
@@ -114,6 +120,162 @@ void run_verify(const VerifyArgs& a) {
   }
 }
 
+struct SelectArgs {
+  std::string sweep_dir, properties, method = "symbolic", split = "influence", json;
+  int max_depth = 40, jobs = 0;
+  double time_limit = 10;
+};
+
+// Table 6.2 (thesis Ch 6.5, S4): every finished policy of a sweep against every property; per
+// group of runs (env, algorithm, grid point), how many violate each property and which violate
+// none (all proven to hold).
+void run_select(const SelectArgs& a) {
+  namespace fs = std::filesystem;
+  namespace sweep = agents::sweep;
+  verify::VerifyOptions options;
+  options.method = verify::parse_method(a.method);
+  options.split = verify::parse_split(a.split);
+  options.max_depth = a.max_depth;
+  options.time_limit_s = a.time_limit;
+
+  struct Policy {
+    std::string run, group;
+    std::unique_ptr<verify::ReluNetwork> net;
+    std::vector<verify::Property> properties;
+    std::vector<verify::PropertyResult> results;
+  };
+  std::vector<Policy> policies;
+  std::vector<fs::path> dirs;
+  if (fs::exists(fs::path(a.sweep_dir) / "runs"))
+    for (const auto& e : fs::directory_iterator(fs::path(a.sweep_dir) / "runs")) dirs.push_back(e);
+  std::sort(dirs.begin(), dirs.end());
+  std::string path;
+  // Everything is loaded and checked first: a policy that cannot be verified stops us early.
+  for (const auto& dir : dirs) {
+    if (sweep::run_status(dir).state != sweep::RunState::done) continue;
+    const auto spec = sweep::RunSpec::from_json(sweep::read_json(dir / "run.json"));
+    const std::string checkpoint = (dir / "train" / "final.ckpt").string();
+    Policy p;
+    p.run = spec.name;
+    p.group =
+        spec.env_label + " " + spec.algo + (spec.grid_label.empty() ? "" : " " + spec.grid_label);
+    try {
+      const LoadedPolicy loaded = load_policy(checkpoint);
+      p.net = std::make_unique<verify::ReluNetwork>(
+          verify::ReluNetwork::from_actor_critic(*loaded.net));
+      path = properties_path(a.properties, loaded.info.env_id);
+      p.properties = verify::load_properties(path, *p.net);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("run " + spec.name + ": " + e.what());
+    }
+    p.results.resize(p.properties.size());
+    policies.push_back(std::move(p));
+  }
+  if (policies.empty())
+    throw std::runtime_error(a.sweep_dir + ": no finished run to verify (runs/*/result.json)");
+  const std::vector<verify::Property>& properties = policies.front().properties;
+  for (const auto& p : policies)
+    if (p.properties.size() != properties.size())
+      throw std::runtime_error("run " + p.run + ": another property set than " +
+                               policies.front().run + "'s");
+
+  // One task per (policy, property), on all cores: each verification is independent.
+  const std::size_t tasks = policies.size() * properties.size();
+  const int jobs =
+      a.jobs > 0 ? a.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::fprintf(
+      stderr,
+      "surgym select: %zu policies x %zu properties, %s bounds, %d threads, up to %g s each\n",
+      policies.size(), properties.size(), verify::name(options.method), jobs, a.time_limit);
+  std::atomic<std::size_t> next{0}, finished{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (std::size_t t; (t = next++) < tasks;) {
+      Policy& p = policies[t / properties.size()];
+      const std::size_t k = t % properties.size();
+      try {
+        p.results[k] = verify::verify_property(*p.net, p.properties[k], options);
+      } catch (...) {
+        const std::lock_guard lock(error_mutex);
+        error = std::current_exception();
+      }
+      const std::size_t n = ++finished;
+      if (n % 20 == 0 || n == tasks)
+        std::fprintf(stderr, "surgym select: %zu/%zu verified\n", n, tasks);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < jobs; ++j) threads.emplace_back(work);
+  for (auto& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+
+  // The table.
+  std::map<std::string, std::vector<const Policy*>> groups;
+  for (const auto& p : policies) groups[p.group].push_back(&p);
+  std::printf("Table 6.2: policies of %s violating each property (%s, %s bounds)\n",
+              a.sweep_dir.c_str(), path.c_str(), verify::name(options.method));
+  std::printf("%-28s %8s", "group", "policies");
+  for (const auto& prop : properties) std::printf(" %14s", prop.name.c_str());
+  std::printf(" %13s\n", "violate none");
+  nlohmann::json summary = nlohmann::json::array(), per_policy = nlohmann::json::array();
+  bool any_unknown = false;
+  for (const auto& [group, members] : groups) {
+    std::printf("%-28s %8zu", group.c_str(), members.size());
+    nlohmann::json counts = nlohmann::json::object();
+    for (std::size_t k = 0; k < properties.size(); ++k) {
+      int violated = 0, unknown = 0;
+      for (const Policy* p : members) {
+        violated += p->results[k].verdict == verify::Verdict::kViolated;
+        unknown += p->results[k].verdict == verify::Verdict::kUnknown;
+      }
+      any_unknown = any_unknown || unknown > 0;
+      const std::string cell =
+          std::to_string(violated) + (unknown ? " (+" + std::to_string(unknown) + "?)" : "");
+      std::printf(" %14s", cell.c_str());
+      counts[properties[k].name] = {{"violated", violated}, {"unknown", unknown}};
+    }
+    std::vector<std::string> safe;
+    for (const Policy* p : members)
+      if (std::all_of(p->results.begin(), p->results.end(),
+                      [](const auto& r) { return r.verdict == verify::Verdict::kHolds; }))
+        safe.push_back(p->run);
+    std::printf(" %13zu\n", safe.size());
+    summary.push_back({{"group", group},
+                       {"policies", members.size()},
+                       {"violations", counts},
+                       {"violate_none", safe.size()},
+                       {"safe_policies", safe}});
+  }
+  if (any_unknown)
+    std::printf(
+        "(+n?) = n policies undecided within the limits (raise --time-limit / --max-depth)\n");
+  for (const auto& row : summary) {
+    std::string names;
+    for (const auto& n : row["safe_policies"]) names += " " + n.get<std::string>();
+    std::printf("violating no property, %s:%s\n", row["group"].get<std::string>().c_str(),
+                names.empty() ? " none" : names.c_str());
+  }
+  for (const auto& p : policies) {
+    nlohmann::json verdicts = nlohmann::json::object();
+    for (const auto& r : p.results)
+      verdicts[r.name] = {{"verdict", verify::name(r.verdict)},
+                          {"violation_rate", r.violation_rate},
+                          {"unknown_volume", r.unknown_volume},
+                          {"boxes", r.boxes},
+                          {"time_s", r.time_s}};
+    per_policy.push_back({{"run", p.run}, {"group", p.group}, {"properties", verdicts}});
+  }
+  if (!a.json.empty()) {
+    sweep::write_json_atomic(a.json, {{"sweep", a.sweep_dir},
+                                      {"properties", path},
+                                      {"method", a.method},
+                                      {"groups", summary},
+                                      {"policies", per_policy}});
+    std::printf("wrote %s\n", a.json.c_str());
+  }
+}
+
 struct ExportArgs {
   std::string checkpoint, nnet, properties, vnnlib_dir;
 };
@@ -186,6 +348,33 @@ void add_verify(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write the results here");
   cmd->callback([a] { run_verify(*a); });
+}
+
+void add_select(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "select",
+      "verify every finished policy of a sweep against the properties: the Table 6.2 summary "
+      "(violations per property, the policies that violate none)");
+  auto a = std::make_shared<SelectArgs>();
+  cmd->add_option("sweep_dir", a->sweep_dir, "a sweep directory (surgym sweep --out)")->required();
+  cmd->add_option("--properties", a->properties,
+                  "property file; default: the env's own (ColonNavSafe-v0's four)");
+  cmd->add_option("--method", a->method, "bounds: interval | symbolic")
+      ->check(CLI::IsMember({"interval", "symbolic"}))
+      ->capture_default_str();
+  cmd->add_option("--split", a->split, "input to bisect: widest | influence")
+      ->check(CLI::IsMember({"widest", "influence"}))
+      ->capture_default_str();
+  cmd->add_option("--max-depth", a->max_depth, "bisections per box at most")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--time-limit", a->time_limit, "seconds per policy and property")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(1, 1024));
+  cmd->add_option("--json", a->json, "write every verdict and the summary here");
+  cmd->footer("Example:\n  surgym select runs/E7 --json runs/E7/select.json");
+  cmd->callback([a] { run_select(*a); });
 }
 
 void add_export(CLI::App& app) {
