@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -75,6 +76,18 @@ pid_t spawn(const std::vector<std::string>& worker, const fs::path& run, const f
   return pid;
 }
 
+// The global_step of a run's last logged update (0 before the first).
+long long logged_step(const fs::path& run) {
+  std::ifstream in(run / "train" / "progress.csv", std::ios::ate);
+  if (!in) return 0;
+  const std::streamoff size = in.tellg();
+  in.seekg(std::max<std::streamoff>(0, size - 4096));
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return std::atoll(last.c_str());  // the first column; 0 for the header
+}
+
 struct Child {
   pid_t pid;
   const RunSpec* spec;
@@ -137,9 +150,18 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   bool signalled = false;
   auto last_progress = Clock::now();
   const auto progress = [&] {
-    const double eta = done_count > 0 ? done_seconds / done_count *
-                                            double(pending.size() + running.size()) / o.jobs
-                                      : -1;
+    // A run's length: the mean of those finished, else extrapolated from the running ones'
+    // progress; the ETA spreads the work left over the jobs.
+    double run_s = done_count > 0 ? done_seconds / done_count : 0, left_s = 0;
+    std::vector<double> fractions;
+    for (const auto& c : running) {
+      const double f = std::min(1.0, double(logged_step(run_dir(o.dir, c.spec->name))) /
+                                         std::stod(c.spec->params.at("total_steps")));
+      fractions.push_back(f);
+      if (done_count == 0 && f > 0.01) run_s = std::max(run_s, seconds_since(c.start) / f);
+    }
+    for (double f : fractions) left_s += run_s * (1 - f);
+    const double eta = run_s > 0 ? (left_s + run_s * double(pending.size())) / o.jobs : -1;
     int failed = 0;
     for (const auto& [name, state] : outcome) failed += state == RunState::failed;
     print("sweep " + sweep.name + shard_text + ": " + std::to_string(result.skipped + done_count) +

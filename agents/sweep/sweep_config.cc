@@ -146,6 +146,149 @@ bool safe_name(const std::string& s) {
   return true;
 }
 
+std::vector<std::string> parse_algos(const Parser& p, const toml::table& root) {
+  const auto& algo_schema = ppo::Params::schema();
+  std::vector<std::string> algos;
+  const auto* algo_list = root.get_as<toml::array>("algos");
+  if (!algo_list) p.fail("algos", "missing (a list, e.g. [\"ppo\", \"lppo\"])");
+  for (const auto& a : *algo_list) {
+    const auto* s = a.as_string();
+    if (!s) p.fail("algos", "entries must be strings");
+    try {
+      algo_schema.parse({{"algo", s->get()}});
+    } catch (const envs::ConfigError&) {
+      p.fail("algos", "unknown algorithm '" + s->get() + "' (known: ppo, lppo)");
+    }
+    if (std::find(algos.begin(), algos.end(), s->get()) != algos.end())
+      p.fail("algos", "'" + s->get() + "' twice");
+    algos.push_back(s->get());
+  }
+  if (algos.empty()) p.fail("algos", "empty list");
+  return algos;
+}
+
+std::vector<EnvEntry> parse_envs(const Parser& p, const toml::table& root) {
+  const envs::Registry& registry = p.registry();
+  std::vector<EnvEntry> env_entries;
+  const auto* env_array = root.get_as<toml::array>("envs");
+  if (!env_array || env_array->empty())
+    p.fail("envs", "missing: at least one [[envs]] table with an id");
+  for (std::size_t k = 0; k < env_array->size(); ++k) {
+    const std::string where = "envs[" + std::to_string(k) + "]";
+    const auto* t = (*env_array)[k].as_table();
+    if (!t) p.fail(where, "expected a table");
+    p.check_keys(*t, where, {"id", "label", "args", "init_from", "train"});
+    EnvEntry e;
+    e.id = p.text(*t, "id", where, true);
+    if (!registry.has(e.id)) {
+      std::string known;
+      for (const auto& id : registry.ids()) known += (known.empty() ? "" : ", ") + id;
+      p.fail(where + ".id", "unknown env '" + e.id + "' (known: " + known + ")");
+    }
+    e.label = p.text(*t, "label", where, false, e.id);
+    if (!safe_name(e.label)) p.fail(where + ".label", "'" + e.label + "' cannot name a directory");
+    e.args = p.key_values(t->get("args"), where + ".args");
+    e.init_from = p.text(*t, "init_from", where, false);
+    e.train = p.key_values(t->get("train"), where + ".train");
+    try {
+      registry.factory(e.id, e.args);
+    } catch (const std::exception& error) {
+      p.fail(where + ".args", error.what());
+    }
+    for (const auto& other : env_entries)
+      if (other.label == e.label) p.fail(where + ".label", "'" + e.label + "' used twice");
+    env_entries.push_back(std::move(e));
+  }
+  for (const auto& e : env_entries) {
+    if (e.init_from.empty()) continue;
+    const auto parent = std::find_if(env_entries.begin(), env_entries.end(),
+                                     [&](const EnvEntry& o) { return o.label == e.init_from; });
+    if (parent == env_entries.end() || parent->label == e.label)
+      p.fail("envs." + e.label + ".init_from", "'" + e.init_from + "' is no other env's label");
+    if (!parent->init_from.empty())
+      p.fail("envs." + e.label + ".init_from", "'" + e.init_from +
+                                                   "' itself starts from another env (one level "
+                                                   "of fine-tuning only)");
+  }
+  return env_entries;
+}
+
+// The final evaluation of every run: [eval].
+struct EvalSettings {
+  int episodes = 10;
+  std::uint64_t seed = 1000000;
+  bool video = false;
+  std::vector<EvalTarget> targets;  // besides the training env
+};
+
+EvalSettings parse_eval(const Parser& p, const toml::table& root) {
+  EvalSettings settings;
+  if (const toml::node* node = root.get("eval")) {
+    const auto* t = node->as_table();
+    if (!t) p.fail("eval", "expected a table");
+    p.check_keys(*t, "eval", {"episodes", "seed", "video", "envs"});
+    if (const toml::node* e = t->get("episodes")) {
+      const auto* i = e->as_integer();
+      if (!i || i->get() < 1 || i->get() > 1'000'000)
+        p.fail("eval.episodes", "expected an integer in [1, 1000000]");
+      settings.episodes = static_cast<int>(i->get());
+    }
+    if (const toml::node* e = t->get("seed")) {
+      const auto* i = e->as_integer();
+      if (!i || i->get() < 0) p.fail("eval.seed", "expected a non-negative integer");
+      settings.seed = static_cast<std::uint64_t>(i->get());
+    }
+    if (const toml::node* e = t->get("video")) {
+      const auto* b = e->as_boolean();
+      if (!b) p.fail("eval.video", "expected true or false");
+      settings.video = b->get();
+    }
+    if (const toml::node* e = t->get("envs")) {
+      const auto* list = e->as_array();
+      if (!list) p.fail("eval.envs", "expected [[eval.envs]] tables");
+      for (std::size_t k = 0; k < list->size(); ++k) {
+        const std::string where = "eval.envs[" + std::to_string(k) + "]";
+        const auto* et = (*list)[k].as_table();
+        if (!et) p.fail(where, "expected a table");
+        p.check_keys(*et, where, {"label", "args"});
+        EvalTarget target{p.text(*et, "label", where, true),
+                          p.key_values(et->get("args"), where + ".args")};
+        if (!safe_name(target.label))
+          p.fail(where + ".label", "'" + target.label + "' cannot name a file");
+        settings.targets.push_back(std::move(target));
+      }
+    }
+  }
+  return settings;
+}
+
+// [[exclude]]: (env label, algo) pairs, "" = any.
+std::vector<std::pair<std::string, std::string>> parse_exclusions(
+    const Parser& p, const toml::table& root, const std::vector<EnvEntry>& env_entries,
+    const std::vector<std::string>& algos) {
+  std::vector<std::pair<std::string, std::string>> excluded;  // (env label, algo), "" = any
+  if (const toml::node* node = root.get("exclude")) {
+    const auto* list = node->as_array();
+    if (!list) p.fail("exclude", "expected [[exclude]] tables");
+    for (std::size_t k = 0; k < list->size(); ++k) {
+      const std::string where = "exclude[" + std::to_string(k) + "]";
+      const auto* t = (*list)[k].as_table();
+      if (!t) p.fail(where, "expected a table");
+      p.check_keys(*t, where, {"env", "algo"});
+      const std::string env = p.text(*t, "env", where, false),
+                        algo = p.text(*t, "algo", where, false);
+      if (env.empty() && algo.empty()) p.fail(where, "names neither env nor algo");
+      if (!env.empty() && std::none_of(env_entries.begin(), env_entries.end(),
+                                       [&](const EnvEntry& e) { return e.label == env; }))
+        p.fail(where + ".env", "'" + env + "' is no env label");
+      if (!algo.empty() && std::find(algos.begin(), algos.end(), algo) == algos.end())
+        p.fail(where + ".algo", "'" + algo + "' is not one of the sweep's algos");
+      excluded.emplace_back(env, algo);
+    }
+  }
+  return excluded;
+}
+
 }  // namespace
 
 nlohmann::json RunSpec::to_json() const {
@@ -240,68 +383,11 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
   const int checkpoint_every =
       static_cast<int>(p.integer(root, "checkpoint_every", 1, 1'000'000, 20));
 
-  // Algorithms.
+  const std::vector<std::string> algos = parse_algos(p, root);
   const auto& algo_schema = ppo::Params::schema();
-  std::vector<std::string> algos;
-  const auto* algo_list = root.get_as<toml::array>("algos");
-  if (!algo_list) p.fail("algos", "missing (a list, e.g. [\"ppo\", \"lppo\"])");
-  for (const auto& a : *algo_list) {
-    const auto* s = a.as_string();
-    if (!s) p.fail("algos", "entries must be strings");
-    try {
-      algo_schema.parse({{"algo", s->get()}});
-    } catch (const envs::ConfigError&) {
-      p.fail("algos", "unknown algorithm '" + s->get() + "' (known: ppo, lppo)");
-    }
-    if (std::find(algos.begin(), algos.end(), s->get()) != algos.end())
-      p.fail("algos", "'" + s->get() + "' twice");
-    algos.push_back(s->get());
-  }
-  if (algos.empty()) p.fail("algos", "empty list");
   const auto seeds = p.seeds(root.get("seeds"));
 
-  // Envs.
-  std::vector<EnvEntry> env_entries;
-  const auto* env_array = root.get_as<toml::array>("envs");
-  if (!env_array || env_array->empty())
-    p.fail("envs", "missing: at least one [[envs]] table with an id");
-  for (std::size_t k = 0; k < env_array->size(); ++k) {
-    const std::string where = "envs[" + std::to_string(k) + "]";
-    const auto* t = (*env_array)[k].as_table();
-    if (!t) p.fail(where, "expected a table");
-    p.check_keys(*t, where, {"id", "label", "args", "init_from", "train"});
-    EnvEntry e;
-    e.id = p.text(*t, "id", where, true);
-    if (!registry.has(e.id)) {
-      std::string known;
-      for (const auto& id : registry.ids()) known += (known.empty() ? "" : ", ") + id;
-      p.fail(where + ".id", "unknown env '" + e.id + "' (known: " + known + ")");
-    }
-    e.label = p.text(*t, "label", where, false, e.id);
-    if (!safe_name(e.label)) p.fail(where + ".label", "'" + e.label + "' cannot name a directory");
-    e.args = p.key_values(t->get("args"), where + ".args");
-    e.init_from = p.text(*t, "init_from", where, false);
-    e.train = p.key_values(t->get("train"), where + ".train");
-    try {
-      registry.factory(e.id, e.args);
-    } catch (const std::exception& error) {
-      p.fail(where + ".args", error.what());
-    }
-    for (const auto& other : env_entries)
-      if (other.label == e.label) p.fail(where + ".label", "'" + e.label + "' used twice");
-    env_entries.push_back(std::move(e));
-  }
-  for (const auto& e : env_entries) {
-    if (e.init_from.empty()) continue;
-    const auto parent = std::find_if(env_entries.begin(), env_entries.end(),
-                                     [&](const EnvEntry& o) { return o.label == e.init_from; });
-    if (parent == env_entries.end() || parent->label == e.label)
-      p.fail("envs." + e.label + ".init_from", "'" + e.init_from + "' is no other env's label");
-    if (!parent->init_from.empty())
-      p.fail("envs." + e.label + ".init_from", "'" + e.init_from +
-                                                   "' itself starts from another env (one level "
-                                                   "of fine-tuning only)");
-  }
+  const std::vector<EnvEntry> env_entries = parse_envs(p, root);
 
   // Hyper-parameters: [train], [algo.<name>], env train tables, [grid].
   std::set<std::string> param_names;
@@ -356,69 +442,9 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
     points = std::move(next);
   }
 
-  // Evaluation.
-  int episodes = 10;
-  std::uint64_t eval_seed = 1000000;
-  bool video = false;
-  std::vector<EvalTarget> extra_evals;
-  if (const toml::node* node = root.get("eval")) {
-    const auto* t = node->as_table();
-    if (!t) p.fail("eval", "expected a table");
-    p.check_keys(*t, "eval", {"episodes", "seed", "video", "envs"});
-    if (const toml::node* e = t->get("episodes")) {
-      const auto* i = e->as_integer();
-      if (!i || i->get() < 1 || i->get() > 1'000'000)
-        p.fail("eval.episodes", "expected an integer in [1, 1000000]");
-      episodes = static_cast<int>(i->get());
-    }
-    if (const toml::node* e = t->get("seed")) {
-      const auto* i = e->as_integer();
-      if (!i || i->get() < 0) p.fail("eval.seed", "expected a non-negative integer");
-      eval_seed = static_cast<std::uint64_t>(i->get());
-    }
-    if (const toml::node* e = t->get("video")) {
-      const auto* b = e->as_boolean();
-      if (!b) p.fail("eval.video", "expected true or false");
-      video = b->get();
-    }
-    if (const toml::node* e = t->get("envs")) {
-      const auto* list = e->as_array();
-      if (!list) p.fail("eval.envs", "expected [[eval.envs]] tables");
-      for (std::size_t k = 0; k < list->size(); ++k) {
-        const std::string where = "eval.envs[" + std::to_string(k) + "]";
-        const auto* et = (*list)[k].as_table();
-        if (!et) p.fail(where, "expected a table");
-        p.check_keys(*et, where, {"label", "args"});
-        EvalTarget target{p.text(*et, "label", where, true),
-                          p.key_values(et->get("args"), where + ".args")};
-        if (!safe_name(target.label))
-          p.fail(where + ".label", "'" + target.label + "' cannot name a file");
-        extra_evals.push_back(std::move(target));
-      }
-    }
-  }
+  const EvalSettings eval = parse_eval(p, root);
 
-  // Exclusions.
-  std::vector<std::pair<std::string, std::string>> excluded;  // (env label, algo), "" = any
-  if (const toml::node* node = root.get("exclude")) {
-    const auto* list = node->as_array();
-    if (!list) p.fail("exclude", "expected [[exclude]] tables");
-    for (std::size_t k = 0; k < list->size(); ++k) {
-      const std::string where = "exclude[" + std::to_string(k) + "]";
-      const auto* t = (*list)[k].as_table();
-      if (!t) p.fail(where, "expected a table");
-      p.check_keys(*t, where, {"env", "algo"});
-      const std::string env = p.text(*t, "env", where, false),
-                        algo = p.text(*t, "algo", where, false);
-      if (env.empty() && algo.empty()) p.fail(where, "names neither env nor algo");
-      if (!env.empty() && std::none_of(env_entries.begin(), env_entries.end(),
-                                       [&](const EnvEntry& e) { return e.label == env; }))
-        p.fail(where + ".env", "'" + env + "' is no env label");
-      if (!algo.empty() && std::find(algos.begin(), algos.end(), algo) == algos.end())
-        p.fail(where + ".algo", "'" + algo + "' is not one of the sweep's algos");
-      excluded.emplace_back(env, algo);
-    }
-  }
+  const auto excluded = parse_exclusions(p, root, env_entries, algos);
 
   // Expansion: parents first (envs without init_from), each chain on one shard.
   std::map<std::string, int> root_key;  // name of a parent run -> its shard key
@@ -442,9 +468,9 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
             r.seed = seed;
             r.threads = threads;
             r.checkpoint_every = checkpoint_every;
-            r.eval_episodes = episodes;
-            r.eval_seed = eval_seed;
-            r.video = video;
+            r.eval_episodes = eval.episodes;
+            r.eval_seed = eval.seed;
+            r.video = eval.video;
             r.name = run_name(e.label, algo, r.grid_label, seed);
             if (!safe_name(r.name)) p.fail("grid", "run name '" + r.name + "' is not a file name");
             envs::KeyValues given = train;
@@ -463,7 +489,7 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
               p.fail("threads", std::to_string(r.threads) + " exceeds num_envs " +
                                     r.params.at("num_envs") + " of run " + r.name);
             r.evals.push_back({"", {}});
-            for (const auto& target : extra_evals) {
+            for (const auto& target : eval.targets) {
               envs::KeyValues args = e.args;
               for (const auto& [k, v] : target.args) args[k] = v;
               try {
