@@ -66,6 +66,7 @@ BoundPropagator::BoundPropagator(const ReluNetwork& net)
       gamma_[k].resize(l.weight.rows());
     }
   }
+  identity_ = Eigen::MatrixXd::Identity(net.output_size(), net.output_size());
   dz_dx_.resize(net.input_size());
   for (auto* v : {&mid_, &rad_, &tmp_mid_, &tmp_rad_, &grad_mid_, &grad_rad_}) v->resize(width);
   unstable_.reserve(width);
@@ -217,33 +218,8 @@ void BoundPropagator::propagate(Method method, int last) {
 void BoundPropagator::output_bounds(std::span<const double> low, std::span<const double> high,
                                     Method method, std::span<double> lower,
                                     std::span<double> upper) {
-  input_box(low, high);
-  propagate(method, layers_ - 1);
-  interval_layer(layers_, lo_[layers_], hi_[layers_]);
-  const AffineLayer& l = net_.layers().back();
-  const Eigen::Index outputs = l.weight.rows();
-  if (method == Method::kSymbolic && layers_ > 1) {
-    const Eigen::Index rows = 2 * outputs;
-    const std::size_t width = static_cast<std::size_t>(net_.max_width());
-    ensure(buf_a_, rows * width);
-    ensure(buf_b_, rows * width);
-    if (constant_.size() < rows) constant_.resize(rows);
-    if (result_.size() < rows) result_.resize(rows);
-    Eigen::Map<RowMajor> coef(buf_a_.data(), rows, l.weight.cols());
-    coef.topRows(outputs) = l.weight;
-    coef.bottomRows(outputs) = l.weight;
-    constant_.head(outputs) = l.bias;
-    constant_.segment(outputs, outputs) = l.bias;
-    back_substitute(layers_ - 1, static_cast<int>(outputs));
-    for (Eigen::Index j = 0; j < outputs; ++j) {
-      lo_[layers_][j] = std::max(lo_[layers_][j], result_[j]);
-      hi_[layers_][j] = std::min(hi_[layers_][j], result_[j + outputs]);
-    }
-  }
-  for (Eigen::Index j = 0; j < outputs; ++j) {
-    lower[j] = lo_[layers_][j];
-    upper[j] = hi_[layers_][j];
-  }
+  // The logits are the margins of the identity.
+  margin_bounds(low, high, method, identity_, lower, upper);
 }
 
 void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const double> high,

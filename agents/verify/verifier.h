@@ -71,6 +71,7 @@ class BoundPropagator {
   const ReluNetwork& net_;
   int layers_;
   std::vector<Eigen::MatrixXd> abs_weight_, weight_t_;  // |W_k|, W_k^T
+  Eigen::MatrixXd identity_;                            // output_size() square
   std::vector<Eigen::VectorXd> lo_, hi_;  // pre-activation bounds of layer k (1-based; 0 = z)
   std::vector<Eigen::VectorXd> alpha_, beta_, gamma_;  // ReLU relaxations of hidden layer k
   Eigen::VectorXd dz_dx_;  // |dz_i / dx_i| bound on the box (0 if saturated)
