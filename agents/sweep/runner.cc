@@ -147,7 +147,7 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   std::map<std::string, RunState> outcome;  // of this invocation
   double done_seconds = 0;
   int done_count = 0;
-  bool signalled = false;
+  bool signalled = false, summary_due = false;
   auto last_progress = Clock::now();
   const auto progress = [&] {
     // A run's length: the mean of those finished, else extrapolated from the running ones'
@@ -213,6 +213,11 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
       it = pending.erase(it);
     }
     if (stop) pending.clear();
+    // A summary after each finished run, once its successor started (counts are then current).
+    if (summary_due) {
+      progress();
+      summary_due = false;
+    }
     if (running.empty()) {
       if (pending.empty()) break;
       // Only fine-tuning runs whose parent is neither running nor pending here.
@@ -245,7 +250,7 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
       done_seconds += seconds;
       ++done_count;
       print("run " + spec.name + ": done in " + duration_text(seconds));
-      progress();
+      summary_due = true;
     } else if ((exited && code == 130) || (!exited && signalled)) {
       outcome[spec.name] = RunState::partial;
       result.launched.push_back({spec.name, RunState::partial, seconds, "stopped"});
@@ -259,6 +264,8 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
       fail(spec, error + " (see " + (dir / "log.txt").string() + ")", seconds, code);
     }
   }
+
+  if (summary_due) progress();
 
   // Under MPI, every rank marks its shard finished; rank 0 waits for all of them.
   if (!o.job_id.empty() && !result.stopped) {
