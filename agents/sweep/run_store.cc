@@ -39,16 +39,20 @@ RunStatus run_status(const fs::path& dir) {
   return {RunState::fresh, ""};
 }
 
-void write_json_atomic(const fs::path& path, const nlohmann::json& json) {
+void write_text_atomic(const fs::path& path, const std::string& text) {
   fs::path tmp = path;
   tmp += ".tmp";
   {
     std::ofstream out(tmp);
-    out << json.dump(2) << "\n";
+    out << text;
     out.flush();
     if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
   }
   fs::rename(tmp, path);
+}
+
+void write_json_atomic(const fs::path& path, const nlohmann::json& json) {
+  write_text_atomic(path, json.dump(2) + "\n");
 }
 
 nlohmann::json read_json(const fs::path& path) {
@@ -80,12 +84,7 @@ void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& 
   fs::create_directories(dir / "runs");
   nlohmann::json names = nlohmann::json::array();
   for (const auto& r : sweep.runs) names.push_back(r.name);
-  {
-    std::ofstream out(dir / "sweep.toml.tmp");
-    out << config_text;
-    if (!out) throw std::runtime_error((dir / "sweep.toml").string() + ": cannot write");
-  }
-  fs::rename(dir / "sweep.toml.tmp", dir / "sweep.toml");
+  write_text_atomic(dir / "sweep.toml", config_text);
   write_json_atomic(meta, {{"format", "surgym-sweep-v1"},
                            {"name", sweep.name},
                            {"description", sweep.description},

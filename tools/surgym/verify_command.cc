@@ -280,17 +280,6 @@ struct ExportArgs {
   std::string checkpoint, nnet, properties, vnnlib_dir;
 };
 
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  auto tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream file(tmp);
-    file << text;
-    if (!file) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  std::filesystem::rename(tmp, path);
-}
-
 void run_export(const ExportArgs& a) {
   if (!a.properties.empty() && a.vnnlib_dir.empty())
     throw std::invalid_argument("--properties needs --vnnlib-dir (where the VNN-LIB files go)");
@@ -315,7 +304,7 @@ void run_export(const ExportArgs& a) {
   std::filesystem::create_directories(a.vnnlib_dir);
   for (const auto& property : properties) {
     const auto path = std::filesystem::path(a.vnnlib_dir) / (property.name + ".vnnlib");
-    write_text(path, verify::to_vnnlib(property, *net));
+    agents::sweep::write_text_atomic(path, verify::to_vnnlib(property, *net));
     std::printf("wrote %s\n", path.string().c_str());
   }
 }
