@@ -64,6 +64,9 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
           .real("lambda_lr", &P::lambda_lr, 0, 100, "lppo: Adam learning rate of the multiplier")
           .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
+          .boolean("split_adv_norm", &P::split_adv_norm,
+                   "lppo: standardise the reward and cost advantages separately over the "
+                   "rollout before combining them")
           .choice("encoder", &P::encoder, {"auto", "mlp", "cnn"},
                   "auto: cnn for image observations, mlp otherwise")
           .text("hidden", &P::hidden, "sizes separated by commas", "MLP hidden layers")
@@ -142,6 +145,7 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   values_.setZero(K_, N);
   rewards_.setZero(K_, N);
   advantages_.setZero(K_, N);
+  policy_adv_.setZero(N);
   returns_.setZero(K_, N);
   next_values_.setZero(K_, E_);
   const int H = net_->lstm_size();
@@ -294,6 +298,28 @@ void Ppo::compute_advantages() {
       }
   }
   returns_ = advantages_ + values_;
+  policy_advantages(params_, advantages_, lambda_, policy_adv_);
+}
+
+void policy_advantages(const Params& params, nn::Matrix& advantages, double lambda_d,
+                       nn::Vector& out) {
+  if (advantages.rows() == 1) {
+    out = advantages.row(0).transpose();
+    return;
+  }
+  // A cost step is worth 1 and a reward step about 0.01 in the colon, so on raw scales the
+  // lambda that balances them is about 0.01 while its Adam steps are lambda_lr = 0.035: lambda
+  // overshoots and the cost term swamps the policy. On unit scales the balancing lambda is O(1).
+  if (params.split_adv_norm)
+    for (Eigen::Index k = 0; k < advantages.rows(); ++k) {
+      auto row = advantages.row(k).array();
+      const float mean = row.mean();
+      const float var =
+          (row - mean).square().sum() / float(std::max<Eigen::Index>(1, row.size() - 1));
+      row = (row - mean) / (std::sqrt(var) + 1e-8f);
+    }
+  const float lambda = static_cast<float>(lambda_d);
+  out = ((advantages.row(0) - lambda * advantages.row(1)) / (1 + lambda)).transpose();
 }
 
 void Ppo::update_lambda() {
@@ -360,7 +386,6 @@ UpdateStats Ppo::update() {
 
 void Ppo::minibatch_step(std::span<const int> seqs, int steps, UpdateStats& sums) {
   const int B = static_cast<int>(seqs.size()), M = B * steps;
-  const float lambda = static_cast<float>(lambda_);
   for (int t = 0; t < steps; ++t)
     for (int b = 0; b < B; ++b) {
       const int n = sample_of(seqs[b], t, steps), col = t * B + b;
@@ -368,8 +393,7 @@ void Ppo::minibatch_step(std::span<const int> seqs, int steps, UpdateStats& sums
       std::copy_n(actions_.begin() + n * A_, A_, mb_actions_.begin() + col * A_);
       mb_starts_[col] = starts_[n];
       mb_logp_[col] = logp_[n];
-      mb_adv_[col] = K_ == 2 ? (advantages_(0, n) - lambda * advantages_(1, n)) / (1 + lambda)
-                             : advantages_(0, n);
+      mb_adv_[col] = policy_adv_[n];
       mb_returns_.col(col) = returns_.col(n);
       mb_values_.col(col) = values_.col(n);
     }

@@ -54,6 +54,7 @@ struct Params {
   double cost_limit = 500;
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
+  bool split_adv_norm = true;
   // network
   std::string encoder = "auto";
   std::string hidden = "64,64";
@@ -98,6 +99,13 @@ LossTerms ppo_loss(const Params& params, const nn::Vector& logp, const nn::Vecto
                    const nn::Vector& advantages, const nn::Matrix& returns,
                    const nn::Matrix& old_values, nn::Vector& dlogp, nn::Vector& dentropy,
                    nn::Matrix& dvalues);
+
+// The advantage the policy follows, per sample, from the critics' GAE advantages (1 x N for
+// PPO, 2 x N = reward, cost for L-PPO): A_r for PPO; (A_r - lambda A_c) / (1 + lambda) for
+// L-PPO, each row first standardised over the rollout when params.split_adv_norm. `out` must
+// hold N entries.
+void policy_advantages(const Params& params, nn::Matrix& advantages, double lambda,
+                       nn::Vector& out);
 
 class Ppo {
   using Matrix = nn::Matrix;
@@ -174,6 +182,7 @@ class Ppo {
   // Scratch (preallocated).
   Matrix x_, bootstrap_x_, bootstrap_values_, mb_x_;
   Vector last_gae_;
+  Vector policy_adv_;  // N: what the surrogate follows (policy_advantages)
   std::vector<float> zeros_;
   std::vector<std::byte> stage_;
   std::vector<double> env_actions_;

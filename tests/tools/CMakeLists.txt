@@ -130,10 +130,17 @@ foreach(case determinism failures)
                    ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml ${TMP}/sweep_${case} ${case})
 endforeach()
 set_tests_properties(cli.sweep_determinism PROPERTIES RUN_SERIAL TRUE)
+# Each smoke sweep starts from an empty directory: a rerun in an old build tree would otherwise
+# find its runs done (or refuse a changed config's hash) and test nothing.
 foreach(experiment E1 E2_E3 E5 E6)
+  add_test(NAME cli.sweep_${experiment}_smoke_clean
+           COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/sweep_${experiment}_smoke)
+  set_tests_properties(cli.sweep_${experiment}_smoke_clean PROPERTIES
+                       FIXTURES_SETUP clean_${experiment}_smoke)
   cli_test(sweep_${experiment}_smoke sweep ${PROJECT_SOURCE_DIR}/benchmarks/experiments/${experiment}_smoke.toml
            --out ${TMP}/sweep_${experiment}_smoke)
-  set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES PASS_REGULAR_EXPRESSION "wrote the report")
+  set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES PASS_REGULAR_EXPRESSION "wrote the report"
+                       FIXTURES_REQUIRED clean_${experiment}_smoke)
 endforeach()
 cli_error(sweep_unknown_env "unknown env 'Nope-v0'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_env.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_bad_seeds "seeds: '5..2' is not a range" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_seeds.toml --out ${TMP}/sweep_bad)

@@ -123,6 +123,41 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
   for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
 }
 
+// The L-PPO policy advantage: with split normalisation the cost row's scale does not change
+// it (cost 1 per contact against reward 0.01 per step must not hand the policy to the cost);
+// without it, it is (A_r - lambda A_c) / (1 + lambda) on the raw rows.
+TEST(Lppo, PolicyAdvantageStandardisesEachCriticSeparately) {
+  Params p = toy_params("lppo");
+  const int N = 6;
+  nn::Matrix adv(2, N);
+  adv << 0.01f, -0.02f, 0.03f, 0.00f, 0.02f, -0.04f,  // reward
+      5.0f, 1.0f, -3.0f, 2.0f, 0.0f, -5.0f;             // cost
+  nn::Matrix scaled = adv;
+  scaled.row(1) *= 100.0f;
+  nn::Vector out(N), out_scaled(N);
+  policy_advantages(p, adv, 2.0, out);
+  policy_advantages(p, scaled, 2.0, out_scaled);
+  for (int j = 0; j < N; ++j) EXPECT_NEAR(out[j], out_scaled[j], 1e-5f) << j;
+  // Each row now has mean 0 and sample std 1; the output combines them.
+  for (int k = 0; k < 2; ++k) {
+    const float mean = adv.row(k).mean();
+    const float var = (adv.row(k).array() - mean).square().sum() / float(N - 1);
+    EXPECT_NEAR(mean, 0.0f, 1e-6f);
+    EXPECT_NEAR(var, 1.0f, 1e-4f);
+  }
+  for (int j = 0; j < N; ++j) EXPECT_NEAR(out[j], (adv(0, j) - 2 * adv(1, j)) / 3, 1e-6f);
+
+  p.split_adv_norm = false;
+  nn::Matrix raw(2, N);
+  raw << 1, 2, 3, 4, 5, 6, 6, 5, 4, 3, 2, 1;
+  policy_advantages(p, raw, 1.0, out);
+  for (int j = 0; j < N; ++j) EXPECT_FLOAT_EQ(out[j], (raw(0, j) - raw(1, j)) / 2);
+  nn::Matrix single(1, N);
+  single << 1, -2, 3, -4, 5, -6;
+  policy_advantages(toy_params("ppo"), single, 0.0, out);
+  for (int j = 0; j < N; ++j) EXPECT_EQ(out[j], single(0, j)) << "PPO: A_r untouched";
+}
+
 // Central differences of the total loss against its analytic gradient, on points away from the
 // clipping kinks.
 TEST(PpoLoss, GradientMatchesFiniteDifferences) {
