@@ -2,7 +2,8 @@
 // 16-64-64-5 ReLU L-PPO policy in-process (ColonNavSafe-v0, colon S0, ~20k steps; --quick ~2k)
 // into a temporary run directory, then verifies the four shipped properties theta_up/down/
 // right/left with interval and with symbolic bounds (influence split, one core, 10 s per
-// property, 1 s with --quick): verdict, boxes, time, violation rate and unknown volume of each.
+// property, 1 s with --quick), and with symbolic bounds but no tail bounds: verdict, boxes,
+// time, violation rate and unknown volume of each.
 // ratio = interval boxes / symbolic boxes over the four properties (a method stopped by the time
 // limit counts the boxes it got to). A property is decided when it holds, or is violated with less
 // than 1 % of its volume unknown.
@@ -93,27 +94,37 @@ nlohmann::json run_verify(const BenchOptions& options) {
   std::printf("trained %s (%lld steps, %.1f s)\n", net.describe().c_str(), trained.global_step,
               train_s);
 
-  const verify::Method methods[] = {verify::Method::kInterval, verify::Method::kSymbolic};
+  // interval, symbolic, and symbolic without tail bounds (boxes proven whole only).
+  struct Config {
+    const char* label;
+    verify::Method method;
+    bool tails;
+  };
+  const Config configs[] = {{"interval", verify::Method::kInterval, false},
+                            {"symbolic", verify::Method::kSymbolic, true},
+                            {"symbolic_no_tails", verify::Method::kSymbolic, false}};
+  constexpr int kConfigs = 3;
   verify::VerifyOptions o;
   o.split = verify::SplitRule::kInfluence;
   o.time_limit_s = options.quick ? kQuickTimeLimit : kTimeLimit;
-  long long boxes[2] = {0, 0};
-  int timed_out[2] = {0, 0};
-  bool all_decided[2] = {true, true};
+  long long boxes[kConfigs] = {};
+  int timed_out[kConfigs] = {};
+  bool all_decided[kConfigs] = {true, true, true};
   nlohmann::json rows = nlohmann::json::array();
-  std::printf("%-12s %-9s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
+  std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
               "violation", "unknown", "boxes", "time s", "decided");
   for (const auto& property : properties) {
     nlohmann::json row = {{"name", property.name}};
-    for (int k = 0; k < 2; ++k) {
-      o.method = methods[k];
+    for (int k = 0; k < kConfigs; ++k) {
+      o.method = configs[k].method;
+      o.tail_bounds = configs[k].tails;
       const auto r = verify::verify_property(net, property, o);
       boxes[k] += r.boxes;
       timed_out[k] += r.timed_out;
       all_decided[k] = all_decided[k] && decided(r);
-      row[verify::name(methods[k])] = result_json(r);
-      std::printf("%-12s %-9s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
-                  verify::name(methods[k]), verify::name(r.verdict), r.violation_rate,
+      row[configs[k].label] = result_json(r);
+      std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
+                  configs[k].label, verify::name(r.verdict), r.violation_rate,
                   r.unknown_volume, r.boxes, r.time_s, decided(r) ? "yes" : "no",
                   r.timed_out ? " (time limit)" : "");
       std::fflush(stdout);
@@ -129,9 +140,9 @@ nlohmann::json run_verify(const BenchOptions& options) {
   std::printf("\n");
   std::printf(
       "every property decided within %.0f s (holds, or violated with < %.0f %% unknown): "
-      "symbolic %s, interval %s\n",
+      "symbolic %s, symbolic without tail bounds %s, interval %s\n",
       o.time_limit_s, 100 * kDecidedUnknown, all_decided[1] ? "yes" : "no",
-      all_decided[0] ? "yes" : "no");
+      all_decided[2] ? "yes" : "no", all_decided[0] ? "yes" : "no");
   return {{"name", "verify"},
           {"ratio", ratio},
           {"network", net.describe()},
@@ -145,7 +156,9 @@ nlohmann::json run_verify(const BenchOptions& options) {
           {"interval_timed_out", timed_out[0]},
           {"symbolic_timed_out", timed_out[1]},
           {"symbolic_boxes", boxes[1]},
+          {"symbolic_no_tails_boxes", boxes[2]},
           {"all_decided_symbolic", all_decided[1]},
+          {"all_decided_symbolic_no_tails", all_decided[2]},
           {"all_decided_interval", all_decided[0]},
           {"properties", rows}};
 }

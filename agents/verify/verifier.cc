@@ -137,7 +137,7 @@ void BoundPropagator::relax(int k) {
   }
 }
 
-void BoundPropagator::back_substitute(int k, int m) {
+const double* BoundPropagator::back_substitute(int k, int m) {
   // Row-major coefficients: a row is one bound's linear function, contiguous.
   const Eigen::Index rows = 2 * static_cast<Eigen::Index>(m);
   double* a = buf_a_.data();
@@ -175,6 +175,7 @@ void BoundPropagator::back_substitute(int k, int m) {
     result_[r] = c[r] + (r < m ? (p.max(0.0) * zl + p.min(0.0) * zu).sum()
                                : (p.max(0.0) * zu + p.min(0.0) * zl).sum());
   }
+  return a;
 }
 
 void BoundPropagator::propagate(Method method, int last) {
@@ -226,6 +227,7 @@ void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const
                                     Method method, const Eigen::MatrixXd& margins,
                                     std::span<double> lower, std::span<double> upper) {
   input_box(low, high);
+  has_linear_ = false;
   propagate(method, layers_ - 1);
   interval_layer(layers_, lo_[layers_], hi_[layers_]);
   const Eigen::Index m = margins.rows(), outputs = margins.cols();
@@ -254,10 +256,58 @@ void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const
   coef.bottomRows(m) = coef.topRows(m);
   constant_.head(m).noalias() = margins * l.bias;
   constant_.segment(m, m) = constant_.head(m);
-  back_substitute(layers_ - 1, static_cast<int>(m));
+  const double* z_coef = back_substitute(layers_ - 1, static_cast<int>(m));
   for (Eigen::Index r = 0; r < m; ++r) {
     lower[r] = std::max(lower[r], result_[r]);
     upper[r] = std::min(upper[r], result_[r + m]);
+  }
+  margin_coef_ = Eigen::Map<const RowMajor>(z_coef, rows, net_.input_size());
+  margin_const_ = constant_.head(rows);
+  has_linear_ = true;
+}
+
+void BoundPropagator::input_moments(int i, double low, double high, double& mean,
+                                    double& proxy) const {
+  const double s = net_.scale()[i], o = net_.offset()[i], c = net_.clip()[i];
+  const double t1 = (low - o) * s, t2 = (high - o) * s;
+  const double tl = std::min(t1, t2), tu = std::max(t1, t2);
+  const double zl = std::clamp(tl, -c, c), zu = std::clamp(tu, -c, c);
+  if (zl == zu) {  // a point, or clamped all over
+    mean = zl;
+    proxy = 0;
+  } else if (tl >= -c && tu <= c) {  // z_i = t_i: uniform
+    mean = 0.5 * (zl + zu);
+    proxy = (zu - zl) * (zu - zl) / 12;
+  } else {  // clamped on part of the box: the mean of clamp(t), any [zl, zu] variable's proxy
+    const double a = std::max(tl, -c), b = std::min(tu, c);
+    mean = (-c * (a - tl) + 0.5 * (a + b) * (b - a) + c * (tu - b)) / (tu - tl);
+    proxy = (zu - zl) * (zu - zl) / 4;
+  }
+}
+
+void BoundPropagator::margin_tails(std::span<const double> low, std::span<const double> high,
+                                   double tolerance, std::span<double> not_positive,
+                                   std::span<double> not_negative) const {
+  const Eigen::Index m = static_cast<Eigen::Index>(not_positive.size());
+  std::fill(not_positive.begin(), not_positive.end(), 1.0);
+  std::fill(not_negative.begin(), not_negative.end(), 1.0);
+  if (!has_linear_) return;
+  const int n = net_.input_size();
+  for (Eigen::Index r = 0; r < 2 * m; ++r) {
+    // f = coef z + const: P(f - E f >= t) <= exp(-t^2 / (2 sum coef_i^2 proxy_i)).
+    double mean = margin_const_[r], var = 0;
+    for (int i = 0; i < n; ++i) {
+      double mu, proxy;
+      input_moments(i, low[i], high[i], mu, proxy);
+      const double a = margin_coef_(r, i);
+      mean += a * mu;
+      var += a * a * proxy;
+    }
+    // Lower rows prove f > 0 where they are positive, upper rows f < 0 where negative.
+    const double gap = (r < m ? mean : -mean) - tolerance;
+    if (gap <= 0) continue;
+    const double tail = var > 0 ? std::exp(-gap * gap / (2 * var)) : 0.0;
+    (r < m ? not_positive[r] : not_negative[r - m]) = tail;
   }
 }
 
@@ -297,6 +347,11 @@ void BoundPropagator::add_gradient_bound(const Eigen::MatrixXd& margins, int row
 
 namespace {
 
+// Fractions of a box proven violating and proven safe by tail bounds (the rest is unknown).
+struct Credit {
+  double violated = 0, safe = 0;
+};
+
 // The boxes still to bound, in a ring buffer: taken from the front (breadth-first: the largest
 // boxes first, so a time limit leaves the unknown volume spread evenly) while there are fewer
 // than `limit`, else from the back (depth-first: the frontier stays within limit + max depth).
@@ -311,20 +366,19 @@ class Frontier {
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
 
-  // A copy of the box; the caller may then change the new record's coordinates.
-  void push(const std::vector<double>& low, const std::vector<double>& high, int depth) {
+  void push(std::span<const double> low, std::span<const double> high, int depth,
+            const Credit& credit) {
     if (size_ == depth_.size()) grow();
     const std::size_t slot = (head_ + size_) % depth_.size();
     std::copy(low.begin(), low.end(), record(slot));
     std::copy(high.begin(), high.end(), record(slot) + n_);
     depth_[slot] = depth;
+    credit_[slot] = credit;
     last_ = slot;
     ++size_;
   }
-  double* last_low() { return record(last_); }
-  double* last_high() { return record(last_) + n_; }
 
-  int pop(std::vector<double>& low, std::vector<double>& high) {
+  int pop(std::vector<double>& low, std::vector<double>& high, Credit& credit) {
     std::size_t slot;
     if (size_ < limit_) {
       slot = head_;
@@ -335,18 +389,23 @@ class Frontier {
     --size_;
     std::copy_n(record(slot), n_, low.begin());
     std::copy_n(record(slot) + n_, n_, high.begin());
+    credit = credit_[slot];
     return depth_[slot];
   }
-  // Depths of the boxes left.
+  // Depths and credits of the boxes left.
   template <class F>
-  void for_each_depth(F&& f) const {
-    for (std::size_t k = 0; k < size_; ++k) f(depth_[(head_ + k) % depth_.size()]);
+  void for_each_box(F&& f) const {
+    for (std::size_t k = 0; k < size_; ++k) {
+      const std::size_t slot = (head_ + k) % depth_.size();
+      f(depth_[slot], credit_[slot]);
+    }
   }
 
  private:
   std::size_t n_, limit_, max_capacity_;
   std::vector<double> boxes_;
   std::vector<int> depth_;
+  std::vector<Credit> credit_;
   std::size_t head_ = 0, size_ = 0, last_ = 0;
 
   double* record(std::size_t slot) { return boxes_.data() + 2 * n_ * slot; }
@@ -355,13 +414,16 @@ class Frontier {
                       capacity = std::min(std::max<std::size_t>(64, 2 * old), max_capacity_);
     std::vector<double> boxes(2 * n_ * capacity);
     std::vector<int> depth(capacity);
+    std::vector<Credit> credit(capacity);
     for (std::size_t k = 0; k < size_; ++k) {
       const std::size_t from = (head_ + k) % old;
       std::copy_n(record(from), 2 * n_, boxes.data() + 2 * n_ * k);
       depth[k] = depth_[from];
+      credit[k] = credit_[from];
     }
     boxes_.swap(boxes);
     depth_.swap(depth);
+    credit_.swap(credit);
     head_ = 0;
   }
 };
@@ -452,20 +514,47 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
   }
 
   Frontier frontier(n, std::max<std::size_t>(options.frontier_limit, 1), options.max_depth);
-  frontier.push(property.low, property.high, 0);
-  std::vector<double> low(n), high(n), lower(m), upper(m), score(n);
+  frontier.push(property.low, property.high, 0, Credit{});
+  std::vector<double> low(n), high(n), lower(m), upper(m), score(n), not_positive(m),
+      not_negative(m), child_low(n), child_high(n);
   double safe = 0, violated = 0, unknown = 0;
   auto leaf = [&](BoxStatus status, int depth) {
     if (options.keep_leaves) result.leaves.push_back({low, high, status, depth});
   };
+  // The fractions of the box [lo, hi] that the last bounded box's linear bounds prove.
+  const bool tails = options.tail_bounds && options.method == Method::kSymbolic;
+  auto credit_on = [&](std::span<const double> lo, std::span<const double> hi) {
+    Credit c;
+    if (!tails) return c;
+    bounds.margin_tails(lo, hi, options.tolerance, not_positive, not_negative);
+    double not_safe_sum = 0;  // safe: every postcondition proven (some row > 0)
+    for (std::size_t p = 0; p < property.postconditions.size(); ++p) {
+      double not_safe = 1, not_violated = 0;  // violated: some postcondition's rows all < 0
+      for (int r = first_row[p]; r < first_row[p + 1]; ++r) {
+        not_safe = std::min(not_safe, not_positive[r]);
+        not_violated += not_negative[r];
+      }
+      not_safe_sum += not_safe;
+      c.violated = std::max(c.violated, 1 - not_violated);
+    }
+    // The two proven sets are disjoint; the clamp only absorbs round-off.
+    c.safe = std::clamp(1 - not_safe_sum, 0.0, 1 - c.violated);
+    return c;
+  };
+  auto claim = [&](const Credit& c, double volume) {
+    violated += c.violated * volume;
+    safe += c.safe * volume;
+    unknown += std::max(0.0, 1 - c.violated - c.safe) * volume;
+  };
 
   while (!frontier.empty()) {
     if (elapsed() > options.time_limit_s) {
-      frontier.for_each_depth([&](int d) { unknown += std::ldexp(1.0, -d); });
+      frontier.for_each_box([&](int d, const Credit& c) { claim(c, std::ldexp(1.0, -d)); });
       result.timed_out = true;
       break;
     }
-    const int depth = frontier.pop(low, high);
+    Credit inherited;
+    const int depth = frontier.pop(low, high, inherited);
     ++result.boxes;
     result.max_depth_reached = std::max(result.max_depth_reached, depth);
     const double volume = std::ldexp(1.0, -depth);
@@ -489,6 +578,14 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
       continue;
     }
     try_centre(low.data(), high.data());
+    Credit credit = credit_on(low, high);
+    credit.violated = std::max(credit.violated, inherited.violated);
+    credit.safe = std::min(std::max(credit.safe, inherited.safe), 1 - credit.violated);
+    if (credit.violated > 0 && 1 - credit.violated - credit.safe <= options.leaf_unknown) {
+      claim(credit, volume);
+      leaf(status, depth);
+      continue;
+    }
 
     // Which input to split: -1 when none has width (a point: nothing to refine), also none
     // that double precision can still halve.
@@ -526,15 +623,18 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
       }
     }
     if (split < 0) {
-      unknown += volume;
+      claim(credit, volume);
       leaf(status, depth);
       continue;
     }
+    // Each half starts with what this box's bounds prove on it.
     const double mid = 0.5 * (low[split] + high[split]);
-    frontier.push(low, high, depth + 1);
-    frontier.last_high()[split] = mid;
-    frontier.push(low, high, depth + 1);
-    frontier.last_low()[split] = mid;
+    for (int half = 0; half < 2; ++half) {
+      child_low = low;
+      child_high = high;
+      (half == 0 ? child_high : child_low)[split] = mid;
+      frontier.push(child_low, child_high, depth + 1, credit_on(child_low, child_high));
+    }
   }
 
   result.safe_volume = safe;

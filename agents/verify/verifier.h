@@ -16,6 +16,12 @@
 // Both are sound for the double-precision network up to double round-off; margins within
 // `tolerance` of 0 count as undecided.
 //
+// Tail bounds (symbolic). A box the bounds leave undecided can still be proven in part: the
+// linear bounds hold on all of it, and at a uniform random point of a box in n dimensions a
+// linear function concentrates about its mean (BoundPropagator::margin_tails), so the volume
+// where it is beyond 0 has a sound lower bound. Each box carries that credit from its parent's
+// bounds and its own; the credited part counts as safe or violating, the rest as unknown.
+//
 // Search. A box is SAFE when every postcondition is proven on all of it, VIOLATED when some
 // postcondition is proven false on all of it, UNKNOWN otherwise; UNKNOWN boxes are bisected at
 // the midpoint of one input until `max_depth` or the time limit, largest boxes first (a queue,
@@ -52,6 +58,8 @@ SplitRule parse_split(const std::string& text);
 // Bounds on boxes of raw inputs. Buffers are sized on the first call of each shape; later
 // calls do not allocate.
 class BoundPropagator {
+  using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
  public:
   explicit BoundPropagator(const ReluNetwork& net);
 
@@ -66,6 +74,17 @@ class BoundPropagator {
   // After margin_bounds: adds to `out` (input_size()) a bound of |d (margins.row(row) y) / d x_i|
   // on that box, from interval arithmetic on the gradient through the ReLUs' derivative bounds.
   void add_gradient_bound(const Eigen::MatrixXd& margins, int row, std::span<double> out);
+  // After margin_bounds with Method::kSymbolic: for a box [low, high] inside the one bounded,
+  // upper bounds on the fraction of its volume where each margin row's symbolic lower bound is
+  // <= 0 (not_positive) and where its symbolic upper bound is >= 0 (not_negative). Those
+  // bounds are linear in z and hold on all of the bounded box; at a uniform random point of a
+  // box the z_i are independent and bounded, so a linear function of them has sub-Gaussian
+  // tails about its mean (Hoeffding's lemma; an unclamped z_i is uniform, whose variance
+  // proxy is its variance w^2 / 12). In 16 dimensions the function concentrates: most of a box
+  // whose bounds straddle 0 can be proven. All 1 (nothing proven) after interval bounds.
+  // `tolerance`: a row counts as proven only where it is beyond +-tolerance.
+  void margin_tails(std::span<const double> low, std::span<const double> high, double tolerance,
+                    std::span<double> not_positive, std::span<double> not_negative) const;
 
  private:
   const ReluNetwork& net_;
@@ -79,6 +98,11 @@ class BoundPropagator {
   std::vector<double> buf_a_, buf_b_;  // back-substitution coefficients, ping-pong
   Eigen::VectorXd constant_, result_;
   std::vector<int> unstable_;
+  // The last margin_bounds' symbolic bounds: rows 0..m-1 lower, m..2m-1 upper, as
+  // margin_coef_ z + margin_const_ (has_linear_ when they exist).
+  RowMajorMatrix margin_coef_;
+  Eigen::VectorXd margin_const_;
+  bool has_linear_ = false;
 
   void input_box(std::span<const double> low, std::span<const double> high);
   // Bounds of every layer's pre-activations up to layer `last`.
@@ -88,7 +112,10 @@ class BoundPropagator {
   void relax(int k);
   // Rows 0..m-1 (lower) and m..2m-1 (upper) of the coefficients in buf_a_ (2m x width of h_k,
   // row-major) with constant_: back-substituted down to z and concretised into result_ (2m).
-  void back_substitute(int k, int m);
+  // Returns the coefficients of z (2m x input_size(), row-major).
+  const double* back_substitute(int k, int m);
+  // Mean and sub-Gaussian variance proxy of z_i when x_i is uniform on [low, high].
+  void input_moments(int i, double low, double high, double& mean, double& proxy) const;
   double* ensure(std::vector<double>& buffer, std::size_t size);
 };
 
@@ -101,9 +128,14 @@ struct VerifyOptions {
   std::uint64_t seed = 1;
   double tolerance = 1e-9;   // |margin| bounds within this of 0 are undecided
   bool keep_leaves = false;  // record every leaf box (tests)
+  // symbolic: also prove the parts of undecided boxes where the linear bounds concentrate
+  // beyond 0 (BoundPropagator::margin_tails); such a box partly proven violating is a leaf once
+  // at most leaf_unknown of it is unknown.
+  bool tail_bounds = true;
+  double leaf_unknown = 1e-3;
   // Boxes waiting are bounded breadth-first (largest first) while there are fewer than this,
-  // depth-first beyond. Memory: 16 n + 4 bytes per waiting box for n inputs (64 MiB at most for
-  // 16 inputs).
+  // depth-first beyond. Memory: 16 n + 20 bytes per waiting box for n inputs (72 MiB at most
+  // for 16 inputs).
   std::size_t frontier_limit = std::size_t(1) << 18;
 };
 

@@ -64,18 +64,47 @@ std::string numbers(const std::vector<double>& v) {
   return text + "]";
 }
 
-struct VerifyArgs {
-  std::string checkpoint, properties, method = "symbolic", split = "influence", json;
+// The search options verify and select share.
+struct SearchArgs {
+  std::string method = "symbolic", split = "influence";
   int max_depth = 40;
   double time_limit = 10;
+  bool no_tail_bounds = false;
+
+  verify::VerifyOptions options() const {
+    verify::VerifyOptions o;
+    o.method = verify::parse_method(method);
+    o.split = verify::parse_split(split);
+    o.max_depth = max_depth;
+    o.time_limit_s = time_limit;
+    o.tail_bounds = !no_tail_bounds;
+    return o;
+  }
+  void add_to(CLI::App* cmd, const char* time_limit_help) {
+    cmd->add_option("--method", method, "bounds: interval | symbolic")
+        ->check(CLI::IsMember({"interval", "symbolic"}))
+        ->capture_default_str();
+    cmd->add_option("--split", split, "input to bisect: widest | influence (width x gradient bound)")
+        ->check(CLI::IsMember({"widest", "influence"}))
+        ->capture_default_str();
+    cmd->add_option("--max-depth", max_depth, "bisections per box at most")
+        ->check(CLI::Range(0, 1000))
+        ->capture_default_str();
+    cmd->add_option("--time-limit", time_limit, time_limit_help)
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_flag("--no-tail-bounds", no_tail_bounds,
+                  "symbolic: count only boxes proven whole (no concentration bounds on the rest)");
+  }
+};
+
+struct VerifyArgs {
+  std::string checkpoint, properties, json;
+  SearchArgs search;
 };
 
 void run_verify(const VerifyArgs& a) {
-  verify::VerifyOptions options;
-  options.method = verify::parse_method(a.method);
-  options.split = verify::parse_split(a.split);
-  options.max_depth = a.max_depth;
-  options.time_limit_s = a.time_limit;
+  const verify::VerifyOptions options = a.search.options();
   const LoadedPolicy policy = load_policy(a.checkpoint);
   const std::string path = properties_path(a.properties, policy.info.env_id);
   const auto net = verify::ReluNetwork::from_actor_critic(*policy.net);
@@ -112,7 +141,7 @@ void run_verify(const VerifyArgs& a) {
                   numbers(r.counterexample).c_str(), numbers(r.counterexample_outputs).c_str());
   if (!a.json.empty()) {
     const nlohmann::json out = {
-        {"properties", rows}, {"checkpoint", a.checkpoint}, {"method", a.method}};
+        {"properties", rows}, {"checkpoint", a.checkpoint}, {"method", a.search.method}};
     std::ofstream file(a.json);
     file << out.dump(2) << "\n";
     if (!file) throw std::runtime_error("cannot write '" + a.json + "'");
@@ -121,9 +150,9 @@ void run_verify(const VerifyArgs& a) {
 }
 
 struct SelectArgs {
-  std::string sweep_dir, properties, method = "symbolic", split = "influence", json;
-  int max_depth = 40, jobs = 0;
-  double time_limit = 10;
+  std::string sweep_dir, properties, json;
+  SearchArgs search;
+  int jobs = 0;
 };
 
 // Table 6.2 (thesis Ch 6.5, S4): every finished policy of a sweep against every property; per
@@ -132,11 +161,7 @@ struct SelectArgs {
 void run_select(const SelectArgs& a) {
   namespace fs = std::filesystem;
   namespace sweep = agents::sweep;
-  verify::VerifyOptions options;
-  options.method = verify::parse_method(a.method);
-  options.split = verify::parse_split(a.split);
-  options.max_depth = a.max_depth;
-  options.time_limit_s = a.time_limit;
+  const verify::VerifyOptions options = a.search.options();
 
   struct Policy {
     std::string run, group;
@@ -186,7 +211,7 @@ void run_select(const SelectArgs& a) {
   std::fprintf(
       stderr,
       "surgym select: %zu policies x %zu properties, %s bounds, %d threads, up to %g s each\n",
-      policies.size(), properties.size(), verify::name(options.method), jobs, a.time_limit);
+      policies.size(), properties.size(), verify::name(options.method), jobs, options.time_limit_s);
   std::atomic<std::size_t> next{0}, finished{0};
   std::exception_ptr error;
   std::mutex error_mutex;
@@ -269,7 +294,7 @@ void run_select(const SelectArgs& a) {
   if (!a.json.empty()) {
     sweep::write_json_atomic(a.json, {{"sweep", a.sweep_dir},
                                       {"properties", path},
-                                      {"method", a.method},
+                                      {"method", a.search.method},
                                       {"groups", summary},
                                       {"policies", per_policy}});
     std::printf("wrote %s\n", a.json.c_str());
@@ -322,19 +347,7 @@ void add_verify(CLI::App& app) {
   cmd->add_option("--properties", a->properties,
                   "property file (surgym-properties-v1); default: the env's own "
                   "(ColonNavSafe-v0: models/colon/properties/colon_nav_safe.json)");
-  cmd->add_option("--method", a->method, "bounds: interval | symbolic")
-      ->check(CLI::IsMember({"interval", "symbolic"}))
-      ->capture_default_str();
-  cmd->add_option("--split", a->split,
-                  "input to bisect: widest | influence (width x gradient bound)")
-      ->check(CLI::IsMember({"widest", "influence"}))
-      ->capture_default_str();
-  cmd->add_option("--max-depth", a->max_depth, "bisections per box at most")
-      ->check(CLI::Range(0, 1000))
-      ->capture_default_str();
-  cmd->add_option("--time-limit", a->time_limit, "seconds per property")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  a->search.add_to(cmd, "seconds per property");
   cmd->add_option("--json", a->json, "write the results here");
   cmd->callback([a] { run_verify(*a); });
 }
@@ -348,18 +361,7 @@ void add_select(CLI::App& app) {
   cmd->add_option("sweep_dir", a->sweep_dir, "a sweep directory (surgym sweep --out)")->required();
   cmd->add_option("--properties", a->properties,
                   "property file; default: the env's own (ColonNavSafe-v0's four)");
-  cmd->add_option("--method", a->method, "bounds: interval | symbolic")
-      ->check(CLI::IsMember({"interval", "symbolic"}))
-      ->capture_default_str();
-  cmd->add_option("--split", a->split, "input to bisect: widest | influence")
-      ->check(CLI::IsMember({"widest", "influence"}))
-      ->capture_default_str();
-  cmd->add_option("--max-depth", a->max_depth, "bisections per box at most")
-      ->check(CLI::Range(0, 1000))
-      ->capture_default_str();
-  cmd->add_option("--time-limit", a->time_limit, "seconds per policy and property")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  a->search.add_to(cmd, "seconds per policy and property");
   cmd->add_option("--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(1, 1024));
   cmd->add_option("--json", a->json, "write every verdict and the summary here");
   cmd->footer("Example:\n  surgym select runs/E7 --json runs/E7/select.json");

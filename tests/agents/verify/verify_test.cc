@@ -123,7 +123,8 @@ TEST(verify, TwoDimensionalDiagonalBoundaryGivesTheTriangleArea) {
 
 TEST(verify, SearchOrderDoesNotChangeTheResult) {
   // Without a time limit the same boxes are bounded whatever the order: breadth-first (the
-  // default), depth-first (frontier limit 1) or mixed, through the ring buffer's growth.
+  // default), depth-first (frontier limit 1) or mixed, through the ring buffer's growth. The
+  // volumes agree up to the round-off of summing tail-bound credits in another order.
   const ReluNetwork net({layer(2, 2, {1, 0, 0, 1}, {0, 0}), layer(2, 2, {1, 1, 0, 0}, {0, 0.7})});
   const Property p = not_argmax({0, 0}, {1, 1}, 0);
   auto o = options(Method::kSymbolic, SplitRule::kInfluence, 14);
@@ -133,8 +134,8 @@ TEST(verify, SearchOrderDoesNotChangeTheResult) {
     const auto r = verify_property(net, p, o);
     EXPECT_EQ(r.boxes, reference.boxes) << limit;
     EXPECT_EQ(r.max_depth_reached, reference.max_depth_reached) << limit;
-    EXPECT_DOUBLE_EQ(r.violation_rate, reference.violation_rate) << limit;
-    EXPECT_DOUBLE_EQ(r.unknown_volume, reference.unknown_volume) << limit;
+    EXPECT_NEAR(r.violation_rate, reference.violation_rate, 1e-15) << limit;
+    EXPECT_NEAR(r.unknown_volume, reference.unknown_volume, 1e-15) << limit;
   }
 }
 
@@ -306,6 +307,123 @@ TEST(verify, SoundOnRandomNetworks) {
   EXPECT_GT(holds, 0);
   EXPECT_GT(violated, 0);
   EXPECT_GT(decided_boxes, 1000);
+}
+
+// A 12-input network with two hidden layers, the clip biting on some inputs: the dimension
+// where tail bounds prove what corner bounds cannot.
+RandomCase wide_case(std::uint64_t seed) {
+  envs::Rng rng(seed);
+  const int inputs = 12;
+  std::vector<AffineLayer> layers;
+  int width = inputs;
+  for (int out : {16, 16, 3}) {
+    AffineLayer l;
+    l.weight.resize(out, width);
+    l.bias.resize(out);
+    for (Eigen::Index i = 0; i < l.weight.size(); ++i)
+      l.weight.data()[i] = rng.normal() / std::sqrt(double(width));
+    for (int i = 0; i < out; ++i) l.bias[i] = 0.3 * rng.normal();
+    layers.push_back(std::move(l));
+    width = out;
+  }
+  std::vector<double> offset(inputs), scale(inputs), clip(inputs, 1.2);
+  std::vector<double> low(inputs), high(inputs);
+  for (int i = 0; i < inputs; ++i) {
+    offset[i] = rng.uniform(-0.3, 0.3);
+    scale[i] = rng.uniform(0.5, 2.0) * (i % 5 == 1 ? -1 : 1);
+    low[i] = rng.uniform(-1.0, 0.0);
+    high[i] = low[i] + rng.uniform(0.3, 1.2);
+  }
+  return {ReluNetwork(offset, scale, clip, std::move(layers), {3}), low, high};
+}
+
+// margin_tails bounds the fraction of a box (the bounded one, or a half of it, as the search
+// uses them) where a margin is <= 0 (resp. >= 0): sampled fractions never exceed the bounds
+// (20,000 samples: sd < 0.0036).
+TEST(verify, TailBoundsContainSampledFractions) {
+  int informative = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const RandomCase c = wide_case(seed);
+    BoundPropagator bounds(c.net);
+    std::vector<int> first_row;
+    const Eigen::MatrixXd margins = margin_matrix(not_argmax(c.low, c.high, 0), c.net, first_row);
+    const int n = c.net.input_size(), m = static_cast<int>(margins.rows());
+    envs::Rng rng(seed);
+    std::vector<double> low(n), high(n), lo(m), hi(m), not_pos(m), not_neg(m), x(n);
+    for (int box = 0; box < 6; ++box) {
+      for (int i = 0; i < n; ++i) {  // sub-boxes of the case's, from all of it to a quarter
+        const double w = (c.high[i] - c.low[i]) * (box < 2 ? 1.0 : 0.25 + 0.5 * rng.uniform());
+        low[i] = rng.uniform(c.low[i], c.high[i] - w);
+        high[i] = low[i] + w;
+      }
+      bounds.margin_bounds(low, high, Method::kSymbolic, margins, lo, hi);
+      for (int half = -1; half < 2; ++half) {
+        std::vector<double> sub_low = low, sub_high = high;
+        if (half >= 0) {
+          const int i = box % n;
+          (half == 0 ? sub_high : sub_low)[i] = 0.5 * (low[i] + high[i]);
+        }
+        bounds.margin_tails(sub_low, sub_high, 1e-9, not_pos, not_neg);
+        std::vector<int> at_most_zero(m, 0), at_least_zero(m, 0);
+        const int samples = 20'000;
+        for (int s = 0; s < samples; ++s) {
+          sample(rng, sub_low, sub_high, x);
+          const std::vector<double> y = c.net.forward(x);
+          for (int r = 0; r < m; ++r) {
+            const double margin = margins.row(r).dot(Eigen::Map<const Eigen::VectorXd>(
+                y.data(), static_cast<Eigen::Index>(y.size())));
+            at_most_zero[r] += margin <= 0;
+            at_least_zero[r] += margin >= 0;
+          }
+        }
+        for (int r = 0; r < m; ++r) {
+          SCOPED_TRACE("seed " + std::to_string(seed) + " box " + std::to_string(box) +
+                       " half " + std::to_string(half) + " row " + std::to_string(r));
+          EXPECT_LE(double(at_most_zero[r]) / samples, not_pos[r] + 0.015);
+          EXPECT_LE(double(at_least_zero[r]) / samples, not_neg[r] + 0.015);
+          // Bounds that prove part of a box where the corner bounds prove nothing.
+          informative += (not_pos[r] < 0.9 && lo[r] <= 0) || (not_neg[r] < 0.9 && hi[r] >= 0);
+        }
+      }
+    }
+  }
+  EXPECT_GT(informative, 10);
+}
+
+// With tail bounds the search's volumes stay below the sampled fractions (sd < 0.0016), and
+// it proves more than without them.
+TEST(verify, TailBoundsAreSoundAndProveMoreInManyDimensions) {
+  double unknown_with = 0, unknown_without = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const RandomCase c = wide_case(seed);
+    for (int action = 0; action < 3; ++action) {
+      const Property p = not_argmax(c.low, c.high, action);
+      envs::Rng rng(200 + seed);
+      std::vector<double> x(c.low.size());
+      int bad = 0;
+      const int samples = 100'000;
+      for (int s = 0; s < samples; ++s) {
+        sample(rng, c.low, c.high, x);
+        bad += violates(p, c.net, c.net.forward(x));
+      }
+      const double fraction = double(bad) / samples;
+      auto o = options(Method::kSymbolic, SplitRule::kInfluence, 10);
+      for (bool tails : {true, false}) {
+        SCOPED_TRACE("seed " + std::to_string(seed) + " action " + std::to_string(action) +
+                     (tails ? " tails" : " no tails"));
+        o.tail_bounds = tails;
+        const auto r = verify_property(c.net, p, o);
+        EXPECT_NEAR(r.safe_volume + r.violation_rate + r.unknown_volume, 1, 1e-12);
+        EXPECT_LE(r.violation_rate, fraction + 0.01);
+        EXPECT_LE(r.safe_volume, 1 - fraction + 0.01);
+        if (r.verdict == Verdict::kHolds) {
+          EXPECT_EQ(bad, 0);
+        }
+        (tails ? unknown_with : unknown_without) += r.unknown_volume;
+      }
+    }
+  }
+  EXPECT_LT(unknown_with, 0.8 * unknown_without);
 }
 
 TEST(verify, BoundsContainSampledOutputsAndSymbolicIsNeverLooser) {
