@@ -1,12 +1,12 @@
-// verify: formal verification of a trained ColonNavSafe-v0 policy (thesis Ch 6.4). Trains a
-// 16-64-64-5 ReLU L-PPO policy in-process (ColonNavSafe-v0, colon S0, ~20k steps; --quick ~2k)
-// into a temporary run directory, then verifies the four shipped properties theta_up/down/
-// right/left with interval and with symbolic bounds (influence split, one core, 10 s per
-// property, 1 s with --quick), and with symbolic bounds but no tail bounds: verdict, boxes,
-// time, violation rate and unknown volume of each.
-// ratio = interval boxes / symbolic boxes over the four properties (a method stopped by the time
-// limit counts the boxes it got to). A property is decided when it holds, or is violated with less
-// than 1 % of its volume unknown.
+// verify: formal verification of trained ColonNavSafe-v0 policies (thesis Ch 6.4). Trains
+// 16-64-64-5 ReLU L-PPO policies in-process (ColonNavSafe-v0, colon S0, ~20k steps, seeds 1-3;
+// --quick: seed 1, ~2k steps) into temporary run directories, then verifies the four shipped
+// properties theta_up/down/right/left with interval bounds, symbolic bounds, and symbolic
+// bounds without tail bounds (influence split, one core, 10 s per property, 1 s with --quick):
+// verdict, boxes, time, violation rate and unknown volume of each.
+// ratio = interval boxes / symbolic boxes over all properties (a method stopped by the time
+// limit counts the boxes it got to). A property is decided when it holds, or is violated with
+// less than 1 % of its volume unknown.
 #include <unistd.h>
 
 #include <cstdio>
@@ -65,35 +65,8 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
 }  // namespace
 
 nlohmann::json run_verify(const BenchOptions& options) {
-  // A trained policy.
   envs::Registry registry;
   envs::colon::register_colon_nav_safe(registry);
-  TempDir dir;
-  agents::training::RunOptions run;
-  run.env_id = "ColonNavSafe-v0";
-  run.env_args = {{"colon", "S0"}};
-  run.params.algo = "lppo";
-  run.params.total_steps = options.quick ? 2'048 : 20'480;
-  run.params.hidden = "64,64";
-  run.params.activation = "relu";
-  run.params.normalize_obs = true;
-  run.seed = 1;
-  run.threads = 1;
-  run.out = dir.path;
-  std::printf("training L-PPO on %s colon=S0 for %lld steps ...\n", run.env_id.c_str(),
-              run.params.total_steps);
-  std::fflush(stdout);
-  agents::training::RunResult trained;
-  const double train_s = seconds([&] { trained = agents::training::train(run, registry); });
-  const auto info = agents::training::read_checkpoint(trained.checkpoint);
-  const auto env = registry.make(info.env_id, info.env_args);
-  const auto actor_critic = agents::training::load_network(info, env->spec());
-  const auto net = verify::ReluNetwork::from_actor_critic(*actor_critic);
-  const auto properties =
-      verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
-  std::printf("trained %s (%lld steps, %.1f s)\n", net.describe().c_str(), trained.global_step,
-              train_s);
-
   // interval, symbolic, and symbolic without tail bounds (boxes proven whole only).
   struct Config {
     const char* label;
@@ -108,59 +81,102 @@ nlohmann::json run_verify(const BenchOptions& options) {
   o.split = verify::SplitRule::kInfluence;
   o.time_limit_s = options.quick ? kQuickTimeLimit : kTimeLimit;
   long long boxes[kConfigs] = {};
-  int timed_out[kConfigs] = {};
-  bool all_decided[kConfigs] = {true, true, true};
-  nlohmann::json rows = nlohmann::json::array();
-  std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
-              "violation", "unknown", "boxes", "time s", "decided");
-  for (const auto& property : properties) {
-    nlohmann::json row = {{"name", property.name}};
-    for (int k = 0; k < kConfigs; ++k) {
-      o.method = configs[k].method;
-      o.tail_bounds = configs[k].tails;
-      const auto r = verify::verify_property(net, property, o);
-      boxes[k] += r.boxes;
-      timed_out[k] += r.timed_out;
-      all_decided[k] = all_decided[k] && decided(r);
-      row[configs[k].label] = result_json(r);
-      std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
-                  configs[k].label, verify::name(r.verdict), r.violation_rate,
-                  r.unknown_volume, r.boxes, r.time_s, decided(r) ? "yes" : "no",
-                  r.timed_out ? " (time limit)" : "");
-      std::fflush(stdout);
+  int timed_out[kConfigs] = {}, policies_decided[kConfigs] = {};
+  nlohmann::json policies = nlohmann::json::array();
+  // Policies of a few seeds: how hard a property is depends on the policy (near-tied logits
+  // on a large part of the box are the hard case).
+  const int seeds = options.quick ? 1 : 3;
+  std::string network;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    TempDir dir;
+    agents::training::RunOptions run;
+    run.env_id = "ColonNavSafe-v0";
+    run.env_args = {{"colon", "S0"}};
+    run.params.algo = "lppo";
+    run.params.total_steps = options.quick ? 2'048 : 20'480;
+    run.params.hidden = "64,64";
+    run.params.activation = "relu";
+    run.params.normalize_obs = true;
+    run.seed = static_cast<std::uint64_t>(seed);
+    run.threads = 1;
+    run.out = dir.path;
+    std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d ...\n", run.env_id.c_str(),
+                run.params.total_steps, seed);
+    std::fflush(stdout);
+    agents::training::RunResult trained;
+    const double train_s = seconds([&] { trained = agents::training::train(run, registry); });
+    const auto info = agents::training::read_checkpoint(trained.checkpoint);
+    const auto env = registry.make(info.env_id, info.env_args);
+    const auto actor_critic = agents::training::load_network(info, env->spec());
+    const auto net = verify::ReluNetwork::from_actor_critic(*actor_critic);
+    const auto properties =
+        verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
+    network = net.describe();
+    std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step,
+                train_s);
+
+    bool all_decided[kConfigs] = {true, true, true};
+    nlohmann::json rows = nlohmann::json::array();
+    std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
+                "violation", "unknown", "boxes", "time s", "decided");
+    for (const auto& property : properties) {
+      nlohmann::json row = {{"name", property.name}};
+      for (int k = 0; k < kConfigs; ++k) {
+        o.method = configs[k].method;
+        o.tail_bounds = configs[k].tails;
+        const auto r = verify::verify_property(net, property, o);
+        boxes[k] += r.boxes;
+        timed_out[k] += r.timed_out;
+        all_decided[k] = all_decided[k] && decided(r);
+        row[configs[k].label] = result_json(r);
+        std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n",
+                    property.name.c_str(), configs[k].label, verify::name(r.verdict),
+                    r.violation_rate, r.unknown_volume, r.boxes, r.time_s,
+                    decided(r) ? "yes" : "no", r.timed_out ? " (time limit)" : "");
+        std::fflush(stdout);
+      }
+      rows.push_back(row);
     }
-    rows.push_back(row);
+    nlohmann::json decided_json;
+    for (int k = 0; k < kConfigs; ++k) {
+      policies_decided[k] += all_decided[k];
+      decided_json[configs[k].label] = all_decided[k];
+    }
+    policies.push_back({{"seed", seed},
+                        {"train_steps", trained.global_step},
+                        {"train_s", train_s},
+                        {"architecture", actor_critic->architecture()},
+                        {"all_decided", decided_json},
+                        {"properties", rows}});
   }
   const double ratio = static_cast<double>(boxes[0]) / static_cast<double>(boxes[1]);
   std::printf("ratio = interval boxes / symbolic boxes = %lld / %lld = %.1f", boxes[0], boxes[1],
               ratio);
   if (timed_out[0] > 0)
-    std::printf(" (interval stopped by the time limit on %d of %zu properties: a lower bound)",
-                timed_out[0], properties.size());
+    std::printf(" (interval stopped by the time limit on %d of %d properties: a lower bound)",
+                timed_out[0], 4 * seeds);
   std::printf("\n");
   std::printf(
-      "every property decided within %.0f s (holds, or violated with < %.0f %% unknown): "
-      "symbolic %s, symbolic without tail bounds %s, interval %s\n",
-      o.time_limit_s, 100 * kDecidedUnknown, all_decided[1] ? "yes" : "no",
-      all_decided[2] ? "yes" : "no", all_decided[0] ? "yes" : "no");
+      "policies with every property decided within %.0f s (holds, or violated with < %.0f %% "
+      "unknown): symbolic %d of %d, symbolic without tail bounds %d of %d, interval %d of %d\n",
+      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], seeds, policies_decided[2],
+      seeds, policies_decided[0], seeds);
   return {{"name", "verify"},
           {"ratio", ratio},
-          {"network", net.describe()},
-          {"architecture", actor_critic->architecture()},
-          {"train_steps", trained.global_step},
-          {"train_s", train_s},
+          {"network", network},
           {"split", verify::name(o.split)},
           {"max_depth", o.max_depth},
           {"time_limit_s", o.time_limit_s},
           {"interval_boxes", boxes[0]},
-          {"interval_timed_out", timed_out[0]},
-          {"symbolic_timed_out", timed_out[1]},
           {"symbolic_boxes", boxes[1]},
           {"symbolic_no_tails_boxes", boxes[2]},
-          {"all_decided_symbolic", all_decided[1]},
-          {"all_decided_symbolic_no_tails", all_decided[2]},
-          {"all_decided_interval", all_decided[0]},
-          {"properties", rows}};
+          {"interval_timed_out", timed_out[0]},
+          {"symbolic_timed_out", timed_out[1]},
+          {"symbolic_no_tails_timed_out", timed_out[2]},
+          {"policies_decided", {{"interval", policies_decided[0]},
+                                {"symbolic", policies_decided[1]},
+                                {"symbolic_no_tails", policies_decided[2]}}},
+          {"policies", policies}};
 }
 
 }  // namespace surgym::benchmarks
