@@ -112,8 +112,7 @@ nlohmann::json run_verify(const BenchOptions& options) {
     const auto properties =
         verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
     network = net.describe();
-    std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step,
-                train_s);
+    std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step, train_s);
 
     bool all_decided[kConfigs] = {true, true, true};
     nlohmann::json rows = nlohmann::json::array();
@@ -129,10 +128,10 @@ nlohmann::json run_verify(const BenchOptions& options) {
         timed_out[k] += r.timed_out;
         all_decided[k] = all_decided[k] && decided(r);
         row[configs[k].label] = result_json(r);
-        std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n",
-                    property.name.c_str(), configs[k].label, verify::name(r.verdict),
-                    r.violation_rate, r.unknown_volume, r.boxes, r.time_s,
-                    decided(r) ? "yes" : "no", r.timed_out ? " (time limit)" : "");
+        std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
+                    configs[k].label, verify::name(r.verdict), r.violation_rate, r.unknown_volume,
+                    r.boxes, r.time_s, decided(r) ? "yes" : "no",
+                    r.timed_out ? " (time limit)" : "");
         std::fflush(stdout);
       }
       rows.push_back(row);
@@ -159,8 +158,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
   std::printf(
       "policies with every property decided within %.0f s (holds, or violated with < %.0f %% "
       "unknown): symbolic %d of %d, symbolic without tail bounds %d of %d, interval %d of %d\n",
-      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], seeds, policies_decided[2],
-      seeds, policies_decided[0], seeds);
+      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], seeds, policies_decided[2], seeds,
+      policies_decided[0], seeds);
   return {{"name", "verify"},
           {"ratio", ratio},
           {"network", network},
@@ -173,9 +172,10 @@ nlohmann::json run_verify(const BenchOptions& options) {
           {"interval_timed_out", timed_out[0]},
           {"symbolic_timed_out", timed_out[1]},
           {"symbolic_no_tails_timed_out", timed_out[2]},
-          {"policies_decided", {{"interval", policies_decided[0]},
-                                {"symbolic", policies_decided[1]},
-                                {"symbolic_no_tails", policies_decided[2]}}},
+          {"policies_decided",
+           {{"interval", policies_decided[0]},
+            {"symbolic", policies_decided[1]},
+            {"symbolic_no_tails", policies_decided[2]}}},
           {"policies", policies}};
 }
 

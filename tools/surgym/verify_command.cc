@@ -84,7 +84,8 @@ struct SearchArgs {
     cmd->add_option("--method", method, "bounds: interval | symbolic")
         ->check(CLI::IsMember({"interval", "symbolic"}))
         ->capture_default_str();
-    cmd->add_option("--split", split, "input to bisect: widest | influence (width x gradient bound)")
+    cmd->add_option("--split", split,
+                    "input to bisect: widest | influence (width x gradient bound)")
         ->check(CLI::IsMember({"widest", "influence"}))
         ->capture_default_str();
     cmd->add_option("--max-depth", max_depth, "bisections per box at most")

@@ -131,7 +131,7 @@ TEST(Lppo, PolicyAdvantageStandardisesEachCriticSeparately) {
   const int N = 6;
   nn::Matrix adv(2, N);
   adv << 0.01f, -0.02f, 0.03f, 0.00f, 0.02f, -0.04f,  // reward
-      5.0f, 1.0f, -3.0f, 2.0f, 0.0f, -5.0f;             // cost
+      5.0f, 1.0f, -3.0f, 2.0f, 0.0f, -5.0f;           // cost
   nn::Matrix scaled = adv;
   scaled.row(1) *= 100.0f;
   nn::Vector out(N), out_scaled(N);

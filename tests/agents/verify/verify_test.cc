@@ -370,15 +370,15 @@ TEST(verify, TailBoundsContainSampledFractions) {
           sample(rng, sub_low, sub_high, x);
           const std::vector<double> y = c.net.forward(x);
           for (int r = 0; r < m; ++r) {
-            const double margin = margins.row(r).dot(Eigen::Map<const Eigen::VectorXd>(
-                y.data(), static_cast<Eigen::Index>(y.size())));
+            const double margin = margins.row(r).dot(
+                Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size())));
             at_most_zero[r] += margin <= 0;
             at_least_zero[r] += margin >= 0;
           }
         }
         for (int r = 0; r < m; ++r) {
-          SCOPED_TRACE("seed " + std::to_string(seed) + " box " + std::to_string(box) +
-                       " half " + std::to_string(half) + " row " + std::to_string(r));
+          SCOPED_TRACE("seed " + std::to_string(seed) + " box " + std::to_string(box) + " half " +
+                       std::to_string(half) + " row " + std::to_string(r));
           EXPECT_LE(double(at_most_zero[r]) / samples, not_pos[r] + 0.015);
           EXPECT_LE(double(at_least_zero[r]) / samples, not_neg[r] + 0.015);
           // Bounds that prove part of a box where the corner bounds prove nothing.
