@@ -142,6 +142,10 @@ foreach(experiment E1 E2_E3 E5 E6)
   set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES PASS_REGULAR_EXPRESSION "wrote the report"
                        FIXTURES_REQUIRED clean_${experiment}_smoke)
 endforeach()
+# The CNN experiments' smokes take 6 of the sanitizer run's minutes and add no code to it that
+# the CNN unit tests and the MLP smokes do not run: the asan test preset leaves them out (and
+# cli_verify.error.select_cnn, which needs E1's; verify.UnsupportedNetworksAreNamed stays).
+set_tests_properties(cli.sweep_E1_smoke cli.sweep_E2_E3_smoke PROPERTIES LABELS release-only)
 cli_error(sweep_unknown_env "unknown env 'Nope-v0'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_env.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_bad_seeds "seeds: '5..2' is not a range" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_seeds.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_shard "--shard '3/2'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml --shard 3/2 --out ${TMP}/sweep_bad)
@@ -270,4 +274,5 @@ add_test(NAME cli_verify.error.select_cnn
          COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};select;${TMP}/sweep_E1_smoke"
                  "-DPATTERN=^surgym: error: run C0-ppo-s1: verification needs an MLP policy on"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
-set_tests_properties(cli_verify.error.select_cnn PROPERTIES FIXTURES_REQUIRED sweep_e1_smoke)
+set_tests_properties(cli_verify.error.select_cnn PROPERTIES FIXTURES_REQUIRED sweep_e1_smoke
+                     LABELS release-only)
