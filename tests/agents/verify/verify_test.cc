@@ -254,6 +254,17 @@ void sample(envs::Rng& rng, const std::vector<double>& low, const std::vector<do
   for (std::size_t i = 0; i < low.size(); ++i) x[i] = rng.uniform(low[i], high[i]);
 }
 
+// How many of `samples` uniform points of the case's box violate p.
+int sampled_violations(const RandomCase& c, const Property& p, envs::Rng& rng, int samples) {
+  std::vector<double> x(c.low.size());
+  int bad = 0;
+  for (int s = 0; s < samples; ++s) {
+    sample(rng, c.low, c.high, x);
+    bad += violates(p, c.net, c.net.forward(x));
+  }
+  return bad;
+}
+
 TEST(verify, SoundOnRandomNetworks) {
   int holds = 0, violated = 0, decided_boxes = 0;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
@@ -264,13 +275,8 @@ TEST(verify, SoundOnRandomNetworks) {
       // rate plus the unknown volume above it (up to the sampling error, sd < 0.0016).
       envs::Rng rng(100 + seed);
       std::vector<double> x(c.low.size());
-      int bad = 0;
-      const int samples = 100'000;
-      for (int s = 0; s < samples; ++s) {
-        sample(rng, c.low, c.high, x);
-        bad += violates(p, c.net, c.net.forward(x));
-      }
-      const double fraction = double(bad) / samples;
+      const int bad = sampled_violations(c, p, rng, 100'000);
+      const double fraction = double(bad) / 100'000;
       for (Method method : kMethods)
         for (SplitRule split : kSplits) {
           SCOPED_TRACE("seed " + std::to_string(seed) + " action " + std::to_string(action) + " " +
@@ -399,14 +405,8 @@ TEST(verify, TailBoundsAreSoundAndProveMoreInManyDimensions) {
     for (int action = 0; action < 3; ++action) {
       const Property p = not_argmax(c.low, c.high, action);
       envs::Rng rng(200 + seed);
-      std::vector<double> x(c.low.size());
-      int bad = 0;
-      const int samples = 100'000;
-      for (int s = 0; s < samples; ++s) {
-        sample(rng, c.low, c.high, x);
-        bad += violates(p, c.net, c.net.forward(x));
-      }
-      const double fraction = double(bad) / samples;
+      const int bad = sampled_violations(c, p, rng, 100'000);
+      const double fraction = double(bad) / 100'000;
       auto o = options(Method::kSymbolic, SplitRule::kInfluence, 10);
       for (bool tails : {true, false}) {
         SCOPED_TRACE("seed " + std::to_string(seed) + " action " + std::to_string(action) +
