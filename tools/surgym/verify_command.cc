@@ -70,6 +70,7 @@ struct SearchArgs {
   int max_depth = 40;
   double time_limit = 10;
   bool no_tail_bounds = false;
+  std::size_t frontier = verify::VerifyOptions{}.frontier_limit;
 
   verify::VerifyOptions options() const {
     verify::VerifyOptions o;
@@ -78,6 +79,7 @@ struct SearchArgs {
     o.max_depth = max_depth;
     o.time_limit_s = time_limit;
     o.tail_bounds = !no_tail_bounds;
+    o.frontier_limit = frontier;
     return o;
   }
   void add_to(CLI::App* cmd, const char* time_limit_help) {
@@ -93,6 +95,11 @@ struct SearchArgs {
         ->capture_default_str();
     cmd->add_option("--time-limit", time_limit, time_limit_help)
         ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--frontier", frontier,
+                    "boxes kept waiting, breadth-first (16 x inputs + 20 bytes each); beyond "
+                    "it the search goes depth-first, and more time then helps little")
+        ->check(CLI::Range(std::size_t(1), std::size_t(1) << 26))
         ->capture_default_str();
     cmd->add_flag("--no-tail-bounds", no_tail_bounds,
                   "symbolic: count only boxes proven whole (no concentration bounds on the rest)");
