@@ -245,6 +245,11 @@ add_test(NAME cli_export.error.properties_alone
                  -DABSENT=${TMP}/cli_export_bad.nnet -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 set_tests_properties(cli_export.error.lstm cli_export.error.input_count
                      cli_export.error.properties_alone PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
+add_test(NAME cli_verify.error.frontier_zero
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};verify;--checkpoint;${VERIFY_CKPT};--frontier;0"
+                 "-DPATTERN=--frontier: Value 0 not in range 1 to"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 # A checkpoint of another env: no shipped property file; a Box action: no argmax to verify.
 add_test(NAME cli_verify.error.no_property_file
          COMMAND ${CMAKE_COMMAND}
