@@ -217,7 +217,7 @@ std::vector<EnvEntry> parse_envs(const Parser& p, const toml::table& root) {
 struct EvalSettings {
   int episodes = 10;
   std::uint64_t seed = 1000000;
-  bool video = false;
+  bool video = false, stochastic = false;
   std::vector<EvalTarget> targets;  // besides the training env
 };
 
@@ -226,7 +226,7 @@ EvalSettings parse_eval(const Parser& p, const toml::table& root) {
   if (const toml::node* node = root.get("eval")) {
     const auto* t = node->as_table();
     if (!t) p.fail("eval", "expected a table");
-    p.check_keys(*t, "eval", {"episodes", "seed", "video", "envs"});
+    p.check_keys(*t, "eval", {"episodes", "seed", "video", "stochastic", "envs"});
     if (const toml::node* e = t->get("episodes")) {
       const auto* i = e->as_integer();
       if (!i || i->get() < 1 || i->get() > 1'000'000)
@@ -242,6 +242,11 @@ EvalSettings parse_eval(const Parser& p, const toml::table& root) {
       const auto* b = e->as_boolean();
       if (!b) p.fail("eval.video", "expected true or false");
       settings.video = b->get();
+    }
+    if (const toml::node* e = t->get("stochastic")) {
+      const auto* b = e->as_boolean();
+      if (!b) p.fail("eval.stochastic", "expected true or false");
+      settings.stochastic = b->get();
     }
     if (const toml::node* e = t->get("envs")) {
       const auto* list = e->as_array();
@@ -294,14 +299,17 @@ std::vector<std::pair<std::string, std::string>> parse_exclusions(
 nlohmann::json RunSpec::to_json() const {
   nlohmann::json evals_json = nlohmann::json::array();
   for (const auto& e : evals) evals_json.push_back({{"label", e.label}, {"args", e.args}});
-  return {{"name", name},           {"env", env_id},
-          {"env_label", env_label}, {"env_args", env_args},
-          {"algo", algo},           {"grid", grid_label},
-          {"params", params},       {"seed", seed},
-          {"threads", threads},     {"checkpoint_every", checkpoint_every},
-          {"init_from", init_from}, {"eval_episodes", eval_episodes},
-          {"eval_seed", eval_seed}, {"video", video},
-          {"evals", evals_json},    {"shard_key", shard_key}};
+  nlohmann::json json = {{"name", name},           {"env", env_id},
+                         {"env_label", env_label}, {"env_args", env_args},
+                         {"algo", algo},           {"grid", grid_label},
+                         {"params", params},       {"seed", seed},
+                         {"threads", threads},     {"checkpoint_every", checkpoint_every},
+                         {"init_from", init_from}, {"eval_episodes", eval_episodes},
+                         {"eval_seed", eval_seed}, {"video", video},
+                         {"evals", evals_json},    {"shard_key", shard_key}};
+  // Only when set, so that the sweeps written before the key keep their hashes.
+  if (eval_stochastic) json["eval_stochastic"] = true;
+  return json;
 }
 
 RunSpec RunSpec::from_json(const nlohmann::json& j) {
@@ -321,6 +329,7 @@ RunSpec RunSpec::from_json(const nlohmann::json& j) {
     r.eval_episodes = j.at("eval_episodes").get<int>();
     r.eval_seed = j.at("eval_seed").get<std::uint64_t>();
     r.video = j.at("video").get<bool>();
+    r.eval_stochastic = j.value("eval_stochastic", false);
     for (const auto& e : j.at("evals"))
       r.evals.push_back({e.at("label").get<std::string>(), e.at("args").get<envs::KeyValues>()});
     r.shard_key = j.at("shard_key").get<int>();
@@ -471,6 +480,7 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
             r.eval_episodes = eval.episodes;
             r.eval_seed = eval.seed;
             r.video = eval.video;
+            r.eval_stochastic = eval.stochastic;
             r.name = run_name(e.label, algo, r.grid_label, seed);
             if (!safe_name(r.name)) p.fail("grid", "run name '" + r.name + "' is not a file name");
             envs::KeyValues given = train;

@@ -74,6 +74,7 @@ struct RunSpec {
   int eval_episodes = 10;
   std::uint64_t eval_seed = 1000000;
   bool video = false;
+  bool eval_stochastic = false;   // sample actions in the evaluation (default: the argmax)
   std::vector<EvalTarget> evals;  // the training env first
   int shard_key = 0;              // runs with the same key go to the same shard
 

@@ -175,6 +175,7 @@ void run_one(const fs::path& dir) {
     e.env_args = key_value_list(target.args);
     e.seed = spec.eval_seed;
     e.episodes = spec.eval_episodes;
+    e.stochastic = spec.eval_stochastic;
     const std::string label = target.label.empty() ? spec.env_label : target.label;
     e.json = (dir / ("eval_" + label + ".json")).string();
     const nlohmann::json out = run_eval(e);
@@ -188,6 +189,7 @@ void run_one(const fs::path& dir) {
     VideoArgs v;
     v.checkpoint = checkpoint.string();
     v.seed = spec.eval_seed;
+    v.stochastic = spec.eval_stochastic;
     v.out = (dir / "video.mp4").string();
     run_video(v);
     if (interrupted()) throw Interrupted("run " + spec.name + " stopped while filming");

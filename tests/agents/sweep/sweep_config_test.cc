@@ -128,6 +128,22 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
   EXPECT_EQ(back.to_json(), s.runs[3].to_json());
 }
 
+// eval.stochastic reaches the runs and their JSON; left out or false, a sweep keeps the hash it
+// had before the key existed.
+TEST(SweepConfig, StochasticEvaluation) {
+  const Sweep plain = parse(kBase), off = parse(kBase + "[eval]\nstochastic = false\n"),
+              on = parse(kBase + "[eval]\nstochastic = true\n");
+  EXPECT_EQ(off.hash, plain.hash);
+  EXPECT_NE(on.hash, plain.hash);
+  EXPECT_FALSE(plain.runs[0].to_json().contains("eval_stochastic"));
+  for (const auto& r : on.runs) EXPECT_TRUE(r.eval_stochastic) << r.name;
+  EXPECT_TRUE(RunSpec::from_json(on.runs[0].to_json()).eval_stochastic);
+  EXPECT_FALSE(RunSpec::from_json(plain.runs[0].to_json()).eval_stochastic);
+  EXPECT_NE(
+      error_of(kBase + "[eval]\nstochastic = 1\n").find("eval.stochastic: expected true or false"),
+      std::string::npos);
+}
+
 TEST(SweepConfig, BadInputNamesTheProblem) {
   EXPECT_NE(error_of(R"(name = "t" algos = )").find("test.toml:1:"), std::string::npos);
   const auto replace = [](std::string text, const std::string& from, const std::string& to) {
