@@ -374,7 +374,6 @@ class Frontier {
     std::copy(high.begin(), high.end(), record(slot) + n_);
     depth_[slot] = depth;
     credit_[slot] = credit;
-    last_ = slot;
     ++size_;
   }
 
@@ -406,7 +405,7 @@ class Frontier {
   std::vector<double> boxes_;
   std::vector<int> depth_;
   std::vector<Credit> credit_;
-  std::size_t head_ = 0, size_ = 0, last_ = 0;
+  std::size_t head_ = 0, size_ = 0;
 
   double* record(std::size_t slot) { return boxes_.data() + 2 * n_ * slot; }
   void grow() {
