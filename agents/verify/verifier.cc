@@ -68,6 +68,8 @@ BoundPropagator::BoundPropagator(const ReluNetwork& net)
   }
   identity_ = Eigen::MatrixXd::Identity(net.output_size(), net.output_size());
   dz_dx_.resize(net.input_size());
+  z_mean_.resize(net.input_size());
+  z_proxy_.resize(net.input_size());
   for (auto* v : {&mid_, &rad_, &tmp_mid_, &tmp_rad_, &grad_mid_, &grad_rad_}) v->resize(width);
   unstable_.reserve(width);
   // Room for the largest back-substitution of a layer (2 rows per neuron); margin sets of up
@@ -287,22 +289,18 @@ void BoundPropagator::input_moments(int i, double low, double high, double& mean
 
 void BoundPropagator::margin_tails(std::span<const double> low, std::span<const double> high,
                                    double tolerance, std::span<double> not_positive,
-                                   std::span<double> not_negative) const {
+                                   std::span<double> not_negative) {
   const Eigen::Index m = static_cast<Eigen::Index>(not_positive.size());
   std::fill(not_positive.begin(), not_positive.end(), 1.0);
   std::fill(not_negative.begin(), not_negative.end(), 1.0);
   if (!has_linear_) return;
   const int n = net_.input_size();
+  for (int i = 0; i < n; ++i) input_moments(i, low[i], high[i], z_mean_[i], z_proxy_[i]);
   for (Eigen::Index r = 0; r < 2 * m; ++r) {
     // f = coef z + const: P(f - E f >= t) <= exp(-t^2 / (2 sum coef_i^2 proxy_i)).
-    double mean = margin_const_[r], var = 0;
-    for (int i = 0; i < n; ++i) {
-      double mu, proxy;
-      input_moments(i, low[i], high[i], mu, proxy);
-      const double a = margin_coef_(r, i);
-      mean += a * mu;
-      var += a * a * proxy;
-    }
+    const auto a = margin_coef_.row(r);
+    const double mean = margin_const_[r] + a.dot(z_mean_.transpose());
+    const double var = a.array().square().matrix().dot(z_proxy_.transpose());
     // Lower rows prove f > 0 where they are positive, upper rows f < 0 where negative.
     const double gap = (r < m ? mean : -mean) - tolerance;
     if (gap <= 0) continue;

@@ -84,7 +84,7 @@ class BoundPropagator {
   // whose bounds straddle 0 can be proven. All 1 (nothing proven) after interval bounds.
   // `tolerance`: a row counts as proven only where it is beyond +-tolerance.
   void margin_tails(std::span<const double> low, std::span<const double> high, double tolerance,
-                    std::span<double> not_positive, std::span<double> not_negative) const;
+                    std::span<double> not_positive, std::span<double> not_negative);
 
  private:
   const ReluNetwork& net_;
@@ -103,6 +103,7 @@ class BoundPropagator {
   RowMajorMatrix margin_coef_;
   Eigen::VectorXd margin_const_;
   bool has_linear_ = false;
+  Eigen::VectorXd z_mean_, z_proxy_;  // margin_tails: each z_i's mean and variance proxy
 
   void input_box(std::span<const double> low, std::span<const double> high);
   // Bounds of every layer's pre-activations up to layer `last`.
