@@ -27,7 +27,8 @@ Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* o
 Steer centerline_oracle(const ColonEnv& env, const OracleParams& params) {
   const ColonPhysics& physics = env.physics();
   const Centerline& line = physics.centerline();
-  const double s = std::min(physics.progress().s + params.lookahead, line.length());
+  const double lookahead = params.lookahead > 0 ? params.lookahead : env.oracle_lookahead();
+  const double s = std::min(physics.progress().s + lookahead, line.length());
   double right = 0, up = 0;
   env.view_angles(line.point_at(s), &right, &up);
   return {turn_for(right, params.deadband), turn_for(up, params.deadband)};

@@ -22,8 +22,8 @@ struct PControllerParams {
 Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* ok);
 
 struct OracleParams {
-  double lookahead = 0.04;  // m of centerline ahead of the tip's projection
-  double deadband = 0.02;   // rad of view angle below which it does not turn
+  double lookahead = 0;    // m of centerline ahead of the tip's projection; 0: the env's own
+  double deadband = 0.02;  // rad of view angle below which it does not turn
 };
 Steer centerline_oracle(const ColonEnv& env, const OracleParams& params);
 

@@ -54,6 +54,8 @@ class ColonEnv : public Env {
   const std::uint8_t* tip_image() const { return tip_image_.data(); }
   // Encodes a steering command as this env's action (no turn / roll where it has one).
   virtual void encode(Steer steer, std::span<double> action) const = 0;
+  // How far ahead on the centerline (m) the scripted oracle aims in this env (see baselines.h).
+  virtual double oracle_lookahead() const = 0;
   // Where `point` (model frame) appears relative to the view axis: the angles (rad) towards the
   // image's right and top edges.
   void view_angles(const Vec3& point, double* right, double* up) const;

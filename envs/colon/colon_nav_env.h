@@ -36,6 +36,9 @@ class ColonNavEnv : public ColonEnv {
  public:
   explicit ColonNavEnv(const ColonNavConfig& config);
   void encode(Steer steer, std::span<double> action) const override;
+  // The capsule advances only while it sees the lumen: aiming 2-3 cm ahead, the dark region
+  // leaves the view in C2's bends and the oracle stops there; 4 cm keeps it in view.
+  double oracle_lookahead() const override { return 0.04; }
 
  protected:
   void do_reset(const Options& options, std::span<std::byte> obs, std::span<double> info) override;

@@ -43,6 +43,9 @@ class ColonNavSafeEnv : public ColonEnv {
 
   explicit ColonNavSafeEnv(const ColonNavSafeConfig& config);
   void encode(Steer steer, std::span<double> action) const override;
+  // The capsule always advances: aiming 4 cm ahead cuts the corners and rubs the inner wall
+  // through every sigmoid bend (cost 380 on S0, 782 on C3); 2 cm touches no wall on any preset.
+  double oracle_lookahead() const override { return 0.02; }
 
  protected:
   void do_reset(const Options& options, std::span<std::byte> obs, std::span<double> info) override;

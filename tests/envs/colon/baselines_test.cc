@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "envs/colon/colon_nav_env.h"
+#include "envs/colon/colon_nav_safe_env.h"
 #include "tests/envs/colon/straightest.h"
 
 namespace surgym::envs::colon {
@@ -45,6 +46,43 @@ TEST_P(OraclePerPreset, ReachesTheCaecumWithoutPerforation) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, OraclePerPreset, ::testing::Values("C0", "C1", "C2", "C3"));
+
+// Runs the oracle with `lookahead` (0: the env's own) through ColonNavSafe-v0 on `colon`;
+// returns the episode's cost, and whether it reached the end in `success`.
+double safe_oracle_cost(const std::string& colon, double lookahead, bool* success) {
+  ColonNavSafeEnv env({.colon = colon});
+  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+  std::vector<double> info(env.spec().info_fields.size()), action(1);
+  env.reset(0, obs, info);
+  double cost = 0;
+  StepResult r;
+  do {
+    env.encode(centerline_oracle(env, {.lookahead = lookahead}), action);
+    r = env.step(action, obs, info);
+    cost += r.cost;
+  } while (!r.terminated && !r.truncated);
+  *success = info[env.spec().info_index("success")] == 1.0;
+  return cost;
+}
+
+// ColonNavSafe-v0's cost limit d = 500 is reachable: the oracle crosses the shortest and the
+// hardest colon without touching the wall once.
+class SafeOraclePerPreset : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SafeOraclePerPreset, ReachesTheEndWithoutWallContact) {
+  bool success = false;
+  EXPECT_EQ(safe_oracle_cost(GetParam(), 0, &success), 0.0) << GetParam();
+  EXPECT_TRUE(success) << GetParam();
+}
+
+TEST(SafeOracleTest, AimingFurtherAheadCutsTheCorners) {
+  // With the lookahead ColonNav-v0 needs (4 cm) the capsule rubs the inner wall in the bends.
+  bool success = false;
+  EXPECT_GT(safe_oracle_cost("S0", 0.04, &success), 100.0);
+  EXPECT_TRUE(success);
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, SafeOraclePerPreset, ::testing::Values("S0", "C3"));
 
 TEST(PControllerTest, CentresAnOffCentreLumen) {
   ColonNavConfig config;
