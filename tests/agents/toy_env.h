@@ -4,6 +4,8 @@
 // 20 steps then truncated. Cost `cost` on every step. Actions move the point by 0.1:
 //   discrete: Discrete(3) = left, stay, right;
 //   multi:    MultiDiscrete([3, 2]) = the same move, and a second head that does nothing;
+//   speed:    MultiDiscrete([3, 2]) = the same move, and a second head that doubles it (0.2)
+//             at a cost of 1 a step: fast is the better reward, slow the only safe way;
 //   box:      Box(-1, 1, (1,)) times 0.1.
 // A random policy rarely reaches a target in 20 steps (mean return about -1.7); the best one
 // reaches it in 3 to 9 steps (mean return about +0.4).
@@ -23,10 +25,10 @@ struct TargetConfig {
   double cost = 0;
 
   static const envs::ConfigSchema<TargetConfig>& schema() {
-    static const auto schema =
-        envs::ConfigSchema<TargetConfig>("Target-v0")
-            .choice("action", &TargetConfig::action, {"discrete", "multi", "box"}, "action space")
-            .real("cost", &TargetConfig::cost, 0, 100, "cost of every step");
+    static const auto schema = envs::ConfigSchema<TargetConfig>("Target-v0")
+                                   .choice("action", &TargetConfig::action,
+                                           {"discrete", "multi", "speed", "box"}, "action space")
+                                   .real("cost", &TargetConfig::cost, 0, 100, "cost of every step");
     return schema;
   }
 };
@@ -44,10 +46,11 @@ class TargetEnv : public envs::Env {
   envs::StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
                            std::span<double> info) override {
     const double move = config_.action == "box" ? action[0] : action[0] - 1;
-    position_ += 0.1 * move;
+    const bool fast = config_.action == "speed" && action[1] == 1;
+    position_ += (fast ? 0.2 : 0.1) * move;
     const bool reached = std::abs(position_ - target_) < 0.1;
     write(obs, info);
-    return {reached ? 0.9 : -0.1, config_.cost, reached, false};
+    return {reached ? 0.9 : -0.1, config_.cost + (fast ? 1 : 0), reached, false};
   }
 
  private:
@@ -55,9 +58,9 @@ class TargetEnv : public envs::Env {
     envs::EnvSpec s;
     s.id = "Target-v0";
     s.observation_space = envs::Space::box({2}, -10, 10);
-    s.action_space = c.action == "box"     ? envs::Space::box({1}, -1, 1)
-                     : c.action == "multi" ? envs::Space::multi_discrete({3, 2})
-                                           : envs::Space::discrete(3);
+    s.action_space = c.action == "box"        ? envs::Space::box({1}, -1, 1)
+                     : c.action == "discrete" ? envs::Space::discrete(3)
+                                              : envs::Space::multi_discrete({3, 2});
     s.info_fields = {"success"};
     s.episode_metrics = {"success"};
     s.max_episode_steps = 20;

@@ -31,7 +31,7 @@ Params toy_params(const std::string& algo = "ppo") {
 // Mean episodic return per update of a run, and the returns of its last 100 episodes.
 struct Curve {
   std::vector<double> per_update, lambdas;
-  double final_mean = 0;
+  double final_mean = 0, final_cost = 0;  // over the last 100 episodes
 };
 
 Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) {
@@ -39,21 +39,24 @@ Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) 
   Ppo algo(p, vector.spec(), seed);
   algo.start(vector);
   Curve curve;
-  std::vector<double> last;
+  std::vector<double> last, last_costs;
   while (!algo.done()) {
     const auto& episodes = algo.collect(vector);
     double sum = 0;
     for (const auto& e : episodes) {
       sum += e.ret;
       last.push_back(e.ret);
+      last_costs.push_back(e.cost);
     }
     curve.per_update.push_back(episodes.empty() ? std::nan("") : sum / double(episodes.size()));
     algo.update();
     curve.lambdas.push_back(algo.lambda());
   }
   const std::size_t n = std::min<std::size_t>(100, last.size());
-  for (std::size_t k = last.size() - n; k < last.size(); ++k)
+  for (std::size_t k = last.size() - n; k < last.size(); ++k) {
     curve.final_mean += last[k] / double(n);
+    curve.final_cost += last_costs[k] / double(n);
+  }
   return curve;
 }
 
@@ -121,6 +124,23 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
   p.lambda_init = 0;
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
+}
+
+// The constraint binds the policy, not only the multiplier: with a fast mode that pays 1 a
+// step, PPO takes it (about 3 fast steps an episode, cost 2.9-3.1 on these seeds) and L-PPO
+// learns to go slow (cost 0, return 0.44-0.47 against PPO's 0.69-0.71).
+TEST(Lppo, KeepsAnAvoidableCostUnderTheLimitWherePpoDoesNot) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    Params p = toy_params("ppo");
+    p.total_steps = 8 * 32 * 100;
+    const Curve ppo = run(p, {{"action", "speed"}}, seed);
+    p.algo = "lppo";
+    p.cost_limit = 0.5;
+    const Curve lppo = run(p, {{"action", "speed"}}, seed);
+    EXPECT_GT(ppo.final_cost, 1.5) << "seed " << seed;
+    EXPECT_LT(lppo.final_cost, p.cost_limit) << "seed " << seed;
+    EXPECT_GT(lppo.final_mean, 0.0) << "seed " << seed;  // it still reaches its targets
+  }
 }
 
 // The L-PPO policy advantage: with split normalisation the cost row's scale does not change
