@@ -6,6 +6,7 @@ target_link_libraries(surgym_plots PRIVATE ${OpenCV_LIBS})
 # The CLI's pieces are a library so the CLI smoke tests can link them too.
 add_library(surgym_cli STATIC
   surgym/bench_command.cc surgym/colon_gen_command.cc surgym/env_commands.cc surgym/eval_command.cc surgym/env_suite.cc surgym/frame_composer.cc
+  surgym/crash_report.cc
   surgym/interrupt.cc
   surgym/policy.cc
   surgym/regress_command.cc

@@ -133,6 +133,15 @@ const Display& shared_display() {
   return display;
 }
 
+std::mutex gl_mutex;
+std::once_flag renderer_checked;
+bool software_renderer = false;  // written once, under renderer_checked
+
+bool is_mesa_software(const char* renderer) {
+  const std::string name = renderer != nullptr ? renderer : "";
+  return name.find("llvmpipe") != std::string::npos || name.find("softpipe") != std::string::npos;
+}
+
 // This thread's context, destroyed when the thread exits.
 struct ThreadContext {
   EGLDisplay display = EGL_NO_DISPLAY;
@@ -140,6 +149,7 @@ struct ThreadContext {
 
   ~ThreadContext() {
     if (context == EGL_NO_CONTEXT) return;
+    std::lock_guard<std::mutex> lock(gl_mutex);
     eglBindAPI(EGL_OPENGL_API);
     if (eglGetCurrentContext() == context) {
       eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
@@ -172,6 +182,8 @@ void ensure_gl_context() {
     throw RenderError("eglBindAPI(EGL_OPENGL_API) failed on " + display.platform + " (EGL error " +
                       egl_error_hex() + "): no desktop OpenGL; " + kInstallHint);
   }
+  // Creating and binding a context touch the driver's shared state as drawing does.
+  std::unique_lock<std::mutex> lock(gl_mutex);
   if (current.context == EGL_NO_CONTEXT) {
     current.context = create_context(display.handle, display.config);
     if (current.context == EGL_NO_CONTEXT) {
@@ -186,7 +198,17 @@ void ensure_gl_context() {
                       " (EGL error " + egl_error_hex() +
                       "): the driver lacks EGL_KHR_surfaceless_context; " + kInstallHint);
   }
+  std::call_once(renderer_checked, [] {
+    software_renderer = is_mesa_software(reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
+  });
 }
+
+std::unique_lock<std::mutex> gl_lock() {
+  return software_renderer ? std::unique_lock<std::mutex>(gl_mutex)
+                           : std::unique_lock<std::mutex>();
+}
+
+bool gl_serialised() { return software_renderer; }
 
 std::string gl_description() {
   ensure_gl_context();

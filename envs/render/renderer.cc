@@ -53,6 +53,7 @@ Renderer::~Renderer() {
   if (std::this_thread::get_id() == owner_) {
     try {
       ensure_gl_context();
+      const auto lock = gl_lock();
       mjr_freeContext(&context_);
     } catch (const RenderError&) {
       // The context cannot be made current; its objects go with it when the thread exits.
@@ -73,6 +74,7 @@ void Renderer::ensure_initialised() {
   }
   ensure_gl_context();
   mjv_makeScene(model_, &scene_, scene_capacity(model_));
+  auto lock = gl_lock();
   // Errors left by earlier GL users of this context must not be blamed on mjr_makeContext.
   while (glGetError() != GL_NO_ERROR) {
   }
@@ -132,11 +134,14 @@ void Renderer::render(mjData* data, const mjvCamera& camera, int width, int heig
   }
   last_geom_count_ = scene_.ngeom;
 
-  // Another renderer on this thread may have bound its own framebuffer since the last frame.
-  mjr_setBuffer(mjFB_OFFSCREEN, &context_);
-  const mjrRect viewport = {0, 0, width, height};
-  mjr_render(viewport, &scene_, &context_);
-  mjr_readPixels(rgb_flipped_.data(), nullptr, viewport, &context_);
+  {
+    const auto lock = gl_lock();
+    // Another renderer on this thread may have bound its own framebuffer since the last frame.
+    mjr_setBuffer(mjFB_OFFSCREEN, &context_);
+    const mjrRect viewport = {0, 0, width, height};
+    mjr_render(viewport, &scene_, &context_);
+    mjr_readPixels(rgb_flipped_.data(), nullptr, viewport, &context_);
+  }
 
   // OpenGL's rows run bottom to top; callers get the top row first.
   const size_t row_bytes = static_cast<size_t>(width) * 3;

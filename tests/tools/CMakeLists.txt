@@ -281,3 +281,6 @@ add_test(NAME cli_verify.error.select_cnn
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 set_tests_properties(cli_verify.error.select_cnn PROPERTIES FIXTURES_REQUIRED sweep_e1_smoke
                      LABELS release-only)
+# A crash says what happened and how to continue; the run it interrupted resumes.
+add_test(NAME cli.crash_report COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/crash_report.sh ${SURGYM} ${TMP})
+set_tests_properties(cli.crash_report PROPERTIES LABELS release-only)

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tools/surgym/commands.h"
+#include "tools/surgym/crash_report.h"
 #include "tools/surgym/interrupt.h"
 
 namespace {
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   mju_user_error = mujoco_error;
   mju_user_warning = mujoco_warning;
   surgym::tools::install_interrupt_handler();
+  surgym::tools::install_crash_report();
 
   CLI::App app{"surgym: simulated surgical subtasks and the RL that learns them"};
   app.require_subcommand(1);

@@ -3,6 +3,8 @@
 #include <EGL/egl.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <latch>
 #include <string>
@@ -82,6 +84,28 @@ TEST(EglContextTest, EachThreadGetsItsOwnContextConcurrently) {
   ensure_gl_context();
   EXPECT_NE(eglGetCurrentContext(), contexts[0]);
   EXPECT_NE(eglGetCurrentContext(), contexts[1]);
+}
+
+TEST(EglContextTest, SerialisesDrawingOnMesaSoftwareRenderers) {
+  const std::string description = gl_description();
+  const bool software = description.find("llvmpipe") != std::string::npos ||
+                        description.find("softpipe") != std::string::npos;
+  EXPECT_EQ(gl_serialised(), software) << description;
+  if (!software) return;
+  // While this thread holds the lock, another thread's draw must wait for it.
+  std::atomic<bool> other_drew{false};
+  auto held = gl_lock();
+  ASSERT_TRUE(held.owns_lock());
+  std::thread other([&] {
+    ensure_gl_context();
+    const auto lock = gl_lock();
+    other_drew = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_FALSE(other_drew);
+  held.unlock();
+  other.join();
+  EXPECT_TRUE(other_drew);
 }
 
 }  // namespace
