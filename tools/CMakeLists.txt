@@ -25,3 +25,5 @@ target_link_libraries(surgym_cli PUBLIC surgym_training surgym_verify surgym_swe
 add_executable(surgym surgym/main.cc)
 surgym_target(surgym)
 target_link_libraries(surgym PRIVATE surgym_cli)
+# Exported symbols let a crash report name the functions on its stack.
+set_target_properties(surgym PROPERTIES ENABLE_EXPORTS ON)
