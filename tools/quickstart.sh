@@ -11,8 +11,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/quickstart}
 ./tools/build.sh
-build/bin/surgym train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --seed 1 \
-  --total-steps 250000 --num-envs 4 --threads 2 --out "$out/train" --resume
+# A crash (the software renderer's, see the README's Rendering section) loses nothing: the run
+# resumes from its last checkpoint, at most twice.
+for attempt in 1 2 3; do
+  rc=0
+  build/bin/surgym train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --seed 1 \
+    --total-steps 250000 --num-envs 4 --threads 2 --out "$out/train" --resume || rc=$?
+  if [ "$rc" -le 128 ] || [ "$rc" -eq 130 ] || [ "$attempt" -eq 3 ]; then break; fi
+  echo "surgym quickstart: training died of signal $((rc - 128)); resuming it" >&2
+done
+[ "$rc" -eq 0 ] || exit "$rc"
 cp "$out/train/curves.png" "$out/curves.png"
 build/bin/surgym eval --checkpoint "$out/train/final.ckpt" --episodes 3 --json "$out/metrics.json"
 build/bin/surgym video --checkpoint "$out/train/final.ckpt" --camera tip+overview --size 384 \
