@@ -7,3 +7,8 @@ target_link_libraries(surgym_benchmarks PUBLIC surgym_fixture surgym_colon surgy
 # learner.cc runs learner_torch.py and install_torch.sh from here.
 target_compile_definitions(surgym_benchmarks PRIVATE
                            SURGYM_BENCHMARKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# How often concurrent drawing crashes the GL driver (README, Rendering).
+add_executable(render_stress render_stress.cc)
+surgym_target(render_stress)
+target_link_libraries(render_stress PRIVATE surgym_colon surgym_render)

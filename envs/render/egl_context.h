@@ -19,7 +19,7 @@ std::string gl_description();
 // Held around every GL call that draws, reads back, or creates or frees GL objects. On Mesa's
 // software renderers it is one process-wide lock: llvmpipe 22.3 (Debian 12) crashes when
 // contexts on several threads draw at once (SIGSEGV in lp_scene_is_resource_referenced under
-// mjr_render, about once in 10^5-10^6 frames on 2 threads; none seen with the lock). On other
+// mjr_render, about once in 10^6 frames on 2 threads; none in 3.8M with the lock). On other
 // drivers it is not engaged. Call ensure_gl_context() first; never nest two.
 std::unique_lock<std::mutex> gl_lock();
 // Whether gl_lock() serialises (this process renders on a Mesa software rasteriser).

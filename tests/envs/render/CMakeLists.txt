@@ -2,3 +2,7 @@ surgym_test(envs_render_test
   SOURCES egl_context_test.cc lens_effects_test.cc renderer_test.cc video_writer_test.cc
   # The context test inspects EGL state directly.
   LIBS surgym_render surgym_envs_core OpenGL::EGL)
+# The stress program (benchmarks/render_stress.cc) draws concurrently and says so at the end.
+add_test(NAME render.stress_smoke COMMAND $<TARGET_FILE:render_stress> 500 2)
+set_tests_properties(render.stress_smoke PROPERTIES PASS_REGULAR_EXPRESSION
+                     "render_stress: 1000 frames on 2 threads, no crash")
