@@ -1,5 +1,6 @@
 add_subdirectory(nn)
 add_subdirectory(ppo)
+add_subdirectory(bc)
 add_subdirectory(training)
 add_subdirectory(sweep)
 add_subdirectory(verify)

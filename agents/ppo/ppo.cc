@@ -67,6 +67,16 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .boolean("split_adv_norm", &P::split_adv_norm,
                    "lppo: standardise the reward and cost advantages separately over the "
                    "rollout before combining them")
+          .integer("bc_steps", &P::bc_steps, 0, 1'000'000'000LL,
+                   "warm start: steps of the expert's demonstrations to clone before the first "
+                   "update, actor and critics (0 = none)")
+          .text("bc_expert", &P::bc_expert, "a policy name (see eval --policy)",
+                "warm start: the expert to clone")
+          .integer("bc_epochs", &P::bc_epochs, 1, 10000,
+                   "warm start: passes over the demonstrations")
+          .integer("bc_minibatch", &P::bc_minibatch, 1, 1'000'000,
+                   "warm start: samples per minibatch")
+          .real("bc_lr", &P::bc_lr, 1e-9, 1, "warm start: Adam learning rate")
           .choice("encoder", &P::encoder, {"auto", "mlp", "cnn"},
                   "auto: cnn for image observations, mlp otherwise")
           .text("hidden", &P::hidden, "sizes separated by commas", "MLP hidden layers")
@@ -108,6 +118,9 @@ void Params::validate() const {
       fail("minibatch_size " + std::to_string(minibatch_size) +
            " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
   }
+  if (bc_steps > 0 && lstm > 0)
+    fail("bc_steps: behaviour cloning warm-starts feed-forward policies only, not lstm " +
+         std::to_string(lstm));
   parse_sizes(hidden);
 }
 

@@ -55,6 +55,12 @@ struct Params {
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
   bool split_adv_norm = true;
+  // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
+  long long bc_steps = 0;  // 0 = none
+  std::string bc_expert = "oracle";
+  int bc_epochs = 10;
+  int bc_minibatch = 256;
+  double bc_lr = 1e-3;
   // network
   std::string encoder = "auto";
   std::string hidden = "64,64";

@@ -94,6 +94,53 @@ class ProgressLog {
   std::ofstream out_;
 };
 
+// The warm start: clones the expert into the fresh network, writes DIR/bc.json. False when
+// stopped on request (nothing is kept).
+bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& algo) {
+  if (!o.experts) throw std::invalid_argument("bc_steps: no experts to clone in this program");
+  const auto start = Clock::now();
+  const ppo::Params& p = o.params;
+  bc::RecordOptions record;
+  record.expert = p.bc_expert;
+  record.steps = p.bc_steps;
+  record.num_envs = p.num_envs;
+  record.threads = std::min(o.threads, p.num_envs);
+  record.seed = o.seed;
+  record.gamma = p.gamma;
+  record.critics = algo.lagrangian() ? 2 : 1;
+  if (o.progress)
+    o.progress("behaviour cloning: recording " + std::to_string(p.bc_steps) + " steps of '" +
+                   p.bc_expert + "' on " + std::to_string(p.num_envs) + " envs",
+               true);
+  const bc::Demonstrations demos = bc::record(factory, o.experts, record, o.stop_requested);
+  if (demos.size() == 0) return false;
+  const double record_s = seconds_since(start);
+  bc::CloneOptions clone;
+  clone.epochs = p.bc_epochs;
+  clone.minibatch_size = p.bc_minibatch;
+  clone.learning_rate = p.bc_lr;
+  clone.vf_coef = p.vf_coef;
+  clone.max_grad_norm = p.max_grad_norm;
+  envs::Rng rng(o.seed ^ 0xB0C5EEDull);
+  std::function<void(const std::string&)> progress;
+  if (o.progress) progress = [&o](const std::string& line) { o.progress(line, true); };
+  const bc::CloneStats stats = bc::clone(algo.network(), demos, clone, rng, progress);
+  fs::create_directories(o.out);
+  write_json(o.out / "bc.json", {{"expert", p.bc_expert},
+                                 {"steps", demos.size()},
+                                 {"episodes", demos.episodes},
+                                 {"expert_mean_return", demos.mean_return},
+                                 {"expert_mean_cost", demos.mean_cost},
+                                 {"expert_mean_length", demos.mean_length},
+                                 {"epochs", p.bc_epochs},
+                                 {"nll", stats.nll},
+                                 {"accuracy", stats.accuracy},
+                                 {"value_loss", stats.value_loss},
+                                 {"record_s", record_s},
+                                 {"clone_s", seconds_since(start) - record_s}});
+  return true;
+}
+
 }  // namespace
 
 nlohmann::json run_config(const RunOptions& o) {
@@ -154,6 +201,9 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   }
 
   o.params.validate();
+  if (o.params.bc_steps > 0 && !o.init_from.empty())
+    throw std::invalid_argument("bc_steps: a warm start by behaviour cloning and init_from " +
+                                o.init_from.string() + " exclude each other");
   const envs::EnvFactory factory = registry.factory(o.env_id, o.env_args);
   envs::VectorEnv vector(factory, o.params.num_envs, std::min(o.threads, o.params.num_envs));
   ppo::Ppo algo(o.params, vector.spec(), o.seed);
@@ -162,6 +212,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     algo.resume(nn::Checkpoint::load(latest), vector);
   else {
     if (!o.init_from.empty()) algo.initialize_from(nn::Checkpoint::load(o.init_from));
+    if (o.params.bc_steps > 0 && !warm_start(o, factory, algo)) return {};
     algo.start(vector);
   }
   fs::create_directories(o.out);

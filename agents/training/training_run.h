@@ -5,6 +5,7 @@
 //   latest.ckpt      written every `checkpoint_every` updates, on interrupt and at the end
 //   final.ckpt       the finished run's checkpoint
 //   summary.json     written when the run finishes: steps, wall time, the learner's share
+//   bc.json          with a warm start: the demonstrations and how well they were cloned
 // A run interrupted (SIGINT/SIGTERM, or a crash after a checkpoint) continues with resume=true
 // and ends bitwise identical to an uninterrupted run (except the wall-clock columns, time/* and
 // charts/SPS).
@@ -15,6 +16,7 @@
 #include <functional>
 #include <string>
 
+#include "agents/bc/behaviour_cloning.h"
 #include "agents/ppo/ppo.h"
 #include "envs/core/config.h"
 #include "envs/core/registry.h"
@@ -33,6 +35,8 @@ struct RunOptions {
   // Fine-tuning: start from this checkpoint's network and normaliser (another run's final.ckpt
   // with the same architecture) instead of a fresh initialisation. Part of the config.
   std::filesystem::path init_from;
+  // The experts a warm start (params.bc_steps > 0) can clone, by params.bc_expert.
+  bc::ExpertFactory experts;
   // Prints a progress line now and then (a terminal: rewritten in place).
   std::function<void(const std::string& line, bool final)> progress;
   // Polled after each update; true stops the run with a checkpoint.
@@ -43,7 +47,8 @@ struct RunResult {
   bool finished = false;  // all updates done (else stopped on request)
   long long global_step = 0, updates = 0;
   double wall_s = 0, rollout_s = 0, update_s = 0;  // this process's share
-  std::filesystem::path checkpoint;                // the last one written
+  std::filesystem::path checkpoint;  // the last one written; empty when stopped before any
+                                     // (during a warm start)
 };
 
 // The config.json contents of these options (what resume compares).

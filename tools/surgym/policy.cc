@@ -116,6 +116,24 @@ std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std
   return supervised ? supervise(std::move(policy), env) : std::move(policy);
 }
 
+agents::bc::ExpertFactory bc_experts(std::uint64_t seed) {
+  // A policy as the expert of a behaviour-cloning warm start.
+  class PolicyExpert : public agents::bc::Expert {
+   public:
+    explicit PolicyExpert(std::unique_ptr<Policy> policy) : policy_(std::move(policy)) {}
+    void reset() override { policy_->reset(); }
+    void act(std::span<const std::byte> obs, std::span<double> action) override {
+      policy_->act(obs, action);
+    }
+
+   private:
+    std::unique_ptr<Policy> policy_;
+  };
+  return [seed](const std::string& name, envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
+    return std::make_unique<PolicyExpert>(make_policy(name, env, seed, false));
+  };
+}
+
 std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,
                                                std::uint64_t seed, bool stochastic,
                                                bool supervised) {

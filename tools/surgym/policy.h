@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "agents/bc/behaviour_cloning.h"
 #include "envs/core/config.h"
 #include "envs/core/env.h"
 
@@ -34,6 +35,9 @@ class Policy {
 // `supervised` wraps the policy in the supervision protocol (colon envs only).
 std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
                                     bool supervised);
+// The named policies (make_policy, unsupervised) as the experts a warm start can clone
+// (`surgym train --bc-steps`); `seed` seeds the random one.
+agents::bc::ExpertFactory bc_experts(std::uint64_t seed);
 // A trained policy from a checkpoint (`surgym train`), for an env made from the checkpoint's
 // env id and arguments (env_for_checkpoint).
 std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,

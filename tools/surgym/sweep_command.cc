@@ -159,7 +159,10 @@ void run_one(const fs::path& dir) {
     }
   };
   o.stop_requested = [] { return interrupted(); };
+  o.experts = bc_experts(o.seed);
   const auto trained = training::train(o, env_registry());
+  if (!trained.finished && trained.checkpoint.empty())
+    throw Interrupted("run " + spec.name + " stopped during its warm start; it starts over");
   const std::optional<double> limit =
       o.params.algo == "lppo" ? std::optional(o.params.cost_limit) : std::nullopt;
   plot_training_curves(read_csv(o.out / "progress.csv"), o.out / "curves.png", limit);

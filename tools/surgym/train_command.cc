@@ -101,9 +101,14 @@ void run_train(TrainArgs& a) {
   ProgressPrinter printer;
   if (!a.quiet) o.progress = [&printer](const std::string& line, bool f) { printer(line, f); };
   o.stop_requested = [] { return interrupted(); };
+  o.experts = bc_experts(o.seed);
 
   const auto result = training::train(o, env_registry());
   if (printer.tty() && !a.quiet) std::fprintf(stderr, "\n");
+  if (!result.finished && result.checkpoint.empty())
+    throw Interrupted(
+        "interrupted during the behaviour-cloning warm start: nothing was saved; "
+        "run the same command again to start over");
 
   // Learning curves of the whole run (also of an interrupted one: what it has so far).
   const auto curves = std::filesystem::path(a.out) / "curves.png";

@@ -1,0 +1,4 @@
+# Behavioural cloning of an expert's actions (the warm start of PPO / L-PPO).
+add_library(surgym_bc behaviour_cloning.cc)
+surgym_target(surgym_bc)
+target_link_libraries(surgym_bc PUBLIC surgym_nn surgym_envs_core)

@@ -1,0 +1,281 @@
+#include "agents/bc/behaviour_cloning.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <numeric>
+#include <stdexcept>
+#include <thread>
+
+#include "agents/nn/optimizer.h"
+#include "envs/core/vector_env.h"
+
+namespace surgym::agents::bc {
+namespace {
+
+// Episode seeds of the demonstrations: a stream apart from the training run's own episodes.
+constexpr std::uint64_t kDemoStream = 0xDE305EED00000001ull;
+
+// One env's recording.
+struct Track {
+  std::vector<std::byte> obs;
+  std::vector<float> actions, rewards, costs, weight;
+  std::vector<char> ends;  // an episode ended at this step
+  int episodes = 0;
+  double returns = 0, costs_sum = 0, lengths = 0;
+  bool stopped = false;
+};
+
+void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
+                const RecordOptions& o, int env_index, long long steps,
+                const std::function<bool()>& stop, Track& track) {
+  const auto env = factory();
+  const envs::EnvSpec& spec = env->spec();
+  std::unique_ptr<Expert> expert;
+  try {
+    expert = experts(o.expert, *env);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("bc_expert: ") + e.what());
+  }
+  const std::size_t obs_bytes = spec.observation_space.byte_size();
+  const std::size_t action_size = spec.action_space.size();
+  std::vector<std::byte> obs(obs_bytes);
+  std::vector<double> info(spec.info_fields.size()), action(action_size);
+  const std::size_t n = static_cast<std::size_t>(steps);
+  track.obs.resize(n * obs_bytes);
+  track.actions.resize(n * action_size);
+  track.rewards.resize(n);
+  track.costs.resize(n);
+  track.weight.assign(n, 0.0f);
+  track.ends.assign(n, 0);
+
+  std::uint64_t episode = 0;
+  auto reset = [&] {
+    env->reset(envs::VectorEnv::episode_seed(o.seed ^ kDemoStream, env_index, episode++), obs,
+               info);
+    expert->reset();
+  };
+  reset();
+  std::size_t start = 0;  // first step of the current episode
+  double ret = 0, cost = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    if (t % 256 == 0 && stop && stop()) {
+      track.stopped = true;
+      return;
+    }
+    std::memcpy(track.obs.data() + t * obs_bytes, obs.data(), obs_bytes);
+    expert->act(obs, action);
+    std::copy(action.begin(), action.end(), track.actions.begin() + t * action_size);
+    const envs::StepResult r = env->step(action, obs, info);
+    track.rewards[t] = static_cast<float>(r.reward);
+    track.costs[t] = static_cast<float>(r.cost);
+    ret += r.reward;
+    cost += r.cost;
+    if (r.terminated || r.truncated) {
+      // A terminated episode's returns-to-go are exact; a truncated one's lack the rest, so
+      // they are no target (nor are those of the episode still running at the end).
+      std::fill(track.weight.begin() + start, track.weight.begin() + t + 1,
+                r.terminated ? 1.0f : 0.0f);
+      track.ends[t] = 1;
+      ++track.episodes;
+      track.returns += ret;
+      track.costs_sum += cost;
+      track.lengths += static_cast<double>(t + 1 - start);
+      ret = cost = 0;
+      start = t + 1;
+      reset();
+    }
+  }
+  // Discounted sums to go, restarting at every episode end.
+  const float gamma = static_cast<float>(o.gamma);
+  float g_reward = 0, g_cost = 0;
+  for (std::size_t t = n; t-- > 0;) {
+    if (track.ends[t]) g_reward = g_cost = 0;
+    g_reward = track.rewards[t] + gamma * g_reward;
+    g_cost = track.costs[t] + gamma * g_cost;
+    track.rewards[t] = g_reward;
+    track.costs[t] = g_cost;
+  }
+}
+
+}  // namespace
+
+Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
+                      const RecordOptions& o, const std::function<bool()>& stop) {
+  if (o.steps < 1) throw std::invalid_argument("behaviour cloning: no steps to record");
+  if (o.num_envs < 1 || o.threads < 1)
+    throw std::invalid_argument("behaviour cloning: needs at least one env and one thread");
+  if (o.critics < 1 || o.critics > 2)
+    throw std::invalid_argument("behaviour cloning: 1 or 2 critics, not " +
+                                std::to_string(o.critics));
+  Demonstrations demos;
+  {
+    const auto probe = env_factory();
+    demos.obs_bytes = probe->spec().observation_space.byte_size();
+    demos.action_size = static_cast<int>(probe->spec().action_space.size());
+  }
+  const long long per_env = (o.steps + o.num_envs - 1) / o.num_envs;
+  const double bytes = static_cast<double>(per_env) * o.num_envs * double(demos.obs_bytes);
+  if (bytes > static_cast<double>(o.max_bytes))
+    throw std::invalid_argument("behaviour cloning: " + std::to_string(o.steps) + " steps of " +
+                                std::to_string(demos.obs_bytes) + "-byte observations need " +
+                                std::to_string(static_cast<long long>(bytes / (1 << 20))) +
+                                " MiB, more than the " + std::to_string(o.max_bytes >> 20) +
+                                " MiB allowed: record fewer steps");
+
+  // Env i on worker i mod T; each env's track is its own, so the thread count changes nothing.
+  std::vector<Track> tracks(o.num_envs);
+  const int workers = std::min(o.threads, o.num_envs);
+  std::vector<std::exception_ptr> errors(workers);
+  {
+    std::vector<std::jthread> threads;
+    for (int w = 0; w < workers; ++w)
+      threads.emplace_back([&, w] {
+        try {
+          for (int i = w; i < o.num_envs; i += workers)
+            record_env(env_factory, experts, o, i, per_env, stop, tracks[i]);
+        } catch (...) {
+          errors[w] = std::current_exception();
+        }
+      });
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  for (const auto& t : tracks)
+    if (t.stopped) return {};
+
+  const std::size_t total = static_cast<std::size_t>(per_env) * o.num_envs;
+  demos.obs.reserve(total * demos.obs_bytes);
+  demos.actions.reserve(total * demos.action_size);
+  demos.target_weight.reserve(total);
+  demos.targets.resize(o.critics, static_cast<Eigen::Index>(total));
+  Eigen::Index column = 0;
+  double returns = 0, costs = 0, lengths = 0;
+  for (const auto& t : tracks) {
+    demos.obs.insert(demos.obs.end(), t.obs.begin(), t.obs.end());
+    demos.actions.insert(demos.actions.end(), t.actions.begin(), t.actions.end());
+    demos.target_weight.insert(demos.target_weight.end(), t.weight.begin(), t.weight.end());
+    for (std::size_t k = 0; k < t.rewards.size(); ++k, ++column) {
+      demos.targets(0, column) = t.rewards[k];
+      if (o.critics == 2) demos.targets(1, column) = t.costs[k];
+    }
+    demos.episodes += t.episodes;
+    returns += t.returns;
+    costs += t.costs_sum;
+    lengths += t.lengths;
+  }
+  if (demos.episodes > 0) {
+    demos.mean_return = returns / demos.episodes;
+    demos.mean_cost = costs / demos.episodes;
+    demos.mean_length = lengths / demos.episodes;
+  }
+  return demos;
+}
+
+CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
+                 envs::Rng& rng, const std::function<void(const std::string&)>& progress) {
+  if (net.recurrent())
+    throw std::invalid_argument(
+        "behaviour cloning: only feed-forward policies can be cloned (not an LSTM)");
+  if (demos.targets.rows() != net.value_heads())
+    throw std::invalid_argument(
+        "behaviour cloning: the demonstrations have " + std::to_string(demos.targets.rows()) +
+        " value targets, the network " + std::to_string(net.value_heads()) + " critics");
+  auto& dist = net.distribution();
+  if (demos.action_size != dist.action_size())
+    throw std::invalid_argument("behaviour cloning: the demonstrations' actions have " +
+                                std::to_string(demos.action_size) + " components, the policy's " +
+                                std::to_string(dist.action_size()));
+  const long long N = demos.size();
+  const int M = static_cast<int>(std::min<long long>(o.minibatch_size, N));
+  if (M < 1) throw std::invalid_argument("behaviour cloning: no demonstrations");
+  const int A = demos.action_size;
+  const std::size_t raw_bytes = demos.obs_bytes, stored_bytes = net.stored_obs_bytes();
+
+  // The normaliser sees the expert's states, as PPO's would during its own rollouts.
+  if (auto* norm = net.normalizer()) {
+    const int size = norm->size();
+    for (long long s = 0; s < N; s += 4096) {
+      const Eigen::Index count = static_cast<Eigen::Index>(std::min<long long>(4096, N - s));
+      norm->update(Eigen::Map<const nn::Matrix>(
+          reinterpret_cast<const float*>(demos.obs.data() + s * raw_bytes), size, count));
+    }
+  }
+
+  nn::Adam adam(net.params().size(), nn::Adam::Params{static_cast<float>(o.learning_rate)});
+  nn::ActorCritic::Workspace ws;
+  std::vector<std::byte> raw(static_cast<std::size_t>(M) * raw_bytes),
+      stored(static_cast<std::size_t>(M) * stored_bytes);
+  std::vector<float> actions(static_cast<std::size_t>(M) * A), greedy(actions.size());
+  nn::Matrix x;
+  nn::Vector logp(M), entropy(M), dlogp(M), dentropy = nn::Vector::Zero(M);
+  std::vector<long long> order(N);
+  std::iota(order.begin(), order.end(), 0LL);
+  const std::size_t split = net.actor_parameter_count();
+  const float max_norm = static_cast<float>(o.max_grad_norm);
+
+  CloneStats stats;
+  stats.samples = N;
+  const long long batches = N / M;
+  for (int epoch = 0; epoch < o.epochs; ++epoch) {
+    for (long long k = N - 1; k > 0; --k)  // Fisher-Yates from the run's RNG
+      std::swap(order[k], order[static_cast<long long>(rng.next() % (k + 1))]);
+    double nll = 0, value_loss = 0, weight_sum = 0, correct = 0;
+    for (long long b = 0; b < batches; ++b) {
+      const long long* picked = order.data() + b * M;
+      for (int j = 0; j < M; ++j) {
+        std::memcpy(raw.data() + j * raw_bytes, demos.obs.data() + picked[j] * raw_bytes,
+                    raw_bytes);
+        std::copy_n(demos.actions.begin() + picked[j] * A, A, actions.begin() + j * A);
+      }
+      net.store(raw.data(), raw_bytes, M, stored.data());
+      net.decode(stored.data(), M, x);
+      net.forward(x, M, {}, nullptr, nullptr, ws);
+      dist.evaluate(*ws.dist_out, actions, logp, entropy);
+      dlogp.setConstant(-1.0f / static_cast<float>(M));
+      nll -= logp.sum();
+
+      // Critics: 0.5 w (V - G)^2, averaged over the minibatch.
+      const nn::Matrix& values = *ws.values;
+      ws.d_values.resize(values.rows(), M);
+      for (int j = 0; j < M; ++j) {
+        const float w = demos.target_weight[picked[j]];
+        weight_sum += w;
+        for (Eigen::Index c = 0; c < values.rows(); ++c) {
+          const float err = values(c, j) - demos.targets(c, picked[j]);
+          value_loss += 0.5 * w * err * err;
+          ws.d_values(c, j) = static_cast<float>(o.vf_coef) * w * err / static_cast<float>(M);
+        }
+      }
+      dist.mode(*ws.dist_out, greedy);
+      for (int j = 0; j < M; ++j) {
+        bool same = true;
+        for (int a = 0; a < A; ++a) same = same && greedy[j * A + a] == actions[j * A + a];
+        correct += same;
+      }
+
+      net.zero_grads();
+      dist.backward(*ws.dist_out, actions, dlogp, dentropy, ws.d_dist);
+      net.backward(ws);
+      nn::clip_grad_norm(net.grads().first(split ? split : net.grads().size()), max_norm);
+      if (split) nn::clip_grad_norm(net.grads().subspan(split), max_norm);
+      adam.step(net.params(), net.grads());
+    }
+    const double seen = static_cast<double>(batches) * M;
+    stats.nll = nll / seen;
+    stats.value_loss = weight_sum > 0 ? value_loss / weight_sum : 0;
+    stats.accuracy = correct / seen;
+    stats.minibatches += batches;
+    if (progress) {
+      char line[160];
+      std::snprintf(line, sizeof(line),
+                    "behaviour cloning: epoch %d/%d, nll %.4f, accuracy %.1f %%, value loss %.4g",
+                    epoch + 1, o.epochs, stats.nll, 100 * stats.accuracy, stats.value_loss);
+      progress(line);
+    }
+  }
+  return stats;
+}
+
+}  // namespace surgym::agents::bc

@@ -1,0 +1,97 @@
+// Behavioural cloning (thesis Ch 3.3.2, eq 3.19): supervised learning of an expert's actions.
+//
+// Here it warm-starts PPO and L-PPO (`surgym train --bc-steps N`): an expert (an env's scripted
+// controller, such as the colon's centerline oracle) drives num_envs envs for N steps in all;
+// the actor then learns the expert's actions by maximum likelihood (cross-entropy for discrete
+// actions, the Gaussian's log-likelihood for Box actions), and the critics learn the
+// demonstrated discounted returns (and costs, for L-PPO), so that PPO's first advantages come
+// from a critic of the policy it starts from rather than a random one.
+//
+// Deterministic: env i's k-th episode is seeded with VectorEnv::episode_seed on a stream of its
+// own, each env's trajectory is recorded on one worker, and the minibatches are drawn from a
+// seeded RNG; the thread count changes nothing.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "agents/nn/actor_critic.h"
+#include "envs/core/env.h"
+#include "envs/core/registry.h"
+#include "envs/core/rng.h"
+
+namespace surgym::agents::bc {
+
+// What the clone imitates: called once per step with the env's observation; it may read the
+// env's simulator state (it is made for one env).
+class Expert {
+ public:
+  virtual ~Expert() = default;
+  virtual void reset() {}  // after each env reset
+  virtual void act(std::span<const std::byte> obs, std::span<double> action) = 0;
+};
+// Makes the expert called `name` for `env`; throws std::invalid_argument listing the experts
+// when there is none of that name for that env.
+using ExpertFactory =
+    std::function<std::unique_ptr<Expert>(const std::string& name, envs::Env& env)>;
+
+struct RecordOptions {
+  std::string expert = "oracle";
+  long long steps = 0;  // in all, split evenly over the envs
+  int num_envs = 4;
+  int threads = 1;
+  std::uint64_t seed = 1;
+  double gamma = 0.99;                           // discount of the value targets
+  int critics = 1;                               // 2: a cost-to-go target as well (L-PPO)
+  std::size_t max_bytes = std::size_t(2) << 30;  // observations kept, at most
+};
+
+// Recorded steps, sample-major, envs one after the other.
+struct Demonstrations {
+  std::size_t obs_bytes = 0;  // raw observation (observation_space.byte_size())
+  int action_size = 0;
+  std::vector<std::byte> obs;  // size() x obs_bytes
+  std::vector<float> actions;  // size() x action_size
+  // critics x size(), row 0 the discounted reward-to-go, row 1 the cost-to-go; weight 0 where
+  // the episode did not end within the recording or was cut by the time limit (no target).
+  nn::Matrix targets;
+  std::vector<float> target_weight;
+  int episodes = 0;                                        // that ended within the recording
+  double mean_return = 0, mean_cost = 0, mean_length = 0;  // of those
+
+  long long size() const { return static_cast<long long>(target_weight.size()); }
+};
+
+// Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
+// true recording ends early and the result is empty. Throws std::invalid_argument when the
+// observations would not fit in max_bytes, and what the factory or the envs throw.
+Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
+                      const RecordOptions& options, const std::function<bool()>& stop);
+
+struct CloneOptions {
+  int epochs = 10;
+  int minibatch_size = 256;
+  double learning_rate = 1e-3;
+  double vf_coef = 0.5;  // weight of the critics' squared error
+  double max_grad_norm = 0.5;
+};
+
+struct CloneStats {
+  double nll = 0;         // mean negative log-likelihood of the expert's actions, last epoch
+  double value_loss = 0;  // mean 0.5 (V - G)^2 over the weighted samples, last epoch
+  double accuracy = 0;    // share of samples whose most likely action is the expert's
+  long long samples = 0, minibatches = 0;
+};
+
+// Fits `net` (feed-forward; its critics must match the demonstrations' targets) to the
+// demonstrations: first its observation normaliser to their observations, then epochs of
+// shuffled minibatches with a fresh Adam. `progress` (may be empty) gets a line per epoch.
+CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options,
+                 envs::Rng& rng, const std::function<void(const std::string&)>& progress);
+
+}  // namespace surgym::agents::bc
