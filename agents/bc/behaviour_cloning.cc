@@ -1,6 +1,7 @@
 #include "agents/bc/behaviour_cloning.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -27,9 +28,16 @@ struct Track {
   bool stopped = false;
 };
 
+// Steps recorded by all workers, and who reports them.
+struct Progress {
+  std::atomic<long long> steps{0};
+  const std::function<void(long long)>* report = nullptr;  // called by worker 0 only
+};
+
 void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
                 const RecordOptions& o, int env_index, long long steps,
-                const std::function<bool()>& stop, Track& track) {
+                const std::function<bool()>& stop, Progress& progress, bool reporter,
+                Track& track) {
   const auto env = factory();
   const envs::EnvSpec& spec = env->spec();
   std::unique_ptr<Expert> expert;
@@ -60,9 +68,13 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   std::size_t start = 0;  // first step of the current episode
   double ret = 0, cost = 0;
   for (std::size_t t = 0; t < n; ++t) {
-    if (t % 256 == 0 && stop && stop()) {
-      track.stopped = true;
-      return;
+    if (t % 256 == 0 && t > 0) {
+      if (stop && stop()) {
+        track.stopped = true;
+        return;
+      }
+      const long long done = progress.steps += 256;
+      if (reporter && *progress.report) (*progress.report)(done);
     }
     std::memcpy(track.obs.data() + t * obs_bytes, obs.data(), obs_bytes);
     expert->act(obs, action);
@@ -102,7 +114,8 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
 }  // namespace
 
 Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
-                      const RecordOptions& o, const std::function<bool()>& stop) {
+                      const RecordOptions& o, const std::function<bool()>& stop,
+                      const std::function<void(long long steps)>& progress) {
   if (o.steps < 1) throw std::invalid_argument("behaviour cloning: no steps to record");
   if (o.num_envs < 1 || o.threads < 1)
     throw std::invalid_argument("behaviour cloning: needs at least one env and one thread");
@@ -128,13 +141,15 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
   std::vector<Track> tracks(o.num_envs);
   const int workers = std::min(o.threads, o.num_envs);
   std::vector<std::exception_ptr> errors(workers);
+  Progress shared;
+  shared.report = &progress;
   {
     std::vector<std::jthread> threads;
     for (int w = 0; w < workers; ++w)
       threads.emplace_back([&, w] {
         try {
           for (int i = w; i < o.num_envs; i += workers)
-            record_env(env_factory, experts, o, i, per_env, stop, tracks[i]);
+            record_env(env_factory, experts, o, i, per_env, stop, shared, w == 0, tracks[i]);
         } catch (...) {
           errors[w] = std::current_exception();
         }

@@ -68,10 +68,12 @@ struct Demonstrations {
 };
 
 // Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
-// true recording ends early and the result is empty. Throws std::invalid_argument when the
+// true recording ends early and the result is empty. `progress` (may be empty) gets the steps
+// recorded so far, now and then, from one thread. Throws std::invalid_argument when the
 // observations would not fit in max_bytes, and what the factory or the envs throw.
 Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
-                      const RecordOptions& options, const std::function<bool()>& stop);
+                      const RecordOptions& options, const std::function<bool()>& stop,
+                      const std::function<void(long long steps)>& progress = {});
 
 struct CloneOptions {
   int epochs = 10;

@@ -112,7 +112,15 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
     o.progress("behaviour cloning: recording " + std::to_string(p.bc_steps) + " steps of '" +
                    p.bc_expert + "' on " + std::to_string(p.num_envs) + " envs",
                true);
-  const bc::Demonstrations demos = bc::record(factory, o.experts, record, o.stop_requested);
+  std::function<void(long long)> recorded;
+  if (o.progress)
+    recorded = [&o, &p](long long steps) {
+      o.progress("behaviour cloning: recorded " + std::to_string(steps) + "/" +
+                     std::to_string(p.bc_steps) + " steps",
+                 false);
+    };
+  const bc::Demonstrations demos =
+      bc::record(factory, o.experts, record, o.stop_requested, recorded);
   if (demos.size() == 0) return false;
   const double record_s = seconds_since(start);
   bc::CloneOptions clone;
