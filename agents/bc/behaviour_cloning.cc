@@ -28,6 +28,15 @@ struct Track {
   bool stopped = false;
 };
 
+std::unique_ptr<Expert> make_expert(const ExpertFactory& experts, const std::string& name,
+                                    envs::Env& env) {
+  try {
+    return experts(name, env);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("bc_expert: ") + e.what());
+  }
+}
+
 // Steps recorded by all workers, and who reports them.
 struct Progress {
   std::atomic<long long> steps{0};
@@ -40,12 +49,7 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
                 Track& track) {
   const auto env = factory();
   const envs::EnvSpec& spec = env->spec();
-  std::unique_ptr<Expert> expert;
-  try {
-    expert = experts(o.expert, *env);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("bc_expert: ") + e.what());
-  }
+  const auto expert = make_expert(experts, o.expert, *env);
   const std::size_t obs_bytes = spec.observation_space.byte_size();
   const std::size_t action_size = spec.action_space.size();
   std::vector<std::byte> obs(obs_bytes);
@@ -127,6 +131,7 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
     const auto probe = env_factory();
     demos.obs_bytes = probe->spec().observation_space.byte_size();
     demos.action_size = static_cast<int>(probe->spec().action_space.size());
+    make_expert(experts, o.expert, *probe);  // a bad name fails before any work
   }
   const long long per_env = (o.steps + o.num_envs - 1) / o.num_envs;
   const double bytes = static_cast<double>(per_env) * o.num_envs * double(demos.obs_bytes);
@@ -138,6 +143,7 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
                                 " MiB allowed: record fewer steps");
 
   // Env i on worker i mod T; each env's track is its own, so the thread count changes nothing.
+  if (progress) progress(0);
   std::vector<Track> tracks(o.num_envs);
   const int workers = std::min(o.threads, o.num_envs);
   std::vector<std::exception_ptr> errors(workers);

@@ -69,7 +69,7 @@ struct Demonstrations {
 
 // Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
 // true recording ends early and the result is empty. `progress` (may be empty) gets the steps
-// recorded so far, now and then, from one thread. Throws std::invalid_argument when the
+// recorded so far, now and then, from one thread (0 once all is checked and recording starts). Throws std::invalid_argument when the
 // observations would not fit in max_bytes, and what the factory or the envs throw.
 Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
                       const RecordOptions& options, const std::function<bool()>& stop,

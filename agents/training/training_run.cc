@@ -108,16 +108,17 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   record.seed = o.seed;
   record.gamma = p.gamma;
   record.critics = algo.lagrangian() ? 2 : 1;
-  if (o.progress)
-    o.progress("behaviour cloning: recording " + std::to_string(p.bc_steps) + " steps of '" +
-                   p.bc_expert + "' on " + std::to_string(p.num_envs) + " envs",
-               true);
   std::function<void(long long)> recorded;
   if (o.progress)
     recorded = [&o, &p](long long steps) {
-      o.progress("behaviour cloning: recorded " + std::to_string(steps) + "/" +
-                     std::to_string(p.bc_steps) + " steps",
-                 false);
+      if (steps == 0)
+        o.progress("behaviour cloning: recording " + std::to_string(p.bc_steps) + " steps of '" +
+                       p.bc_expert + "' on " + std::to_string(p.num_envs) + " envs",
+                   true);
+      else
+        o.progress("behaviour cloning: recorded " + std::to_string(steps) + "/" +
+                       std::to_string(p.bc_steps) + " steps",
+                   false);
     };
   const bc::Demonstrations demos =
       bc::record(factory, o.experts, record, o.stop_requested, recorded);

@@ -96,6 +96,14 @@ cli_test(train_cnn_lstm train --env ColonNav-v0 --env-arg image_size=32 --env-ar
          --lstm 16 --bptt 8 --total-steps 128 --num-envs 2 --num-steps 32 --minibatch-size 32
          --threads 2 --out ${TMP}/cli_train_cnn --resume --quiet)
 set_tests_properties(cli.train_cnn_lstm PROPERTIES PASS_REGULAR_EXPRESSION "trained 128 steps")
+# The warm start: the colon's centerline oracle cloned before L-PPO (S0, a tiny budget).
+cli_test(train_bc train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --bc-steps 1024
+         --bc-epochs 2 --total-steps 256 --threads 2 --out ${TMP}/cli_train_bc --resume --quiet)
+set_tests_properties(cli.train_bc PROPERTIES PASS_REGULAR_EXPRESSION "trained 256 steps")
+cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle"
+          train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
+cli_error(train_bc_lstm "behaviour cloning warm-starts feed-forward policies only" train
+          --env ColonNav-v0 --lstm 8 --bc-steps 64 --out ${TMP}/train_bad)
 cli_error(train_unknown_algo "--algo: bad value 'sac' for 'algo': expected one of: ppo, lppo"
           train --env Fixture-v0 --algo sac --out ${TMP}/train_bad)
 cli_error(train_negative_lr "--learning-rate: bad value '-0.1'.*expected number in" train
