@@ -4,7 +4,6 @@
 #include "agents/bc/behaviour_cloning.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -15,6 +14,7 @@
 #include "agents/training/training_run.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
+#include "tests/temp_files.h"
 
 namespace surgym::agents::bc {
 namespace {
@@ -216,17 +216,8 @@ training::RunOptions warm_run(const fs::path& out, int threads) {
   return o;
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("surgym_bc_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+fs::path temp_dir(const std::string& name) { return testing::temp_dir("surgym_bc", name); }
+using testing::read_file;
 
 TEST(BehaviourCloning, WarmStartsATrainingRunTheSameOnAnyThreadCount) {
   const fs::path one = temp_dir("t1"), two = temp_dir("t2");

@@ -3,16 +3,15 @@
 #include "agents/training/training_run.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
+#include "tests/temp_files.h"
 
 namespace surgym::agents::training {
 namespace {
@@ -20,19 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::error_of;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("surgym_training_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+fs::path temp_dir(const std::string& name) { return testing::temp_dir("surgym_training", name); }
+using testing::read_file;
 
 // The progress log without its wall-clock columns (the last three: charts/SPS, time/*).
 std::string deterministic_columns(const fs::path& csv) {
