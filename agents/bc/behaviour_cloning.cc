@@ -22,7 +22,8 @@ constexpr std::uint64_t kDemoStream = 0xDE305EED00000001ull;
 struct Track {
   std::vector<std::byte> obs;
   std::vector<float> actions, rewards, costs, weight;
-  std::vector<char> ends;  // an episode ended at this step
+  std::vector<char> ends;     // an episode ended at this step
+  std::vector<float> starts;  // 1 where an episode starts
   int episodes = 0;
   double returns = 0, costs_sum = 0, lengths = 0;
   bool stopped = false;
@@ -61,6 +62,7 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   track.costs.resize(n);
   track.weight.assign(n, 0.0f);
   track.ends.assign(n, 0);
+  track.starts.assign(n, 0.0f);
 
   std::uint64_t episode = 0;
   auto reset = [&] {
@@ -72,6 +74,7 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   std::size_t start = 0;  // first step of the current episode
   double ret = 0, cost = 0;
   for (std::size_t t = 0; t < n; ++t) {
+    if (t == start) track.starts[t] = 1.0f;
     if (t % 256 == 0 && t > 0) {
       if (stop && stop()) {
         track.stopped = true;
@@ -170,6 +173,8 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
   demos.obs.reserve(total * demos.obs_bytes);
   demos.actions.reserve(total * demos.action_size);
   demos.target_weight.reserve(total);
+  demos.starts.reserve(total);
+  demos.env_begin.push_back(0);
   demos.targets.resize(o.critics, static_cast<Eigen::Index>(total));
   Eigen::Index column = 0;
   double returns = 0, costs = 0, lengths = 0;
@@ -177,6 +182,8 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
     demos.obs.insert(demos.obs.end(), t.obs.begin(), t.obs.end());
     demos.actions.insert(demos.actions.end(), t.actions.begin(), t.actions.end());
     demos.target_weight.insert(demos.target_weight.end(), t.weight.begin(), t.weight.end());
+    demos.starts.insert(demos.starts.end(), t.starts.begin(), t.starts.end());
+    demos.env_begin.push_back(demos.size());
     for (std::size_t k = 0; k < t.rewards.size(); ++k, ++column) {
       demos.targets(0, column) = t.rewards[k];
       if (o.critics == 2) demos.targets(1, column) = t.costs[k];
@@ -196,9 +203,6 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
 
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
                  envs::Rng& rng, const std::function<void(const std::string&)>& progress) {
-  if (net.recurrent())
-    throw std::invalid_argument(
-        "behaviour cloning: only feed-forward policies can be cloned (not an LSTM)");
   if (demos.targets.rows() != net.value_heads())
     throw std::invalid_argument(
         "behaviour cloning: the demonstrations have " + std::to_string(demos.targets.rows()) +
@@ -209,9 +213,25 @@ CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneO
                                 std::to_string(demos.action_size) + " components, the policy's " +
                                 std::to_string(dist.action_size()));
   const long long N = demos.size();
-  const int M = static_cast<int>(std::min<long long>(o.minibatch_size, N));
-  if (M < 1) throw std::invalid_argument("behaviour cloning: no demonstrations");
-  const int A = demos.action_size;
+  if (N < 1) throw std::invalid_argument("behaviour cloning: no demonstrations");
+  // Training sequences: single samples for a feed-forward network; for an LSTM, chunks of bptt
+  // consecutive steps of one env, each starting from a zero state (and zeroed again where an
+  // episode starts inside it), as truncated back-propagation through time.
+  const int L = net.recurrent() ? o.bptt : 1;
+  if (L < 1 || o.minibatch_size % L != 0)
+    throw std::invalid_argument("behaviour cloning: minibatch " + std::to_string(o.minibatch_size) +
+                                " is not a whole number of bptt chunks (" + std::to_string(L) +
+                                ")");
+  std::vector<long long> sequences;  // first sample of each
+  for (std::size_t e = 0; e + 1 < demos.env_begin.size(); ++e)
+    for (long long t = demos.env_begin[e]; t + L <= demos.env_begin[e + 1]; t += L)
+      sequences.push_back(t);
+  const long long S = static_cast<long long>(sequences.size());
+  const int B = static_cast<int>(std::min<long long>(o.minibatch_size / L, S));
+  if (B < 1)
+    throw std::invalid_argument("behaviour cloning: no env recorded " + std::to_string(L) +
+                                " steps (one bptt chunk)");
+  const int M = B * L, A = demos.action_size;
   const std::size_t raw_bytes = demos.obs_bytes, stored_bytes = net.stored_obs_bytes();
 
   // The normaliser sees the expert's states, as PPO's would during its own rollouts.
@@ -228,31 +248,35 @@ CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneO
   nn::ActorCritic::Workspace ws;
   std::vector<std::byte> raw(static_cast<std::size_t>(M) * raw_bytes),
       stored(static_cast<std::size_t>(M) * stored_bytes);
-  std::vector<float> actions(static_cast<std::size_t>(M) * A), greedy(actions.size());
+  std::vector<float> actions(static_cast<std::size_t>(M) * A), greedy(actions.size()), starts(M);
+  std::vector<long long> picked(M);  // the sample in each column
+  const nn::Matrix zero_state = nn::Matrix::Zero(net.lstm_size(), B);
   nn::Matrix x;
   nn::Vector logp(M), entropy(M), dlogp(M), dentropy = nn::Vector::Zero(M);
-  std::vector<long long> order(N);
-  std::iota(order.begin(), order.end(), 0LL);
   const std::size_t split = net.actor_parameter_count();
   const float max_norm = static_cast<float>(o.max_grad_norm);
 
   CloneStats stats;
-  stats.samples = N;
-  const long long batches = N / M;
+  stats.samples = S * L;
+  const long long batches = S / B;
   for (int epoch = 0; epoch < o.epochs; ++epoch) {
-    for (long long k = N - 1; k > 0; --k)  // Fisher-Yates from the run's RNG
-      std::swap(order[k], order[static_cast<long long>(rng.next() % (k + 1))]);
+    for (long long k = S - 1; k > 0; --k)  // Fisher-Yates from the run's RNG
+      std::swap(sequences[k], sequences[static_cast<long long>(rng.next() % (k + 1))]);
     double nll = 0, value_loss = 0, weight_sum = 0, correct = 0;
-    for (long long b = 0; b < batches; ++b) {
-      const long long* picked = order.data() + b * M;
-      for (int j = 0; j < M; ++j) {
-        std::memcpy(raw.data() + j * raw_bytes, demos.obs.data() + picked[j] * raw_bytes,
-                    raw_bytes);
-        std::copy_n(demos.actions.begin() + picked[j] * A, A, actions.begin() + j * A);
-      }
+    for (long long batch = 0; batch < batches; ++batch) {
+      // Column t * B + b is step t of sequence b (the layout ActorCritic::forward takes).
+      for (int t = 0; t < L; ++t)
+        for (int b = 0; b < B; ++b) {
+          const int col = t * B + b;
+          const long long n = sequences[batch * B + b] + t;
+          picked[col] = n;
+          std::memcpy(raw.data() + col * raw_bytes, demos.obs.data() + n * raw_bytes, raw_bytes);
+          std::copy_n(demos.actions.begin() + n * A, A, actions.begin() + col * A);
+          starts[col] = t == 0 ? 1.0f : demos.starts[n];
+        }
       net.store(raw.data(), raw_bytes, M, stored.data());
       net.decode(stored.data(), M, x);
-      net.forward(x, M, {}, nullptr, nullptr, ws);
+      net.forward(x, B, starts, &zero_state, &zero_state, ws);
       dist.evaluate(*ws.dist_out, actions, logp, entropy);
       dlogp.setConstant(-1.0f / static_cast<float>(M));
       nll -= logp.sum();

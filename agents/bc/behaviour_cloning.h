@@ -61,7 +61,9 @@ struct Demonstrations {
   // the episode did not end within the recording or was cut by the time limit (no target).
   nn::Matrix targets;
   std::vector<float> target_weight;
-  int episodes = 0;                                        // that ended within the recording
+  std::vector<float> starts;         // 1 where an episode starts
+  std::vector<long long> env_begin;  // env e's samples: [env_begin[e], env_begin[e + 1])
+  int episodes = 0;                  // that ended within the recording
   double mean_return = 0, mean_cost = 0, mean_length = 0;  // of those
 
   long long size() const { return static_cast<long long>(target_weight.size()); }
@@ -69,8 +71,9 @@ struct Demonstrations {
 
 // Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
 // true recording ends early and the result is empty. `progress` (may be empty) gets the steps
-// recorded so far, now and then, from one thread (0 once all is checked and recording starts). Throws std::invalid_argument when the
-// observations would not fit in max_bytes, and what the factory or the envs throw.
+// recorded so far, now and then, from one thread (0 once all is checked and recording starts).
+// Throws std::invalid_argument when the observations would not fit in max_bytes, and what the
+// factory or the envs throw.
 Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
                       const RecordOptions& options, const std::function<bool()>& stop,
                       const std::function<void(long long steps)>& progress = {});
@@ -81,6 +84,7 @@ struct CloneOptions {
   double learning_rate = 1e-3;
   double vf_coef = 0.5;  // weight of the critics' squared error
   double max_grad_norm = 0.5;
+  int bptt = 16;  // LSTM: steps per training sequence (divides minibatch_size)
 };
 
 struct CloneStats {
@@ -90,9 +94,10 @@ struct CloneStats {
   long long samples = 0, minibatches = 0;
 };
 
-// Fits `net` (feed-forward; its critics must match the demonstrations' targets) to the
-// demonstrations: first its observation normaliser to their observations, then epochs of
-// shuffled minibatches with a fresh Adam. `progress` (may be empty) gets a line per epoch.
+// Fits `net` (its critics must match the demonstrations' targets) to the demonstrations: first
+// its observation normaliser to their observations, then epochs of shuffled minibatches with a
+// fresh Adam; an LSTM network on sequences of bptt steps of one env from a zero state.
+// `progress` (may be empty) gets a line per epoch.
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options,
                  envs::Rng& rng, const std::function<void(const std::string&)>& progress);
 

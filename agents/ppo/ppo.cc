@@ -118,9 +118,9 @@ void Params::validate() const {
       fail("minibatch_size " + std::to_string(minibatch_size) +
            " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
   }
-  if (bc_steps > 0 && lstm > 0)
-    fail("bc_steps: behaviour cloning warm-starts feed-forward policies only, not lstm " +
-         std::to_string(lstm));
+  if (bc_steps > 0 && lstm > 0 && bc_minibatch % bptt != 0)
+    fail("bc_minibatch " + std::to_string(bc_minibatch) +
+         " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
   parse_sizes(hidden);
 }
 

@@ -130,6 +130,7 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   clone.learning_rate = p.bc_lr;
   clone.vf_coef = p.vf_coef;
   clone.max_grad_norm = p.max_grad_norm;
+  clone.bptt = p.bptt;
   envs::Rng rng(o.seed ^ 0xB0C5EEDull);
   std::function<void(const std::string&)> progress;
   if (o.progress) progress = [&o](const std::string& line) { o.progress(line, true); };

@@ -102,8 +102,8 @@ cli_test(train_bc train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --b
 set_tests_properties(cli.train_bc PROPERTIES PASS_REGULAR_EXPRESSION "trained 256 steps")
 cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle"
           train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
-cli_error(train_bc_lstm "behaviour cloning warm-starts feed-forward policies only" train
-          --env ColonNav-v0 --lstm 8 --bc-steps 64 --out ${TMP}/train_bad)
+cli_error(train_bc_bptt "bc_minibatch 24 is not a whole number of bptt chunks \\(16\\)" train
+          --env ColonNav-v0 --lstm 8 --bc-steps 64 --bc-minibatch 24 --out ${TMP}/train_bad)
 cli_error(train_unknown_algo "--algo: bad value 'sac' for 'algo': expected one of: ppo, lppo"
           train --env Fixture-v0 --algo sac --out ${TMP}/train_bad)
 cli_error(train_negative_lr "--learning-rate: bad value '-0.1'.*expected number in" train

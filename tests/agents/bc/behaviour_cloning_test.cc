@@ -128,10 +128,15 @@ TEST(BehaviourCloning, BadRequestsNameTheProblem) {
             std::string::npos);
   config.lstm = 8;
   nn::ActorCritic recurrent(env->spec().observation_space, env->spec().action_space, config, 2);
-  EXPECT_NE(error_of([&] { clone(recurrent, d, {}, rng, {}); }).find("LSTM"), std::string::npos);
+  CloneOptions uneven;
+  uneven.bptt = 5;
+  uneven.minibatch_size = 64;
+  EXPECT_NE(error_of([&] { clone(recurrent, d, uneven, rng, {}); }).find("bptt chunks (5)"),
+            std::string::npos);
 }
 
-// Mean return of the network's most likely actions over `episodes` fresh episodes.
+// Mean return of the network's most likely actions over `episodes` fresh episodes (an LSTM
+// carries its state through each episode).
 double greedy_return(nn::ActorCritic& net, const envs::EnvFactory& factory, int episodes) {
   const auto env = factory();
   std::vector<std::byte> obs(env->spec().observation_space.byte_size()),
@@ -139,14 +144,20 @@ double greedy_return(nn::ActorCritic& net, const envs::EnvFactory& factory, int 
   std::vector<double> info(env->spec().info_fields.size()), action(1);
   std::vector<float> mode(1);
   nn::ActorCritic::Workspace ws;
-  nn::Matrix x;
+  nn::Matrix x, h = nn::Matrix::Zero(net.lstm_size(), 1), c = h;
   double total = 0;
   for (int e = 0; e < episodes; ++e) {
     env->reset(1000 + e, obs, info);
+    std::vector<float> start{1.0f};
     for (bool over = false; !over;) {
       net.store(obs.data(), obs.size(), 1, stored.data());
       net.decode(stored.data(), 1, x);
-      net.forward(x, 1, {}, nullptr, nullptr, ws);
+      net.forward(x, 1, start, &h, &c, ws);
+      start[0] = 0.0f;
+      if (net.recurrent()) {
+        h = net.last_h(ws);
+        c = net.last_c(ws);
+      }
       net.distribution().mode(*ws.dist_out, mode);
       action[0] = env->spec().action_space.kind() == envs::Space::Kind::kBox
                       ? std::clamp(double(mode[0]), -1.0, 1.0)
@@ -159,11 +170,12 @@ double greedy_return(nn::ActorCritic& net, const envs::EnvFactory& factory, int 
   return total / episodes;
 }
 
-void expect_clone_learns(const std::string& action_kind) {
+void expect_clone_learns(const std::string& action_kind, int lstm = 0) {
   const Demonstrations d = record(target(action_kind), experts(), options(6000, 2), {});
   const auto env = target(action_kind)();
   nn::NetworkConfig config;
   config.hidden = {32, 32};
+  config.lstm = lstm;
   nn::ActorCritic net(env->spec().observation_space, env->spec().action_space, config, 1);
   net.initialize(3);
   envs::Rng rng(7);
@@ -171,6 +183,7 @@ void expect_clone_learns(const std::string& action_kind) {
   CloneOptions o;
   o.epochs = 30;
   o.minibatch_size = 64;
+  o.bptt = 8;
   const CloneStats s = clone(net, d, o, rng, {});
   const double after = greedy_return(net, target(action_kind), 50);
   // The expert's return: 0.9 - 0.1 (length - 1), at least 0.1 (9 steps); an untrained policy
@@ -195,6 +208,7 @@ void expect_clone_learns(const std::string& action_kind) {
 
 TEST(BehaviourCloning, CloneActsAsTheExpertDiscrete) { expect_clone_learns("discrete"); }
 TEST(BehaviourCloning, CloneActsAsTheExpertBox) { expect_clone_learns("box"); }
+TEST(BehaviourCloning, CloneActsAsTheExpertRecurrent) { expect_clone_learns("discrete", 16); }
 
 training::RunOptions warm_run(const fs::path& out, int threads) {
   training::RunOptions o;
@@ -251,7 +265,8 @@ TEST(BehaviourCloning, WarmStartRefusesWhatItCannotDo) {
   o = warm_run(dir, 1);
   o.params.lstm = 8;
   o.params.bptt = 16;
-  EXPECT_NE(error_of([&] { o.params.validate(); }).find("feed-forward"), std::string::npos);
+  o.params.bc_minibatch = 24;
+  EXPECT_NE(error_of([&] { o.params.validate(); }).find("bc_minibatch 24"), std::string::npos);
   o = warm_run(dir, 1);
   int polls = 0;
   o.stop_requested = [&] { return ++polls > 1; };
