@@ -6,6 +6,7 @@
 #include <cstring>
 #include <exception>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -15,8 +16,10 @@
 namespace surgym::agents::bc {
 namespace {
 
-// Episode seeds of the demonstrations: a stream apart from the training run's own episodes.
+// Episode seeds of the demonstrations: a stream apart from the training run's own episodes;
+// the driver's sampling has one of its own.
 constexpr std::uint64_t kDemoStream = 0xDE305EED00000001ull;
+constexpr std::uint64_t kDriveStream = 0xD0A66E5EED000002ull;
 
 // One env's recording.
 struct Track {
@@ -26,7 +29,50 @@ struct Track {
   std::vector<float> starts;  // 1 where an episode starts
   int episodes = 0;
   double returns = 0, costs_sum = 0, lengths = 0;
+  std::vector<double> metric_sums;
   bool stopped = false;
+};
+
+// The network acting in one env (DAgger): its actions sampled, an LSTM's state carried.
+class Driver {
+ public:
+  Driver(const nn::ActorCritic& net, const envs::Space& action_space, std::uint64_t seed)
+      : net_(net),
+        space_(action_space),
+        rng_(seed),
+        stored_(net.stored_obs_bytes()),
+        sample_(net.distribution().action_size()),
+        h_(nn::Matrix::Zero(net.lstm_size(), 1)),
+        c_(h_) {}
+  void reset() {
+    h_.setZero();
+    c_.setZero();
+    start_[0] = 1.0f;
+  }
+  void act(std::span<const std::byte> obs, std::span<double> action) {
+    net_.store(obs.data(), obs.size(), 1, stored_.data());
+    net_.decode(stored_.data(), 1, x_);
+    net_.forward(x_, 1, start_, &h_, &c_, ws_);
+    net_.distribution().sample(*ws_.dist_out, rng_, sample_);
+    if (net_.recurrent()) {
+      h_ = net_.last_h(ws_);
+      c_ = net_.last_c(ws_);
+    }
+    start_[0] = 0.0f;
+    const bool box = space_.kind() == envs::Space::Kind::kBox;
+    for (std::size_t k = 0; k < action.size(); ++k)
+      action[k] = box ? std::clamp(double(sample_[k]), space_.low()[k], space_.high()[k])
+                      : double(sample_[k]);
+  }
+
+ private:
+  const nn::ActorCritic& net_;
+  const envs::Space& space_;
+  envs::Rng rng_;
+  nn::ActorCritic::Workspace ws_;
+  std::vector<std::byte> stored_;
+  std::vector<float> sample_, start_{1.0f};
+  nn::Matrix x_, h_, c_;
 };
 
 std::unique_ptr<Expert> make_expert(const ExpertFactory& experts, const std::string& name,
@@ -51,10 +97,17 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   const auto env = factory();
   const envs::EnvSpec& spec = env->spec();
   const auto expert = make_expert(experts, o.expert, *env);
+  std::optional<Driver> driver;
+  if (o.driver)
+    driver.emplace(*o.driver, spec.action_space,
+                   envs::VectorEnv::episode_seed(o.seed ^ kDriveStream, env_index, o.round));
   const std::size_t obs_bytes = spec.observation_space.byte_size();
   const std::size_t action_size = spec.action_space.size();
   std::vector<std::byte> obs(obs_bytes);
-  std::vector<double> info(spec.info_fields.size()), action(action_size);
+  std::vector<double> info(spec.info_fields.size()), action(action_size), label(action_size);
+  std::vector<std::size_t> metric_index;
+  for (const auto& m : spec.episode_metrics) metric_index.push_back(spec.info_index(m));
+  track.metric_sums.assign(metric_index.size(), 0.0);
   const std::size_t n = static_cast<std::size_t>(steps);
   track.obs.resize(n * obs_bytes);
   track.actions.resize(n * action_size);
@@ -64,11 +117,13 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   track.ends.assign(n, 0);
   track.starts.assign(n, 0.0f);
 
-  std::uint64_t episode = 0;
+  // Round r's episodes: env_index's episodes r * 2^32, r * 2^32 + 1, ... of the stream.
+  std::uint64_t episode = static_cast<std::uint64_t>(o.round) << 32;
   auto reset = [&] {
     env->reset(envs::VectorEnv::episode_seed(o.seed ^ kDemoStream, env_index, episode++), obs,
                info);
     expert->reset();
+    if (driver) driver->reset();
   };
   reset();
   std::size_t start = 0;  // first step of the current episode
@@ -84,8 +139,12 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
       if (reporter && *progress.report) (*progress.report)(done);
     }
     std::memcpy(track.obs.data() + t * obs_bytes, obs.data(), obs_bytes);
-    expert->act(obs, action);
-    std::copy(action.begin(), action.end(), track.actions.begin() + t * action_size);
+    expert->act(obs, label);
+    std::copy(label.begin(), label.end(), track.actions.begin() + t * action_size);
+    if (driver)
+      driver->act(obs, action);
+    else
+      std::copy(label.begin(), label.end(), action.begin());
     const envs::StepResult r = env->step(action, obs, info);
     track.rewards[t] = static_cast<float>(r.reward);
     track.costs[t] = static_cast<float>(r.cost);
@@ -101,6 +160,8 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
       track.returns += ret;
       track.costs_sum += cost;
       track.lengths += static_cast<double>(t + 1 - start);
+      for (std::size_t m = 0; m < metric_index.size(); ++m)
+        track.metric_sums[m] += info[metric_index[m]];
       ret = cost = 0;
       start = t + 1;
       reset();
@@ -135,6 +196,10 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
     demos.obs_bytes = probe->spec().observation_space.byte_size();
     demos.action_size = static_cast<int>(probe->spec().action_space.size());
     make_expert(experts, o.expert, *probe);  // a bad name fails before any work
+    demos.metric_names = probe->spec().episode_metrics;
+    if (o.driver && o.driver->distribution().action_size() != demos.action_size)
+      throw std::invalid_argument("behaviour cloning: the driving network's actions do not fit " +
+                                  probe->spec().id);
   }
   const long long per_env = (o.steps + o.num_envs - 1) / o.num_envs;
   const double bytes = static_cast<double>(per_env) * o.num_envs * double(demos.obs_bytes);
@@ -178,6 +243,7 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
   demos.targets.resize(o.critics, static_cast<Eigen::Index>(total));
   Eigen::Index column = 0;
   double returns = 0, costs = 0, lengths = 0;
+  demos.metric_means.assign(demos.metric_names.size(), 0.0);
   for (const auto& t : tracks) {
     demos.obs.insert(demos.obs.end(), t.obs.begin(), t.obs.end());
     demos.actions.insert(demos.actions.end(), t.actions.begin(), t.actions.end());
@@ -192,13 +258,58 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
     returns += t.returns;
     costs += t.costs_sum;
     lengths += t.lengths;
+    for (std::size_t m = 0; m < t.metric_sums.size(); ++m)
+      demos.metric_means[m] += t.metric_sums[m];
   }
   if (demos.episodes > 0) {
     demos.mean_return = returns / demos.episodes;
     demos.mean_cost = costs / demos.episodes;
     demos.mean_length = lengths / demos.episodes;
+    for (double& m : demos.metric_means) m /= demos.episodes;
   }
   return demos;
+}
+
+void Demonstrations::append(const Demonstrations& more) {
+  if (size() == 0) {
+    *this = more;
+    return;
+  }
+  if (more.obs_bytes != obs_bytes || more.action_size != action_size ||
+      more.targets.rows() != targets.rows() || more.metric_names != metric_names)
+    throw std::invalid_argument("behaviour cloning: recordings of different envs or critics");
+  const long long offset = size();
+  obs.insert(obs.end(), more.obs.begin(), more.obs.end());
+  actions.insert(actions.end(), more.actions.begin(), more.actions.end());
+  target_weight.insert(target_weight.end(), more.target_weight.begin(), more.target_weight.end());
+  starts.insert(starts.end(), more.starts.begin(), more.starts.end());
+  for (std::size_t e = 1; e < more.env_begin.size(); ++e)
+    env_begin.push_back(offset + more.env_begin[e]);
+  nn::Matrix joined(targets.rows(), targets.cols() + more.targets.cols());
+  joined << targets, more.targets;
+  targets.swap(joined);
+  const int all = episodes + more.episodes;
+  if (all > 0) {
+    const auto mix = [&](double a, double b) { return (a * episodes + b * more.episodes) / all; };
+    mean_return = mix(mean_return, more.mean_return);
+    mean_cost = mix(mean_cost, more.mean_cost);
+    mean_length = mix(mean_length, more.mean_length);
+    for (std::size_t m = 0; m < metric_means.size(); ++m)
+      metric_means[m] = mix(metric_means[m], more.metric_means[m]);
+  }
+  episodes = all;
+}
+
+void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long first) {
+  auto* norm = net.normalizer();
+  if (norm == nullptr) return;
+  const int size = norm->size();
+  for (long long s = first; s < demos.size(); s += 4096) {
+    const Eigen::Index count =
+        static_cast<Eigen::Index>(std::min<long long>(4096, demos.size() - s));
+    norm->update(Eigen::Map<const nn::Matrix>(
+        reinterpret_cast<const float*>(demos.obs.data() + s * demos.obs_bytes), size, count));
+  }
 }
 
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
@@ -233,16 +344,6 @@ CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneO
                                 " steps (one bptt chunk)");
   const int M = B * L, A = demos.action_size;
   const std::size_t raw_bytes = demos.obs_bytes, stored_bytes = net.stored_obs_bytes();
-
-  // The normaliser sees the expert's states, as PPO's would during its own rollouts.
-  if (auto* norm = net.normalizer()) {
-    const int size = norm->size();
-    for (long long s = 0; s < N; s += 4096) {
-      const Eigen::Index count = static_cast<Eigen::Index>(std::min<long long>(4096, N - s));
-      norm->update(Eigen::Map<const nn::Matrix>(
-          reinterpret_cast<const float*>(demos.obs.data() + s * raw_bytes), size, count));
-    }
-  }
 
   nn::Adam adam(net.params().size(), nn::Adam::Params{static_cast<float>(o.learning_rate)});
   nn::ActorCritic::Workspace ws;

@@ -5,7 +5,10 @@
 // the actor then learns the expert's actions by maximum likelihood (cross-entropy for discrete
 // actions, the Gaussian's log-likelihood for Box actions), and the critics learn the
 // demonstrated discounted returns (and costs, for L-PPO), so that PPO's first advantages come
-// from a critic of the policy it starts from rather than a random one.
+// from a critic of the policy it starts from rather than a random one. With more rounds it is
+// DAgger (Ross et al. 2011): the clone drives, sampling its actions, the expert labels the
+// states the clone reaches, and the clone is refitted on everything recorded so far, so that
+// it learns to recover from its own mistakes, which the expert never makes.
 //
 // Deterministic: env i's k-th episode is seeded with VectorEnv::episode_seed on a stream of its
 // own, each env's trajectory is recorded on one worker, and the minibatches are drawn from a
@@ -49,6 +52,10 @@ struct RecordOptions {
   double gamma = 0.99;                           // discount of the value targets
   int critics = 1;                               // 2: a cost-to-go target as well (L-PPO)
   std::size_t max_bytes = std::size_t(2) << 30;  // observations kept, at most
+  // DAgger: when set, this network drives (actions sampled from it) and the expert only labels.
+  // It must fit the env's spaces; it is read, not changed, by all workers at once.
+  const nn::ActorCritic* driver = nullptr;
+  int round = 0;  // seeds the episodes and the driver's sampling of each round apart
 };
 
 // Recorded steps, sample-major, envs one after the other.
@@ -65,8 +72,14 @@ struct Demonstrations {
   std::vector<long long> env_begin;  // env e's samples: [env_begin[e], env_begin[e + 1])
   int episodes = 0;                  // that ended within the recording
   double mean_return = 0, mean_cost = 0, mean_length = 0;  // of those
+  // Means of the env's episode metrics (EnvSpec::episode_metrics) over those episodes.
+  std::vector<std::string> metric_names;
+  std::vector<double> metric_means;
 
   long long size() const { return static_cast<long long>(target_weight.size()); }
+  // Adds another recording's samples (its envs after these); the episode statistics become
+  // those of both. Throws std::invalid_argument when the two do not fit together.
+  void append(const Demonstrations& more);
 };
 
 // Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
@@ -94,10 +107,13 @@ struct CloneStats {
   long long samples = 0, minibatches = 0;
 };
 
-// Fits `net` (its critics must match the demonstrations' targets) to the demonstrations: first
-// its observation normaliser to their observations, then epochs of shuffled minibatches with a
-// fresh Adam; an LSTM network on sequences of bptt steps of one env from a zero state.
-// `progress` (may be empty) gets a line per epoch.
+// Merges the observations from sample `first` on into the network's normaliser (if it has one),
+// as PPO's rollouts would.
+void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long first = 0);
+
+// Fits `net` (its critics must match the demonstrations' targets) to the demonstrations: epochs
+// of shuffled minibatches with a fresh Adam; an LSTM network on sequences of bptt steps of one
+// env from a zero state. `progress` (may be empty) gets a line per epoch.
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options,
                  envs::Rng& rng, const std::function<void(const std::string&)>& progress);
 

@@ -72,6 +72,10 @@ const envs::ConfigSchema<Params>& Params::schema() {
                    "update, actor and critics (0 = none)")
           .text("bc_expert", &P::bc_expert, "a policy name (see eval --policy)",
                 "warm start: the expert to clone")
+          .integer("bc_rounds", &P::bc_rounds, 1, 100,
+                   "warm start: recording rounds of bc_steps each; after the first (the expert "
+                   "drives) the clone drives with sampled actions and the expert labels its "
+                   "states (DAgger), and the clone is refitted on all of them")
           .integer("bc_epochs", &P::bc_epochs, 1, 10000,
                    "warm start: passes over the demonstrations")
           .integer("bc_minibatch", &P::bc_minibatch, 1, 1'000'000,

@@ -58,6 +58,7 @@ struct Params {
   // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
   long long bc_steps = 0;  // 0 = none
   std::string bc_expert = "oracle";
+  int bc_rounds = 1;  // > 1: DAgger, the clone drives the later rounds
   int bc_epochs = 10;
   int bc_minibatch = 256;
   double bc_lr = 1e-3;

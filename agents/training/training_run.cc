@@ -94,12 +94,13 @@ class ProgressLog {
   std::ofstream out_;
 };
 
-// The warm start: clones the expert into the fresh network, writes DIR/bc.json. False when
-// stopped on request (nothing is kept).
+// The warm start: clones the expert into the fresh network over bc_rounds rounds (DAgger after
+// the first), writes DIR/bc.json. False when stopped on request (nothing is kept).
 bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& algo) {
   if (!o.experts) throw std::invalid_argument("bc_steps: no experts to clone in this program");
   const auto start = Clock::now();
   const ppo::Params& p = o.params;
+  nn::ActorCritic& net = algo.network();
   bc::RecordOptions record;
   record.expert = p.bc_expert;
   record.steps = p.bc_steps;
@@ -108,22 +109,6 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   record.seed = o.seed;
   record.gamma = p.gamma;
   record.critics = algo.lagrangian() ? 2 : 1;
-  std::function<void(long long)> recorded;
-  if (o.progress)
-    recorded = [&o, &p](long long steps) {
-      if (steps == 0)
-        o.progress("behaviour cloning: recording " + std::to_string(p.bc_steps) + " steps of '" +
-                       p.bc_expert + "' on " + std::to_string(p.num_envs) + " envs",
-                   true);
-      else
-        o.progress("behaviour cloning: recorded " + std::to_string(steps) + "/" +
-                       std::to_string(p.bc_steps) + " steps",
-                   false);
-    };
-  const bc::Demonstrations demos =
-      bc::record(factory, o.experts, record, o.stop_requested, recorded);
-  if (demos.size() == 0) return false;
-  const double record_s = seconds_since(start);
   bc::CloneOptions clone;
   clone.epochs = p.bc_epochs;
   clone.minibatch_size = p.bc_minibatch;
@@ -132,22 +117,66 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   clone.max_grad_norm = p.max_grad_norm;
   clone.bptt = p.bptt;
   envs::Rng rng(o.seed ^ 0xB0C5EEDull);
-  std::function<void(const std::string&)> progress;
-  if (o.progress) progress = [&o](const std::string& line) { o.progress(line, true); };
-  const bc::CloneStats stats = bc::clone(algo.network(), demos, clone, rng, progress);
+  std::function<void(const std::string&)> said;
+  if (o.progress) said = [&o](const std::string& line) { o.progress(line, true); };
+
+  bc::Demonstrations all;
+  nlohmann::json rounds = nlohmann::json::array();
+  bc::CloneStats stats;
+  for (int round = 0; round < p.bc_rounds; ++round) {
+    const std::string who = round == 0 ? "'" + p.bc_expert + "'" : "the clone";
+    const std::string prefix = "behaviour cloning round " + std::to_string(round + 1) + "/" +
+                               std::to_string(p.bc_rounds) + ": ";
+    std::function<void(long long)> recorded;
+    if (o.progress)
+      recorded = [&](long long steps) {
+        if (steps == 0)
+          o.progress(prefix + who + " drives " + std::to_string(p.bc_steps) + " steps on " +
+                         std::to_string(p.num_envs) + " envs",
+                     true);
+        else
+          o.progress(prefix + "recorded " + std::to_string(steps) + "/" +
+                         std::to_string(p.bc_steps) + " steps",
+                     false);
+      };
+    record.round = round;
+    record.driver = round == 0 ? nullptr : &net;
+    record.max_bytes = (std::size_t(2) << 30) - all.obs.size();
+    const bc::Demonstrations demos =
+        bc::record(factory, o.experts, record, o.stop_requested, recorded);
+    if (demos.size() == 0) return false;
+    nlohmann::json summary = {{"driver", round == 0 ? p.bc_expert : "clone"},
+                              {"steps", demos.size()},
+                              {"episodes", demos.episodes},
+                              {"mean_return", demos.mean_return},
+                              {"mean_cost", demos.mean_cost},
+                              {"mean_length", demos.mean_length}};
+    std::string metrics;
+    for (std::size_t m = 0; m < demos.metric_names.size(); ++m) {
+      summary["episode/" + demos.metric_names[m]] = demos.metric_means[m];
+      metrics += ", " + demos.metric_names[m] + " " + cell(demos.metric_means[m]);
+    }
+    if (said)
+      said(prefix + std::to_string(demos.episodes) + " episodes ended: return " +
+           cell(demos.mean_return) + ", cost " + cell(demos.mean_cost) + ", length " +
+           cell(demos.mean_length) + metrics);
+    bc::fit_normalizer(net, demos);
+    all.append(demos);
+    stats = bc::clone(net, all, clone, rng, said);
+    summary["accuracy"] = stats.accuracy;
+    summary["nll"] = stats.nll;
+    summary["value_loss"] = stats.value_loss;
+    rounds.push_back(summary);
+  }
   fs::create_directories(o.out);
   write_json(o.out / "bc.json", {{"expert", p.bc_expert},
-                                 {"steps", demos.size()},
-                                 {"episodes", demos.episodes},
-                                 {"expert_mean_return", demos.mean_return},
-                                 {"expert_mean_cost", demos.mean_cost},
-                                 {"expert_mean_length", demos.mean_length},
+                                 {"steps", all.size()},
                                  {"epochs", p.bc_epochs},
-                                 {"nll", stats.nll},
                                  {"accuracy", stats.accuracy},
+                                 {"nll", stats.nll},
                                  {"value_loss", stats.value_loss},
-                                 {"record_s", record_s},
-                                 {"clone_s", seconds_since(start) - record_s}});
+                                 {"rounds", rounds},
+                                 {"wall_s", seconds_since(start)}});
   return true;
 }
 

@@ -102,6 +102,40 @@ TEST(BehaviourCloning, RecordingIsTheSameOnAnyThreadCount) {
   EXPECT_TRUE(a.targets == b.targets);
 }
 
+// DAgger: an (untrained) network drives; every recorded action is still the expert's label of
+// the state the network reached, and the recording does not depend on the thread count.
+TEST(BehaviourCloning, DriverActsAndTheExpertLabels) {
+  const auto env = target("discrete")();
+  nn::NetworkConfig config;
+  config.hidden = {8};
+  nn::ActorCritic net(env->spec().observation_space, env->spec().action_space, config, 1);
+  net.initialize(2);
+  RecordOptions o = options(600, 1);
+  o.driver = &net;
+  o.round = 1;
+  const Demonstrations driven = record(target("discrete"), experts(), o, {});
+  o.threads = 3;
+  const Demonstrations again = record(target("discrete"), experts(), o, {});
+  EXPECT_EQ(driven.obs, again.obs);
+  EXPECT_TRUE(driven.targets == again.targets);
+  const Demonstrations expert = record(target("discrete"), experts(), options(600, 1), {});
+  // A near-random driver rarely reaches the target in 20 steps: longer episodes, lower return.
+  EXPECT_GT(driven.mean_length, expert.mean_length + 3);
+  EXPECT_LT(driven.mean_return, expert.mean_return - 0.5);
+  int off_expert_path = 0;
+  for (long long k = 0; k < driven.size(); ++k) {
+    float x[2];
+    std::memcpy(x, driven.obs.data() + k * driven.obs_bytes, sizeof(x));
+    EXPECT_EQ(driven.actions[k], x[1] > x[0] ? 2.0f : 0.0f) << k;
+    // The expert never moves away from its target; the driver does.
+    off_expert_path += std::abs(x[0]) > std::abs(x[1]) + 0.15f;
+  }
+  EXPECT_GT(off_expert_path, 0);
+  ASSERT_EQ(driven.metric_names, std::vector<std::string>{"success"});
+  EXPECT_LT(driven.metric_means[0], expert.metric_means[0]);
+  EXPECT_EQ(expert.metric_means[0], 1.0);
+}
+
 TEST(BehaviourCloning, StopRequestedEndsWithNothing) {
   int polls = 0;
   const Demonstrations d =
@@ -184,6 +218,7 @@ void expect_clone_learns(const std::string& action_kind, int lstm = 0) {
   o.epochs = 30;
   o.minibatch_size = 64;
   o.bptt = 8;
+  fit_normalizer(net, d);
   const CloneStats s = clone(net, d, o, rng, {});
   const double after = greedy_return(net, target(action_kind), 50);
   // The expert's return: 0.9 - 0.1 (length - 1), at least 0.1 (9 steps); an untrained policy
@@ -248,6 +283,24 @@ TEST(BehaviourCloning, WarmStartsATrainingRunTheSameOnAnyThreadCount) {
   std::getline(csv, row);
   for (int k = 0; k < 3; ++k) row = row.substr(row.find(',') + 1);
   EXPECT_GT(std::stod(row.substr(0, row.find(','))), 0.0) << row;
+  fs::remove_all(one);
+  fs::remove_all(two);
+}
+
+TEST(BehaviourCloning, DaggerRoundsRecordMoreAndStayDeterministic) {
+  const fs::path one = temp_dir("d1"), two = temp_dir("d2");
+  auto a = warm_run(one, 1), b = warm_run(two, 2);
+  a.params.bc_rounds = b.params.bc_rounds = 3;
+  ASSERT_TRUE(training::train(a, testing::toy_registry()).finished);
+  ASSERT_TRUE(training::train(b, testing::toy_registry()).finished);
+  EXPECT_EQ(read_file(one / "final.ckpt"), read_file(two / "final.ckpt"));
+  const auto bc = nlohmann::json::parse(read_file(one / "bc.json"));
+  ASSERT_EQ(bc["rounds"].size(), 3u);
+  EXPECT_EQ(bc["steps"], 3 * 4000);
+  EXPECT_EQ(bc["rounds"][0]["driver"], "towards");
+  EXPECT_EQ(bc["rounds"][1]["driver"], "clone");
+  // The clone of round 1 drives round 2 about as well as the expert drove round 1.
+  EXPECT_GT(bc["rounds"][1]["episode/success"].get<double>(), 0.9);
   fs::remove_all(one);
   fs::remove_all(two);
 }
