@@ -350,19 +350,17 @@ struct Credit {
   double violated = 0, safe = 0;
 };
 
-// The boxes still to bound, in a ring buffer: taken from the front (breadth-first: the largest
-// boxes first, so a time limit leaves the unknown volume spread evenly) while there are fewer
-// than `limit`, else from the back (depth-first: the frontier stays within limit + max depth).
-// Grows by doubling, up to what it can hold; never shrinks.
+// The boxes still to bound, in a ring buffer, taken from the front: breadth-first, the largest
+// boxes first, so that a time limit leaves the unknown volume spread evenly. It holds at most
+// `limit` boxes: when full, the quarter of them with the least unknown volume (by their credit)
+// are retired, i.e. left undecided as leaves, which costs the least volume for the room.
+// Grows by doubling, up to the limit; never shrinks.
 class Frontier {
  public:
-  // At most limit + max_depth + 1 boxes are ever waiting.
-  Frontier(int inputs, std::size_t limit, int max_depth)
-      : n_(static_cast<std::size_t>(inputs)),
-        limit_(limit),
-        max_capacity_(limit + static_cast<std::size_t>(max_depth) + 2) {}
+  Frontier(int inputs, std::size_t limit) : n_(static_cast<std::size_t>(inputs)), limit_(limit) {}
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
+  bool full() const { return size_ >= limit_; }
 
   void push(std::span<const double> low, std::span<const double> high, int depth,
             const Credit& credit) {
@@ -376,13 +374,8 @@ class Frontier {
   }
 
   int pop(std::vector<double>& low, std::vector<double>& high, Credit& credit) {
-    std::size_t slot;
-    if (size_ < limit_) {
-      slot = head_;
-      head_ = (head_ + 1) % depth_.size();
-    } else {
-      slot = (head_ + size_ - 1) % depth_.size();
-    }
+    const std::size_t slot = head_;
+    head_ = (head_ + 1) % depth_.size();
     --size_;
     std::copy_n(record(slot), n_, low.begin());
     std::copy_n(record(slot) + n_, n_, high.begin());
@@ -397,18 +390,51 @@ class Frontier {
       f(depth_[slot], credit_[slot]);
     }
   }
+  // Removes the `count` boxes with the least unknown volume (ties: the earlier waiting), each
+  // handed to f(low, high, depth, credit) first; the others keep their order.
+  template <class F>
+  void retire(std::size_t count, F&& f) {
+    count = std::min(count, size_);
+    order_.clear();
+    for (std::size_t k = 0; k < size_; ++k) {
+      const std::size_t slot = (head_ + k) % depth_.size();
+      const Credit& c = credit_[slot];
+      order_.push_back({std::ldexp(std::max(0.0, 1 - c.violated - c.safe), -depth_[slot]), k});
+    }
+    std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count),
+                     order_.end());
+    retired_.assign(size_, 0);
+    for (std::size_t r = 0; r < count; ++r) retired_[order_[r].second] = 1;
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < size_; ++k) {
+      const std::size_t from = (head_ + k) % depth_.size();
+      if (retired_[k]) {
+        f(std::span<const double>(record(from), n_), std::span<const double>(record(from) + n_, n_),
+          depth_[from], credit_[from]);
+        continue;
+      }
+      const std::size_t to = (head_ + kept++) % depth_.size();
+      if (to == from) continue;
+      std::copy_n(record(from), 2 * n_, record(to));
+      depth_[to] = depth_[from];
+      credit_[to] = credit_[from];
+    }
+    size_ = kept;
+  }
 
  private:
-  std::size_t n_, limit_, max_capacity_;
+  std::size_t n_, limit_;
   std::vector<double> boxes_;
   std::vector<int> depth_;
   std::vector<Credit> credit_;
   std::size_t head_ = 0, size_ = 0;
+  std::vector<std::pair<double, std::size_t>> order_;  // retire(): (unknown volume, position)
+  std::vector<char> retired_;
 
   double* record(std::size_t slot) { return boxes_.data() + 2 * n_ * slot; }
   void grow() {
     const std::size_t old = depth_.size(),
-                      capacity = std::min(std::max<std::size_t>(64, 2 * old), max_capacity_);
+                      capacity = std::min(std::max<std::size_t>(64, 2 * old), limit_ + 1);
     std::vector<double> boxes(2 * n_ * capacity);
     std::vector<int> depth(capacity);
     std::vector<Credit> credit(capacity);
@@ -422,6 +448,8 @@ class Frontier {
     depth_.swap(depth);
     credit_.swap(credit);
     head_ = 0;
+    order_.reserve(capacity);
+    retired_.reserve(capacity);
   }
 };
 
@@ -475,6 +503,8 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
   if (options.max_depth < 0 || options.max_depth > 1000)
     throw std::invalid_argument("verify: max depth " + std::to_string(options.max_depth) +
                                 " is not in 0..1000");
+  if (options.max_boxes < 0)
+    throw std::invalid_argument("verify: the box budget must be >= 0 (0 = none)");
   if (!(options.time_limit_s > 0))
     throw std::invalid_argument("verify: the time limit must be > 0 s");
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
@@ -510,7 +540,8 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     try_point(point);
   }
 
-  Frontier frontier(n, std::max<std::size_t>(options.frontier_limit, 1), options.max_depth);
+  // Room for a split's second child whenever a box is popped from a full frontier.
+  Frontier frontier(n, std::max<std::size_t>(options.frontier_limit, 2));
   frontier.push(property.low, property.high, 0, Credit{});
   std::vector<double> low(n), high(n), lower(m), upper(m), score(n), not_positive(m),
       not_negative(m), child_low(n), child_high(n);
@@ -545,11 +576,22 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
   };
 
   while (!frontier.empty()) {
-    if (elapsed() > options.time_limit_s) {
+    if (elapsed() > options.time_limit_s ||
+        (options.max_boxes > 0 && result.boxes >= options.max_boxes)) {
       frontier.for_each_box([&](int d, const Credit& c) { claim(c, std::ldexp(1.0, -d)); });
       result.timed_out = true;
       break;
     }
+    if (frontier.full())
+      frontier.retire(
+          frontier.size() / 4 + 1,
+          [&](std::span<const double> lo, std::span<const double> hi, int d, const Credit& c) {
+            claim(c, std::ldexp(1.0, -d));
+            ++result.retired;
+            if (options.keep_leaves)
+              result.leaves.push_back(
+                  {{lo.begin(), lo.end()}, {hi.begin(), hi.end()}, BoxStatus::kUnknown, d});
+          });
     Credit inherited;
     const int depth = frontier.pop(low, high, inherited);
     ++result.boxes;

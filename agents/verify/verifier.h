@@ -24,8 +24,9 @@
 //
 // Search. A box is SAFE when every postcondition is proven on all of it, VIOLATED when some
 // postcondition is proven false on all of it, UNKNOWN otherwise; UNKNOWN boxes are bisected at
-// the midpoint of one input until `max_depth` or the time limit, largest boxes first (a queue,
-// see frontier_limit), so that a time limit leaves the least unknown volume.
+// the midpoint of one input until `max_depth`, the time limit or the box budget, largest boxes
+// first (a queue of at most frontier_limit boxes), so that a time limit leaves the unknown
+// volume spread evenly.
 // A box at depth d holds exactly 2^-d of the precondition's volume (inputs with low == high are
 // never split and do not count), so the safe, violated and unknown volume fractions add to 1.
 #pragma once
@@ -134,10 +135,13 @@ struct VerifyOptions {
   // at most leaf_unknown of it is unknown.
   bool tail_bounds = true;
   double leaf_unknown = 1e-3;
-  // Boxes waiting are bounded breadth-first (largest first) while there are fewer than this,
-  // depth-first beyond. Memory: 16 n + 20 bytes per waiting box for n inputs (72 MiB at most
-  // for 16 inputs).
+  // Boxes waiting, bounded breadth-first (largest first), at most; when that many wait, the
+  // quarter with the least unknown volume are retired (left undecided: PropertyResult::retired).
+  // Memory: 16 n + 20 bytes per waiting box for n inputs (72 MiB for 16 inputs).
   std::size_t frontier_limit = std::size_t(1) << 18;
+  // Stop after bounding this many boxes (0 = no budget): unlike the time limit, a box budget
+  // gives the same result on every machine.
+  long long max_boxes = 0;
 };
 
 struct LeafBox {
@@ -155,7 +159,8 @@ struct PropertyResult {
   long long boxes = 0;  // boxes bounded
   int max_depth_reached = 0;
   double time_s = 0;
-  bool timed_out = false;
+  bool timed_out = false;  // stopped by the time limit or the box budget
+  long long retired = 0;   // boxes left undecided to make room in a full frontier
   // A concrete violating input, checked with a plain forward pass, and its logits; empty when
   // none was found.
   std::vector<double> counterexample, counterexample_outputs;

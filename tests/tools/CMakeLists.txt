@@ -197,7 +197,7 @@ set_tests_properties(cli_verify.json PROPERTIES FIXTURES_REQUIRED cli_verify_pol
 add_test(NAME cli_verify.json_fields COMMAND ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
 set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json
                      PASS_REGULAR_EXPRESSION
-                     "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\"")
+                     "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"retired_boxes\": [0-9]+,\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\"")
 add_test(NAME cli_export.files
          COMMAND ${SURGYM} export --checkpoint ${VERIFY_CKPT} --nnet ${TMP}/cli_export/policy.nnet
                  --vnnlib-dir ${TMP}/cli_export/vnnlib)
@@ -253,10 +253,21 @@ add_test(NAME cli_export.error.properties_alone
                  -DABSENT=${TMP}/cli_export_bad.nnet -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 set_tests_properties(cli_export.error.lstm cli_export.error.input_count
                      cli_export.error.properties_alone PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
+# A box budget: the same verdicts and volumes on every machine.
+add_test(NAME cli_verify.box_budget
+         COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --max-boxes 20 --frontier 8)
+set_tests_properties(cli_verify.box_budget PROPERTIES FIXTURES_REQUIRED cli_verify_policy
+                     PASS_REGULAR_EXPRESSION "10 s, at most 20 boxes per property\n.*theta_up .*theta_left")
+add_test(NAME cli_verify.error.max_boxes_negative
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=${SURGYM};verify;--checkpoint;${VERIFY_CKPT};--max-boxes;-3"
+                 "-DPATTERN=--max-boxes: Value -3 not in range 0 to"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+set_tests_properties(cli_verify.error.max_boxes_negative PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
 add_test(NAME cli_verify.error.frontier_zero
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=${SURGYM};verify;--checkpoint;${VERIFY_CKPT};--frontier;0"
-                 "-DPATTERN=--frontier: Value 0 not in range 1 to"
+                 "-DPATTERN=--frontier: Value 0 not in range 2 to"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 # A checkpoint of another env: no shipped property file; a Box action: no argmax to verify.
 add_test(NAME cli_verify.error.no_property_file

@@ -71,6 +71,7 @@ struct SearchArgs {
   double time_limit = 10;
   bool no_tail_bounds = false;
   std::size_t frontier = verify::VerifyOptions{}.frontier_limit;
+  long long max_boxes = 0;
 
   verify::VerifyOptions options() const {
     verify::VerifyOptions o;
@@ -80,6 +81,7 @@ struct SearchArgs {
     o.time_limit_s = time_limit;
     o.tail_bounds = !no_tail_bounds;
     o.frontier_limit = frontier;
+    o.max_boxes = max_boxes;
     return o;
   }
   void add_to(CLI::App* cmd, const char* time_limit_help) {
@@ -97,9 +99,14 @@ struct SearchArgs {
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     cmd->add_option("--frontier", frontier,
-                    "boxes kept waiting, breadth-first (16 x inputs + 20 bytes each); beyond "
-                    "it the search goes depth-first, and more time then helps little")
-        ->check(CLI::Range(std::size_t(1), std::size_t(1) << 26))
+                    "boxes kept waiting, breadth-first (16 x inputs + 20 bytes each); when that "
+                    "many wait, the quarter with the least unknown volume are left undecided")
+        ->check(CLI::Range(std::size_t(2), std::size_t(1) << 26))
+        ->capture_default_str();
+    cmd->add_option("--max-boxes", max_boxes,
+                    "stop a property after bounding this many boxes (0 = no budget); the same "
+                    "result on every machine, unlike --time-limit")
+        ->check(CLI::Range(0LL, 1LL << 50))
         ->capture_default_str();
     cmd->add_flag("--no-tail-bounds", no_tail_bounds,
                   "symbolic: count only boxes proven whole (no concentration bounds on the rest)");
@@ -118,12 +125,14 @@ void run_verify(const VerifyArgs& a) {
   const auto net = verify::ReluNetwork::from_actor_critic(*policy.net);
   const auto properties = verify::load_properties(path, net);
 
+  const std::string budget =
+      options.max_boxes > 0 ? ", at most " + std::to_string(options.max_boxes) + " boxes" : "";
   std::printf(
       "%s policy %s (%s), step %lld\nproperties %s: %s bounds, %s split, max depth %d, "
-      "%g s per property\n",
+      "%g s%s per property\n",
       policy.info.env_id.c_str(), a.checkpoint.c_str(), net.describe().c_str(),
       policy.info.global_step, path.c_str(), verify::name(options.method),
-      verify::name(options.split), options.max_depth, options.time_limit_s);
+      verify::name(options.split), options.max_depth, options.time_limit_s, budget.c_str());
   std::printf("%-16s %-9s %15s %15s %10s %9s\n", "property", "verdict", "violation rate",
               "unknown volume", "boxes", "time s");
   nlohmann::json rows = nlohmann::json::array();
@@ -140,9 +149,14 @@ void run_verify(const VerifyArgs& a) {
                     {"counterexample", vector_or_null(r.counterexample)},
                     {"counterexample_outputs", vector_or_null(r.counterexample_outputs)},
                     {"boxes", r.boxes},
+                    {"retired_boxes", r.retired},
                     {"time_s", r.time_s}});
     results.push_back(r);
   }
+  for (const auto& r : results)
+    if (r.retired > 0)
+      std::printf("%s: the frontier filled; %lld boxes were left undecided (raise --frontier)\n",
+                  r.name.c_str(), r.retired);
   for (const auto& r : results)
     if (!r.counterexample.empty())
       std::printf("%s: counterexample x = %s -> logits %s\n", r.name.c_str(),

@@ -121,22 +121,49 @@ TEST(verify, TwoDimensionalDiagonalBoundaryGivesTheTriangleArea) {
     }
 }
 
-TEST(verify, SearchOrderDoesNotChangeTheResult) {
-  // Without a time limit the same boxes are bounded whatever the order: breadth-first (the
-  // default), depth-first (frontier limit 1) or mixed, through the ring buffer's growth. The
-  // volumes agree up to the round-off of summing tail-bound credits in another order.
+TEST(verify, FullFrontierRetiresBoxesSoundly) {
+  // A frontier that never fills changes nothing (the ring buffer's growth included); a small
+  // one retires boxes as undecided leaves: the volumes still add to 1, and what is proven is a
+  // part of what the unlimited search proves (refining a box never loses its credit).
   const ReluNetwork net({layer(2, 2, {1, 0, 0, 1}, {0, 0}), layer(2, 2, {1, 1, 0, 0}, {0, 0.7})});
   const Property p = not_argmax({0, 0}, {1, 1}, 0);
   auto o = options(Method::kSymbolic, SplitRule::kInfluence, 14);
+  o.frontier_limit = std::size_t(1) << 20;
   const auto reference = verify_property(net, p, o);
-  for (std::size_t limit : {1, 5, 100}) {
+  EXPECT_EQ(reference.retired, 0);
+  o.frontier_limit = 1000;
+  const auto roomy = verify_property(net, p, o);
+  EXPECT_EQ(roomy.retired, 0);
+  EXPECT_EQ(roomy.boxes, reference.boxes);
+  EXPECT_EQ(roomy.violation_rate, reference.violation_rate);
+  EXPECT_EQ(roomy.unknown_volume, reference.unknown_volume);
+  for (std::size_t limit : {2, 5, 40}) {
     o.frontier_limit = limit;
     const auto r = verify_property(net, p, o);
-    EXPECT_EQ(r.boxes, reference.boxes) << limit;
-    EXPECT_EQ(r.max_depth_reached, reference.max_depth_reached) << limit;
-    EXPECT_NEAR(r.violation_rate, reference.violation_rate, 1e-15) << limit;
-    EXPECT_NEAR(r.unknown_volume, reference.unknown_volume, 1e-15) << limit;
+    EXPECT_GT(r.retired, 0) << limit;
+    EXPECT_LT(r.boxes, reference.boxes) << limit;
+    EXPECT_NEAR(r.safe_volume + r.violation_rate + r.unknown_volume, 1, 1e-12) << limit;
+    EXPECT_LE(r.violation_rate, reference.violation_rate + 1e-12) << limit;
+    EXPECT_LE(r.safe_volume, reference.safe_volume + 1e-12) << limit;
+    EXPECT_GT(r.unknown_volume, reference.unknown_volume) << limit;
+    EXPECT_EQ(r.verdict, Verdict::kViolated) << limit;
   }
+}
+
+TEST(verify, BoxBudgetStopsTheSameWayEverywhere) {
+  const ReluNetwork net({layer(2, 2, {1, 0, 0, 1}, {0, 0}), layer(2, 2, {1, 1, 0, 0}, {0, 0.7})});
+  const Property p = not_argmax({0, 0}, {1, 1}, 0);
+  auto o = options(Method::kSymbolic, SplitRule::kInfluence, 14);
+  o.max_boxes = 50;
+  const auto a = verify_property(net, p, o), b = verify_property(net, p, o);
+  EXPECT_EQ(a.boxes, 50);
+  EXPECT_TRUE(a.timed_out);
+  EXPECT_GT(a.unknown_volume, 0);
+  EXPECT_NEAR(a.safe_volume + a.violation_rate + a.unknown_volume, 1, 1e-12);
+  EXPECT_EQ(a.violation_rate, b.violation_rate);
+  EXPECT_EQ(a.unknown_volume, b.unknown_volume);
+  o.max_boxes = -1;
+  EXPECT_NE(error_of([&] { verify_property(net, p, o); }).find("box budget"), std::string::npos);
 }
 
 TEST(verify, TimeLimitLeavesTheRestUnknown) {
