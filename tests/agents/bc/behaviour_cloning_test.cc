@@ -291,12 +291,14 @@ TEST(BehaviourCloning, DaggerRoundsRecordMoreAndStayDeterministic) {
   const fs::path one = temp_dir("d1"), two = temp_dir("d2");
   auto a = warm_run(one, 1), b = warm_run(two, 2);
   a.params.bc_rounds = b.params.bc_rounds = 3;
+  a.params.bc_steps = b.params.bc_steps = 2000;  // per round: quick under the sanitizers too
+  a.params.bc_epochs = b.params.bc_epochs = 10;
   ASSERT_TRUE(training::train(a, testing::toy_registry()).finished);
   ASSERT_TRUE(training::train(b, testing::toy_registry()).finished);
   EXPECT_EQ(read_file(one / "final.ckpt"), read_file(two / "final.ckpt"));
   const auto bc = nlohmann::json::parse(read_file(one / "bc.json"));
   ASSERT_EQ(bc["rounds"].size(), 3u);
-  EXPECT_EQ(bc["steps"], 3 * 4000);
+  EXPECT_EQ(bc["steps"], 3 * 2000);
   EXPECT_EQ(bc["rounds"][0]["driver"], "towards");
   EXPECT_EQ(bc["rounds"][1]["driver"], "clone");
   // The clone of round 1 drives round 2 about as well as the expert drove round 1.
