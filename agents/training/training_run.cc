@@ -120,6 +120,17 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   std::function<void(const std::string&)> said;
   if (o.progress) said = [&o](const std::string& line) { o.progress(line, true); };
 
+  // All rounds' observations are kept: check their size before any round is recorded.
+  constexpr std::size_t kMaxBytes = std::size_t(2) << 30;
+  const double per_env = std::ceil(double(p.bc_steps) / p.num_envs);
+  const double bytes =
+      per_env * p.num_envs * p.bc_rounds * double(factory()->spec().observation_space.byte_size());
+  if (bytes > double(kMaxBytes))
+    throw std::invalid_argument(
+        "bc_steps: " + std::to_string(p.bc_rounds) + " round(s) of " + std::to_string(p.bc_steps) +
+        " steps need " + std::to_string(static_cast<long long>(bytes / (1 << 20))) +
+        " MiB of observations, more than 2048 MiB: record fewer steps or rounds");
+
   bc::Demonstrations all;
   nlohmann::json rounds = nlohmann::json::array();
   bc::CloneStats stats;
@@ -141,7 +152,7 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
       };
     record.round = round;
     record.driver = round == 0 ? nullptr : &net;
-    record.max_bytes = (std::size_t(2) << 30) - all.obs.size();
+    record.max_bytes = kMaxBytes - all.obs.size();
     const bc::Demonstrations demos =
         bc::record(factory, o.experts, record, o.stop_requested, recorded);
     if (demos.size() == 0) return false;

@@ -102,6 +102,8 @@ cli_test(train_bc train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --b
 set_tests_properties(cli.train_bc PROPERTIES PASS_REGULAR_EXPRESSION "trained 256 steps")
 cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle"
           train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
+cli_error(train_bc_memory "bc_steps: 3 round\\(s\\) of 20000 steps need 2812 MiB of observations, more than 2048 MiB"
+          train --env ColonNav-v0 --bc-steps 20000 --bc-rounds 3 --out ${TMP}/train_bad)
 cli_error(train_bc_bptt "bc_minibatch 24 is not a whole number of bptt chunks \\(16\\)" train
           --env ColonNav-v0 --lstm 8 --bc-steps 64 --bc-minibatch 24 --out ${TMP}/train_bad)
 cli_error(train_unknown_algo "--algo: bad value 'sac' for 'algo': expected one of: ppo, lppo"
