@@ -24,6 +24,22 @@ Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* o
           turn_for(-params.beta * dy, params.deadband)};
 }
 
+Steer grid_controller(std::span<const float, 16> cells, const GridControllerParams& params) {
+  const float brightest = *std::max_element(cells.begin(), cells.end());
+  double weight = 0, right = 0, up = 0;
+  for (int k = 0; k < 16; ++k) {
+    const double w = brightest - cells[k];
+    weight += w;
+    right += w * (k % 4 - 1.5);  // row-major from the top-left cell
+    up += w * (1.5 - k / 4);
+  }
+  if (weight <= 0) return {};  // uniform: nothing to turn towards
+  right /= 1.5 * weight;
+  up /= 1.5 * weight;
+  if (std::abs(right) >= std::abs(up)) return {turn_for(right, params.deadband), 0};
+  return {0, turn_for(up, params.deadband)};
+}
+
 Steer centerline_oracle(const ColonEnv& env, const OracleParams& params) {
   const ColonPhysics& physics = env.physics();
   const Centerline& line = physics.centerline();

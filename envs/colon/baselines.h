@@ -1,6 +1,8 @@
 // Scripted controllers for the colon envs and the supervision protocol of thesis Ch 5.5.3.
 //   - P-controller (eq 5.2): turn towards the detected lumen centroid, delta_theta =
 //     beta (P_L - P_c); it has no answer when no lumen is detected (it then holds still).
+//   - Grid controller (ColonNavSafe-v0): turns towards the dark part of the 4x4 intensity grid,
+//     the observation itself, so a policy network can represent it exactly.
 //   - Centerline oracle: turns towards the centerline point a look-ahead distance in front of the
 //     tip's projection; it uses the simulator's ground truth and plays the human in supervision.
 //   - Supervision: the controller gets delta_t steps to re-find a lost lumen, then the system
@@ -8,6 +10,8 @@
 //     human also overrides on unsafe behaviour (wall contact, or backing up). Both intervention
 //     kinds are counted.
 #pragma once
+
+#include <span>
 
 #include "envs/colon/colon_env.h"
 
@@ -20,6 +24,14 @@ struct PControllerParams {
 // Eq 5.2 discretised to the env's turn steps: turn each way whose beta * offset exceeds the
 // deadband. `ok` is false when no lumen is detected.
 Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* ok);
+
+struct GridControllerParams {
+  double deadband = 0.2;  // offsets (in half-grid units) below this give no turn
+};
+// Each cell is weighted by how much darker it is than the brightest one; the weighted mean cell
+// position, in half-grid units from the centre, is the offset. One turn per step (ColonNavSafe's
+// actions): along the larger offset, when it exceeds the deadband.
+Steer grid_controller(std::span<const float, 16> cells, const GridControllerParams& params);
 
 struct OracleParams {
   double lookahead = 0;    // m of centerline ahead of the tip's projection; 0: the env's own

@@ -49,6 +49,8 @@ cli_error(repeated_arg "'obs' given twice" describe-env Fixture-v0 --env-arg obs
           --env-arg obs=pixels)
 cli_error(unknown_policy "unknown policy 'expert'; available: random" video Fixture-v0
           --policy expert --out ${TMP}/unknown_policy.mp4)
+cli_error(grid_policy_env "policy 'grid' drives ColonNavSafe-v0 only" eval Fixture-v0
+          --policy grid --episodes 1)
 cli_error(unknown_camera "has no camera 'front'; it has: top, side" video Fixture-v0
           --camera front --out ${TMP}/unknown_camera.mp4)
 cli_error(unwritable_video "/nonexistent_dir_surgym/x.mp4" video Fixture-v0
@@ -100,7 +102,7 @@ set_tests_properties(cli.train_cnn_lstm PROPERTIES PASS_REGULAR_EXPRESSION "trai
 cli_test(train_bc train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --bc-steps 1024
          --bc-epochs 2 --total-steps 256 --threads 2 --out ${TMP}/cli_train_bc --resume --quiet)
 set_tests_properties(cli.train_bc PROPERTIES PASS_REGULAR_EXPRESSION "trained 256 steps")
-cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle"
+cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle, grid"
           train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
 cli_error(train_bc_memory "bc_steps: 3 round\\(s\\) of 20000 steps need 2812 MiB of observations, more than 2048 MiB"
           train --env ColonNav-v0 --bc-steps 20000 --bc-rounds 3 --out ${TMP}/train_bad)

@@ -1,9 +1,11 @@
 #include "tools/surgym/policy.h"
 
+#include <cstring>
 #include <stdexcept>
 
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/baselines.h"
+#include "envs/colon/colon_nav_safe_env.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/env_suite.h"
 
@@ -39,6 +41,21 @@ class ColonBaseline : public Policy {
 
  private:
   std::string name_;
+  envs::colon::ColonEnv& env_;
+};
+
+// ColonNavSafe-v0's grid controller reads the observation, like a policy network.
+class GridPolicy : public Policy {
+ public:
+  explicit GridPolicy(envs::colon::ColonEnv& env) : env_(env) {}
+  void act(std::span<const std::byte> obs, std::span<double> action) override {
+    float cells[16];
+    std::memcpy(cells, obs.data(), sizeof cells);
+    env_.encode(envs::colon::grid_controller(cells, {}), action);
+  }
+  std::string in_control() const override { return "grid"; }
+
+ private:
   envs::colon::ColonEnv& env_;
 };
 
@@ -97,7 +114,7 @@ std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env
 
 }  // namespace
 
-std::string policy_names() { return "random, pcontroller, oracle"; }
+std::string policy_names() { return "random, pcontroller, oracle, grid"; }
 
 std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
                                     bool supervised) {
@@ -105,6 +122,11 @@ std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std
   std::unique_ptr<Policy> policy;
   if (name == "random") {
     policy = std::make_unique<RandomPolicy>(env.spec().action_space, seed);
+  } else if (name == "grid") {
+    if (dynamic_cast<envs::colon::ColonNavSafeEnv*>(&env) == nullptr)
+      throw std::invalid_argument("policy 'grid' drives ColonNavSafe-v0 only (its 4x4 grid; " +
+                                  env.spec().id + " is another env)");
+    policy = std::make_unique<GridPolicy>(*colon);
   } else if (name == "pcontroller" || name == "oracle") {
     if (colon == nullptr)
       throw std::invalid_argument("policy '" + name + "' drives the colon envs only (" +

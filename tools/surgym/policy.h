@@ -1,4 +1,4 @@
-// Policies the CLI can roll out by name (`--policy random|pcontroller|oracle`); learners add
+// Policies the CLI can roll out by name (`--policy random|pcontroller|oracle|grid`); learners add
 // trained ones. A policy may look at its env (the scripted colon baselines use the simulator's
 // state); under supervision (colon envs) the human, played by the centerline oracle, takes over
 // as the thesis's protocol says, and the interventions are counted.

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cstring>
+
 #include "envs/colon/colon_nav_env.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "tests/envs/colon/straightest.h"
@@ -83,6 +86,62 @@ TEST(SafeOracleTest, AimingFurtherAheadCutsTheCorners) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, SafeOraclePerPreset, ::testing::Values("S0", "C3"));
+
+// A grid that is bright (1) except for dark (0) cells.
+std::array<float, 16> grid_dark_at(std::initializer_list<int> dark) {
+  std::array<float, 16> cells;
+  cells.fill(1);
+  for (int k : dark) cells[k] = 0;
+  return cells;
+}
+
+TEST(GridControllerTest, TurnsTowardsTheDarkCells) {
+  // Cells are row-major from the top-left: 3 and 7 are on the right edge, 1 and 2 on the top.
+  const auto right = grid_controller(grid_dark_at({3, 7}), {});
+  EXPECT_EQ(right.right, 1);
+  EXPECT_EQ(right.up, 0);
+  const auto left = grid_controller(grid_dark_at({8, 12}), {});
+  EXPECT_EQ(left.right, -1);
+  const auto up = grid_controller(grid_dark_at({1, 2}), {});
+  EXPECT_EQ(up.up, 1);
+  EXPECT_EQ(up.right, 0);
+  const auto down = grid_controller(grid_dark_at({13, 14}), {});
+  EXPECT_EQ(down.up, -1);
+  // The larger offset wins: dark top-right corner cell, more to the right than up.
+  const auto corner = grid_controller(grid_dark_at({3, 7, 11}), {});
+  EXPECT_EQ(corner.right, 1);
+  EXPECT_EQ(corner.up, 0);
+}
+
+TEST(GridControllerTest, HoldsStillWhenTheDarkIsCentred) {
+  const Steer none{};
+  for (const auto& cells :
+       {grid_dark_at({}), grid_dark_at({5, 6, 9, 10}), grid_dark_at({0, 3, 12, 15})}) {
+    const auto steer = grid_controller(cells, {});
+    EXPECT_EQ(steer.right, none.right);
+    EXPECT_EQ(steer.up, none.up);
+  }
+  // An offset inside the deadband: the dark centre cells, one slightly darker on the right.
+  auto cells = grid_dark_at({5, 6, 9, 10});
+  cells[5] = 0.2f;
+  EXPECT_EQ(grid_controller(cells, {}).right, 0);
+  EXPECT_EQ(grid_controller(cells, {.deadband = 0.01}).right, 1);
+}
+
+TEST(GridControllerTest, CrossesTheShortColonFromItsObservationAlone) {
+  ColonNavSafeEnv env({.colon = "S0"});
+  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+  std::vector<double> info(env.spec().info_fields.size()), action(1);
+  env.reset(0, obs, info);
+  StepResult r;
+  do {
+    std::array<float, 16> cells;
+    std::memcpy(cells.data(), obs.data(), sizeof cells);
+    env.encode(grid_controller(cells, {}), action);
+    r = env.step(action, obs, info);
+  } while (!r.terminated && !r.truncated);
+  EXPECT_EQ(info[env.spec().info_index("success")], 1.0);
+}
 
 TEST(PControllerTest, CentresAnOffCentreLumen) {
   ColonNavConfig config;
