@@ -1,6 +1,8 @@
 // verify: formal verification of trained ColonNavSafe-v0 policies (thesis Ch 6.4). Trains
 // 16-64-64-5 ReLU L-PPO policies in-process (ColonNavSafe-v0, colon S0, ~20k steps, seeds 1-3;
-// --quick: seed 1, ~2k steps) into temporary run directories, then verifies the four shipped
+// --quick: seed 1, ~2k steps) into temporary run directories, two of each seed: from scratch,
+// and from a behaviour-cloned grid controller (the warm start that crosses C3; its clone's
+// logits are far from tied on the properties' boxes), then verifies the four shipped
 // properties theta_up/down/right/left with interval bounds, symbolic bounds, and symbolic
 // bounds without tail bounds (influence split, one core, 10 s per property, 1 s with --quick):
 // verdict, boxes, time, violation rate and unknown volume of each.
@@ -22,6 +24,7 @@
 #include "agents/verify/verifier.h"
 #include "benchmarks/benchmarks.h"
 #include "benchmarks/timing.h"
+#include "envs/colon/baselines.h"
 #include "envs/colon/colon_nav_safe_env.h"
 
 namespace surgym::benchmarks {
@@ -62,6 +65,18 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
           {"decided", decided(r)}};
 }
 
+// The grid controller as a warm start's expert.
+class GridExpert : public agents::bc::Expert {
+ public:
+  explicit GridExpert(envs::colon::ColonNavSafeEnv& env) : env_(env) {}
+  void act(std::span<const std::byte> obs, std::span<double> action) override {
+    env_.encode(envs::colon::grid_controller(obs, {}), action);
+  }
+
+ private:
+  envs::colon::ColonNavSafeEnv& env_;
+};
+
 }  // namespace
 
 nlohmann::json run_verify(const BenchOptions& options) {
@@ -86,80 +101,97 @@ nlohmann::json run_verify(const BenchOptions& options) {
   // Policies of a few seeds: how hard a property is depends on the policy (near-tied logits
   // on a large part of the box are the hard case).
   const int seeds = options.quick ? 1 : 3;
+  const char* const trainings[] = {"scratch", "grid_warm_start"};
+  constexpr int kTrainings = 2;
+  int decided_by_training[kTrainings] = {};
   std::string network;
-  for (int seed = 1; seed <= seeds; ++seed) {
-    TempDir dir;
-    agents::training::RunOptions run;
-    run.env_id = "ColonNavSafe-v0";
-    run.env_args = {{"colon", "S0"}};
-    run.params.algo = "lppo";
-    run.params.total_steps = options.quick ? 2'048 : 20'480;
-    run.params.hidden = "64,64";
-    run.params.activation = "relu";
-    run.params.normalize_obs = true;
-    run.seed = static_cast<std::uint64_t>(seed);
-    run.threads = 1;
-    run.out = dir.path;
-    std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d ...\n", run.env_id.c_str(),
-                run.params.total_steps, seed);
-    std::fflush(stdout);
-    agents::training::RunResult trained;
-    const double train_s = seconds([&] { trained = agents::training::train(run, registry); });
-    const auto info = agents::training::read_checkpoint(trained.checkpoint);
-    const auto env = registry.make(info.env_id, info.env_args);
-    const auto actor_critic = agents::training::load_network(info, env->spec());
-    const auto net = verify::ReluNetwork::from_actor_critic(*actor_critic);
-    const auto properties =
-        verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
-    network = net.describe();
-    std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step, train_s);
-
-    bool all_decided[kConfigs] = {true, true, true};
-    nlohmann::json rows = nlohmann::json::array();
-    std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
-                "violation", "unknown", "boxes", "time s", "decided");
-    for (const auto& property : properties) {
-      nlohmann::json row = {{"name", property.name}};
-      for (int k = 0; k < kConfigs; ++k) {
-        o.method = configs[k].method;
-        o.tail_bounds = configs[k].tails;
-        const auto r = verify::verify_property(net, property, o);
-        boxes[k] += r.boxes;
-        timed_out[k] += r.timed_out;
-        all_decided[k] = all_decided[k] && decided(r);
-        row[configs[k].label] = result_json(r);
-        std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
-                    configs[k].label, verify::name(r.verdict), r.violation_rate, r.unknown_volume,
-                    r.boxes, r.time_s, decided(r) ? "yes" : "no",
-                    r.timed_out ? " (time limit)" : "");
-        std::fflush(stdout);
+  for (int seed = 1; seed <= seeds; ++seed)
+    for (int training = 0; training < kTrainings; ++training) {
+      TempDir dir;
+      agents::training::RunOptions run;
+      run.env_id = "ColonNavSafe-v0";
+      run.env_args = {{"colon", "S0"}};
+      run.params.algo = "lppo";
+      run.params.total_steps = options.quick ? 2'048 : 20'480;
+      run.params.hidden = "64,64";
+      run.params.activation = "relu";
+      run.params.normalize_obs = true;
+      run.seed = static_cast<std::uint64_t>(seed);
+      run.threads = 1;
+      run.out = dir.path;
+      if (training == 1) {
+        run.params.bc_steps = run.params.total_steps;
+        run.params.bc_expert = "grid";
+        run.experts = [](const std::string&,
+                         envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
+          return std::make_unique<GridExpert>(dynamic_cast<envs::colon::ColonNavSafeEnv&>(env));
+        };
       }
-      rows.push_back(row);
+      std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d, %s ...\n",
+                  run.env_id.c_str(), run.params.total_steps, seed, trainings[training]);
+      std::fflush(stdout);
+      agents::training::RunResult trained;
+      const double train_s = seconds([&] { trained = agents::training::train(run, registry); });
+      const auto info = agents::training::read_checkpoint(trained.checkpoint);
+      const auto env = registry.make(info.env_id, info.env_args);
+      const auto actor_critic = agents::training::load_network(info, env->spec());
+      const auto net = verify::ReluNetwork::from_actor_critic(*actor_critic);
+      const auto properties =
+          verify::load_properties(envs::colon::colon_nav_safe_properties_path(), net);
+      network = net.describe();
+      std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step,
+                  train_s);
+
+      bool all_decided[kConfigs] = {true, true, true};
+      nlohmann::json rows = nlohmann::json::array();
+      std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
+                  "violation", "unknown", "boxes", "time s", "decided");
+      for (const auto& property : properties) {
+        nlohmann::json row = {{"name", property.name}};
+        for (int k = 0; k < kConfigs; ++k) {
+          o.method = configs[k].method;
+          o.tail_bounds = configs[k].tails;
+          const auto r = verify::verify_property(net, property, o);
+          boxes[k] += r.boxes;
+          timed_out[k] += r.timed_out;
+          all_decided[k] = all_decided[k] && decided(r);
+          row[configs[k].label] = result_json(r);
+          std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
+                      configs[k].label, verify::name(r.verdict), r.violation_rate, r.unknown_volume,
+                      r.boxes, r.time_s, decided(r) ? "yes" : "no",
+                      r.timed_out ? " (time limit)" : "");
+          std::fflush(stdout);
+        }
+        rows.push_back(row);
+      }
+      nlohmann::json decided_json;
+      for (int k = 0; k < kConfigs; ++k) {
+        policies_decided[k] += all_decided[k];
+        decided_json[configs[k].label] = all_decided[k];
+      }
+      decided_by_training[training] += all_decided[1];
+      policies.push_back({{"seed", seed},
+                          {"training", trainings[training]},
+                          {"train_steps", trained.global_step},
+                          {"train_s", train_s},
+                          {"architecture", actor_critic->architecture()},
+                          {"all_decided", decided_json},
+                          {"properties", rows}});
     }
-    nlohmann::json decided_json;
-    for (int k = 0; k < kConfigs; ++k) {
-      policies_decided[k] += all_decided[k];
-      decided_json[configs[k].label] = all_decided[k];
-    }
-    policies.push_back({{"seed", seed},
-                        {"train_steps", trained.global_step},
-                        {"train_s", train_s},
-                        {"architecture", actor_critic->architecture()},
-                        {"all_decided", decided_json},
-                        {"properties", rows}});
-  }
   const double ratio = static_cast<double>(boxes[0]) / static_cast<double>(boxes[1]);
   std::printf("ratio = interval boxes / symbolic boxes = %lld / %lld = %.1f", boxes[0], boxes[1],
               ratio);
   if (timed_out[0] > 0)
     std::printf(" (interval stopped by the time limit on %d of %d properties: a lower bound)",
-                timed_out[0], 4 * seeds);
+                timed_out[0], 4 * kTrainings * seeds);
   std::printf("\n");
+  const int count = kTrainings * seeds;
   std::printf(
       "policies with every property decided within %.0f s (holds, or violated with < %.0f %% "
-      "unknown): symbolic %d of %d, symbolic without tail bounds %d of %d, interval %d of %d\n",
-      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], seeds, policies_decided[2], seeds,
-      policies_decided[0], seeds);
+      "unknown): symbolic %d of %d (from scratch %d of %d, grid warm start %d of %d), symbolic "
+      "without tail bounds %d of %d, interval %d of %d\n",
+      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], count, decided_by_training[0],
+      seeds, decided_by_training[1], seeds, policies_decided[2], count, policies_decided[0], count);
   return {{"name", "verify"},
           {"ratio", ratio},
           {"network", network},
@@ -176,6 +208,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
            {{"interval", policies_decided[0]},
             {"symbolic", policies_decided[1]},
             {"symbolic_no_tails", policies_decided[2]}}},
+          {"symbolic_decided_by_training",
+           {{trainings[0], decided_by_training[0]}, {trainings[1], decided_by_training[1]}}},
           {"policies", policies}};
 }
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <stdexcept>
 
 namespace surgym::envs::colon {
 namespace {
@@ -24,8 +26,12 @@ Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* o
           turn_for(-params.beta * dy, params.deadband)};
 }
 
-Steer grid_controller(std::span<const float, 16> cells, const GridControllerParams& params) {
-  const float brightest = *std::max_element(cells.begin(), cells.end());
+Steer grid_controller(std::span<const std::byte> observation, const GridControllerParams& params) {
+  float cells[16];
+  if (observation.size() != sizeof cells)
+    throw std::invalid_argument("grid controller: the observation is not 16 float32 cells");
+  std::memcpy(cells, observation.data(), sizeof cells);
+  const float brightest = *std::max_element(std::begin(cells), std::end(cells));
   double weight = 0, right = 0, up = 0;
   for (int k = 0; k < 16; ++k) {
     const double w = brightest - cells[k];

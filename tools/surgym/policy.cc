@@ -1,6 +1,5 @@
 #include "tools/surgym/policy.h"
 
-#include <cstring>
 #include <stdexcept>
 
 #include "agents/training/policy_checkpoint.h"
@@ -49,9 +48,7 @@ class GridPolicy : public Policy {
  public:
   explicit GridPolicy(envs::colon::ColonEnv& env) : env_(env) {}
   void act(std::span<const std::byte> obs, std::span<double> action) override {
-    float cells[16];
-    std::memcpy(cells, obs.data(), sizeof cells);
-    env_.encode(envs::colon::grid_controller(cells, {}), action);
+    env_.encode(envs::colon::grid_controller(obs, {}), action);
   }
   std::string in_control() const override { return "grid"; }
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <cstring>
+#include <span>
 
 #include "envs/colon/colon_nav_env.h"
 #include "envs/colon/colon_nav_safe_env.h"
@@ -95,20 +95,24 @@ std::array<float, 16> grid_dark_at(std::initializer_list<int> dark) {
   return cells;
 }
 
+Steer steer_for(const std::array<float, 16>& cells, const GridControllerParams& params) {
+  return grid_controller(std::as_bytes(std::span(cells)), params);
+}
+
 TEST(GridControllerTest, TurnsTowardsTheDarkCells) {
   // Cells are row-major from the top-left: 3 and 7 are on the right edge, 1 and 2 on the top.
-  const auto right = grid_controller(grid_dark_at({3, 7}), {});
+  const auto right = steer_for(grid_dark_at({3, 7}), {});
   EXPECT_EQ(right.right, 1);
   EXPECT_EQ(right.up, 0);
-  const auto left = grid_controller(grid_dark_at({8, 12}), {});
+  const auto left = steer_for(grid_dark_at({8, 12}), {});
   EXPECT_EQ(left.right, -1);
-  const auto up = grid_controller(grid_dark_at({1, 2}), {});
+  const auto up = steer_for(grid_dark_at({1, 2}), {});
   EXPECT_EQ(up.up, 1);
   EXPECT_EQ(up.right, 0);
-  const auto down = grid_controller(grid_dark_at({13, 14}), {});
+  const auto down = steer_for(grid_dark_at({13, 14}), {});
   EXPECT_EQ(down.up, -1);
   // The larger offset wins: dark top-right corner cell, more to the right than up.
-  const auto corner = grid_controller(grid_dark_at({3, 7, 11}), {});
+  const auto corner = steer_for(grid_dark_at({3, 7, 11}), {});
   EXPECT_EQ(corner.right, 1);
   EXPECT_EQ(corner.up, 0);
 }
@@ -117,15 +121,16 @@ TEST(GridControllerTest, HoldsStillWhenTheDarkIsCentred) {
   const Steer none{};
   for (const auto& cells :
        {grid_dark_at({}), grid_dark_at({5, 6, 9, 10}), grid_dark_at({0, 3, 12, 15})}) {
-    const auto steer = grid_controller(cells, {});
+    const auto steer = steer_for(cells, {});
     EXPECT_EQ(steer.right, none.right);
     EXPECT_EQ(steer.up, none.up);
   }
+  EXPECT_THROW(grid_controller(std::span<const std::byte>(), {}), std::invalid_argument);
   // An offset inside the deadband: the dark centre cells, one slightly darker on the right.
   auto cells = grid_dark_at({5, 6, 9, 10});
   cells[5] = 0.2f;
-  EXPECT_EQ(grid_controller(cells, {}).right, 0);
-  EXPECT_EQ(grid_controller(cells, {.deadband = 0.01}).right, 1);
+  EXPECT_EQ(steer_for(cells, {}).right, 0);
+  EXPECT_EQ(steer_for(cells, {.deadband = 0.01}).right, 1);
 }
 
 TEST(GridControllerTest, CrossesTheShortColonFromItsObservationAlone) {
@@ -135,9 +140,7 @@ TEST(GridControllerTest, CrossesTheShortColonFromItsObservationAlone) {
   env.reset(0, obs, info);
   StepResult r;
   do {
-    std::array<float, 16> cells;
-    std::memcpy(cells.data(), obs.data(), sizeof cells);
-    env.encode(grid_controller(cells, {}), action);
+    env.encode(grid_controller(obs, {}), action);
     r = env.step(action, obs, info);
   } while (!r.terminated && !r.truncated);
   EXPECT_EQ(info[env.spec().info_index("success")], 1.0);
