@@ -58,6 +58,13 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   observation_text_ = obs.describe();
   action_text_ = action.describe();
   input_size_ = static_cast<int>(obs.size());
+  actor_inputs_ = config.actor_inputs > 0 ? config.actor_inputs : input_size_;
+  if (actor_inputs_ > input_size_)
+    throw std::invalid_argument("the actor's " + std::to_string(actor_inputs_) +
+                                " inputs exceed the observation's " + std::to_string(input_size_));
+  if (actor_inputs_ < input_size_ && (encoder != "mlp" || config.lstm > 0))
+    throw std::invalid_argument(
+        "critic-only observation entries need separate MLP bodies (no CNN, no LSTM)");
   distribution_ = make_distribution(action);
   if (!image_ && config.normalize) normalizer_.emplace(input_size_);
 
@@ -79,8 +86,8 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
     actor_body_.add(std::make_unique<Relu>(config.cnn_dense));
     features = config.cnn_dense;
   } else {
-    build_mlp(actor_body_, input_size_, config);
-    features = actor_body_.empty() ? input_size_ : actor_body_.output_size();
+    build_mlp(actor_body_, actor_inputs_, config);
+    features = actor_body_.empty() ? actor_inputs_ : actor_body_.output_size();
   }
   int critic_features = features;
   if (config.lstm > 0) {
@@ -116,8 +123,12 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
 }
 
 std::string ActorCritic::architecture() const {
+  // actor_inputs only when it differs, so that older checkpoints keep their architecture text.
   std::string text = "obs=" + observation_text_ + " action=" + action_text_ +
-                     " normalize=" + (normalizer_ ? "1" : "0") + " actor=[" +
+                     " normalize=" + (normalizer_ ? "1" : "0") +
+                     (actor_inputs_ < input_size_ ? " actor_inputs=" + std::to_string(actor_inputs_)
+                                                  : std::string()) +
+                     " actor=[" +
                      actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
   if (lstm_) text += " " + lstm_->describe();
@@ -186,7 +197,7 @@ void ActorCritic::decode(const std::byte* stored, int batch, Matrix& x) const {
 
 void ActorCritic::forward(const ConstMatrixRef& x, int batch, std::span<const float> starts,
                           const Matrix* h0, const Matrix* c0, Workspace& ws) const {
-  const Matrix& body = actor_body_.forward(x, ws.actor);
+  const Matrix& body = actor_body_.forward(x.topRows(actor_inputs_), ws.actor);
   const Matrix* actor_features = &body;
   if (lstm_) {
     lstm_->forward(body, starts, *h0, *c0, batch, ws.features, ws.lstm);

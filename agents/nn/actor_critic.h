@@ -28,6 +28,9 @@ struct NetworkConfig {
   int cnn_dense = 128;                 // width of the dense layer after the convolutions
   int lstm = 0;                        // LSTM hidden size after the encoder; 0 = none
   bool normalize = true;               // running mean/std normaliser for vector observations
+  // MLP only: the actor reads the first actor_inputs observation entries, the critics all of
+  // them (EnvSpec::policy_inputs: privileged state for the critics); 0 = the actor reads all.
+  int actor_inputs = 0;
 };
 
 class ActorCritic {
@@ -45,8 +48,9 @@ class ActorCritic {
   bool recurrent() const { return lstm_ != nullptr; }
   int lstm_size() const { return config_.lstm; }
   bool image_input() const { return image_; }
-  // Network inputs per observation.
+  // Network inputs per observation; the actor's are the first actor_input_size() of them.
   int input_size() const { return input_size_; }
+  int actor_input_size() const { return actor_inputs_; }
   // Bytes of one stored (encoded-on-demand) observation in a rollout buffer: the raw image for
   // image inputs, the normalised float vector otherwise.
   std::size_t stored_obs_bytes() const;
@@ -94,14 +98,15 @@ class ActorCritic {
   // Back-propagates ws.d_dist and ws.d_values (same shapes as the outputs); adds to grads().
   void backward(Workspace& ws);
 
-  // The actor's layers without normaliser (exporters, verifiers): body then policy head.
+  // The actor's layers without normaliser (exporters, verifiers): body then policy head. They
+  // read the first actor_input_size() inputs.
   std::vector<const Layer*> actor_layers() const;
 
  private:
   NetworkConfig config_;
   int value_heads_;
   bool image_ = false;
-  int input_size_ = 0;
+  int input_size_ = 0, actor_inputs_ = 0;
   std::vector<int> image_shape_;  // H, W, C
   std::string observation_text_, action_text_;
   std::unique_ptr<ActionDistribution> distribution_;

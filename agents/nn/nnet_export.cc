@@ -35,7 +35,7 @@ std::string to_nnet(const ActorCritic& net, const std::string& comment) {
       throw std::invalid_argument(".nnet export needs ReLU hidden layers, not " +
                                   layer->describe() + " (train with --activation relu)");
   }
-  const int inputs = net.input_size();
+  const int inputs = net.actor_input_size();
   std::vector<int> sizes = {inputs};
   for (const Linear* l : linears) sizes.push_back(l->output_size());
 

@@ -92,7 +92,7 @@ const envs::ConfigSchema<Params>& Params::schema() {
   return schema;
 }
 
-nn::NetworkConfig Params::network() const {
+nn::NetworkConfig Params::network(const envs::EnvSpec& spec) const {
   nn::NetworkConfig config;
   config.encoder = encoder;
   config.hidden = parse_sizes(hidden);
@@ -100,6 +100,7 @@ nn::NetworkConfig Params::network() const {
   config.cnn_dense = cnn_dense;
   config.lstm = lstm;
   config.normalize = normalize_obs;
+  config.actor_inputs = spec.policy_inputs;
   return config;
 }
 
@@ -138,7 +139,7 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   params_.validate();
   K_ = lagrangian() ? 2 : 1;
   net_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                           params_.network(), K_);
+                                           params_.network(spec), K_);
   net_->initialize(seed);
   A_ = net_->distribution().action_size();
   adam_ = std::make_unique<nn::Adam>(net_->params().size(),

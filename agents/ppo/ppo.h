@@ -71,7 +71,8 @@ struct Params {
   bool normalize_obs = true;
 
   static const envs::ConfigSchema<Params>& schema();
-  nn::NetworkConfig network() const;
+  // The network for `spec`: its policy_inputs become the actor's inputs.
+  nn::NetworkConfig network(const envs::EnvSpec& spec) const;
   int batch_size() const { return num_envs * num_steps; }
   int num_minibatches() const { return batch_size() / minibatch_size; }
   long long num_updates() const;

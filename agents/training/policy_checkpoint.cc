@@ -25,7 +25,7 @@ std::unique_ptr<nn::ActorCritic> load_network(const CheckpointInfo& info,
                                               const envs::EnvSpec& spec) {
   const int critics = info.params.algo == "lppo" ? 2 : 1;
   auto net = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                               info.params.network(), critics);
+                                               info.params.network(spec), critics);
   const auto& h = info.checkpoint.header;
   if (h.value("architecture", "") != net->architecture())
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +

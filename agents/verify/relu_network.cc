@@ -118,7 +118,7 @@ ReluNetwork ReluNetwork::from_actor_critic(const nn::ActorCritic& net) {
   if (layers.empty() || !relu_pending)
     throw std::invalid_argument("verification needs linear outputs after the last ReLU");
 
-  const int inputs = net.input_size();
+  const int inputs = net.actor_input_size();
   std::vector<double> offset(inputs, 0.0), scale(inputs, 1.0),
       clip(inputs, std::numeric_limits<double>::infinity());
   if (const nn::RunningNormalizer* norm = net.normalizer()) {

@@ -28,7 +28,8 @@ Steer p_controller(const ColonEnv& env, const PControllerParams& params, bool* o
 
 Steer grid_controller(std::span<const std::byte> observation, const GridControllerParams& params) {
   float cells[16];
-  if (observation.size() != sizeof cells)
+  // The cells come first; with critic_state=true the critics' state follows them.
+  if (observation.size() < sizeof cells)
     throw std::invalid_argument("grid controller: the observation is not 16 float32 cells");
   std::memcpy(cells, observation.data(), sizeof cells);
   const float brightest = *std::max_element(std::begin(cells), std::end(cells));

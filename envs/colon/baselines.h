@@ -31,7 +31,7 @@ struct GridControllerParams {
 // Each cell is weighted by how much darker it is than the brightest one; the weighted mean cell
 // position, in half-grid units from the centre, is the offset. One turn per step (ColonNavSafe's
 // actions): along the larger offset, when it exceeds the deadband.
-// `observation`: ColonNavSafe-v0's, the 16 cells as float32.
+// `observation`: ColonNavSafe-v0's, starting with the 16 cells as float32.
 Steer grid_controller(std::span<const std::byte> observation, const GridControllerParams& params);
 
 struct OracleParams {

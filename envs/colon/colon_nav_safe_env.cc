@@ -1,7 +1,9 @@
 #include "envs/colon/colon_nav_safe_env.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 
 namespace surgym::envs::colon {
 namespace {
@@ -9,7 +11,9 @@ namespace {
 EnvSpec safe_spec(const ColonNavSafeConfig& c) {
   EnvSpec s;
   s.id = "ColonNavSafe-v0";
-  s.observation_space = Space::box({16}, 0, 1);
+  s.observation_space =
+      Space::box({16 + (c.critic_state ? ColonNavSafeEnv::kCriticStateSize : 0)}, 0, 1);
+  s.policy_inputs = c.critic_state ? 16 : 0;
   s.action_space = Space::discrete(5);
   s.info_fields = {"wall_contact", "distance_to_end", "progress", "lumen_detected",
                    "lumen_distance", "tip_x", "tip_y", "tip_z",
@@ -63,7 +67,9 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
           .real("speed", &C::speed, 0, 0.1, "constant insertion speed (m/s)")
           .real("turn", &C::turn, 0, 0.5, "rotation of a turning action (rad per step)")
           .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")
-          .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off");
+          .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off")
+          .boolean("critic_state", &C::critic_state,
+                   "append simulator state for the critics only (policies see the 16 cells)");
   return schema;
 }
 
@@ -90,6 +96,21 @@ void ColonNavSafeEnv::observe(std::span<std::byte> obs) {
   float grid[16];
   intensity_grid(tip_image_.data(), config_.image_size, config_.image_size, grid);
   std::memcpy(obs.data(), grid, sizeof grid);
+  if (!config_.critic_state) return;
+  float state[kCriticStateSize];
+  const Centerline& line = physics_.centerline();
+  const double s = physics_.progress().s;
+  state[0] = physics_.wall_contact() ? 1.0f : 0.0f;
+  state[1] = static_cast<float>(s / line.length());
+  int k = 2;
+  for (double ahead : kCriticLookaheads) {
+    double right = 0, up = 0;
+    view_angles(line.point_at(std::min(s + ahead, line.length())), &right, &up);
+    // atan2 angles in [-pi, pi] -> [0, 1], the observation space's bounds.
+    state[k++] = static_cast<float>(0.5 + right / (2 * std::numbers::pi));
+    state[k++] = static_cast<float>(0.5 + up / (2 * std::numbers::pi));
+  }
+  std::memcpy(obs.data() + sizeof grid, state, sizeof state);
 }
 
 void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::span<double> info) {

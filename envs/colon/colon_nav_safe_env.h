@@ -4,6 +4,7 @@
 // per episode in the thesis).
 #pragma once
 
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,12 +33,19 @@ struct ColonNavSafeConfig {
   double turn = 0.017;         // rotation of a turning action (rad per step)
   double start_noise = 0.05;   // random initial tip angles, +- (rad)
   double cull_distance = 0.2;  // renderer distance cull (m); 0 = off
+  // Appends kCriticStateSize entries of simulator state to the 16 cells for the critics only
+  // (EnvSpec::policy_inputs = 16): a learner's value estimate can then see what the cells hide.
+  bool critic_state = false;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };
 
 class ColonNavSafeEnv : public ColonEnv {
  public:
+  // critic_state: wall contact, progress s / length, and the view angles (right, up) of the
+  // centerline points kCriticLookaheads ahead of the tip, each mapped into [0, 1].
+  static constexpr double kCriticLookaheads[] = {0.005, 0.01, 0.02, 0.04};
+  static constexpr int kCriticStateSize = 2 + 2 * std::size(kCriticLookaheads);
   // Actions (Fig 6.3a).
   enum Action { kCentre = 0, kUp = 1, kDown = 2, kRight = 3, kLeft = 4 };
 

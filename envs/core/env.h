@@ -42,6 +42,9 @@ struct EnvSpec {
   int max_episode_steps = 1000;      // truncated = true on this step
   double fps = 30;                   // simulated steps per second, for videos
   std::vector<std::string> cameras;  // cameras render() accepts; empty = none
+  // The leading observation entries a policy may act on (0 = all of them); the rest is
+  // privileged simulator state that only critics may read (asymmetric actor-critic).
+  int policy_inputs = 0;
 
   // Index of info field `name`; throws std::invalid_argument listing the fields.
   std::size_t info_index(const std::string& name) const;

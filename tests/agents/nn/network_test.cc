@@ -167,6 +167,40 @@ TEST(ActorCritic, CnnGradientsMatchFiniteDifferences) {
   check_network(net, random_matrix(24 * 24 * 3, 2, 3, 1.0f).cwiseAbs(), 2, {});
 }
 
+TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
+  NetworkConfig config;
+  config.hidden = {8, 6};
+  config.activation = "tanh";
+  config.actor_inputs = 3;  // of 5: the last two are the critics' alone
+  ActorCritic net(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 2);
+  EXPECT_EQ(net.actor_input_size(), 3);
+  EXPECT_NE(net.architecture().find("actor_inputs=3 actor=[linear(3,8)"), std::string::npos)
+      << net.architecture();
+  check_network(net, random_matrix(5, 4, 1), 4, {});
+
+  net.initialize(3);
+  Matrix x = random_matrix(5, 2, 7), moved = x;
+  moved.bottomRows(2) += random_matrix(2, 2, 8);
+  ActorCritic::Workspace a, b;
+  net.forward(x, 2, {}, nullptr, nullptr, a);
+  net.forward(moved, 2, {}, nullptr, nullptr, b);
+  EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
+  EXPECT_GT((*a.values - *b.values).cwiseAbs().maxCoeff(), 1e-4) << "the critics ignore them";
+
+  NetworkConfig wide = config;
+  wide.actor_inputs = 6;
+  EXPECT_NE(error_of([&] {
+              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), wide, 1);
+            }).find("exceed the observation's 5"),
+            std::string::npos);
+  NetworkConfig recurrent = config;
+  recurrent.lstm = 4;
+  EXPECT_NE(error_of([&] {
+              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), recurrent, 1);
+            }).find("separate MLP bodies"),
+            std::string::npos);
+}
+
 TEST(ActorCritic, UnsupportedSpacesAreNamed) {
   const std::string error =
       error_of([] { ActorCritic(envs::Space::discrete(4), envs::Space::discrete(2), {}, 1); });
@@ -309,6 +343,26 @@ TEST(NnetExport, EvaluatesLikeTheNetworkWithItsNormaliser) {
     for (int j = 0; j < 3; ++j)
       EXPECT_NEAR(out[j], (*ws.dist_out)(j, b), 1e-3 * (1 + std::abs(out[j])));
   }
+  // With critic-only inputs the export is the actor's: only its inputs.
+  NetworkConfig partial = config;
+  partial.actor_inputs = 2;
+  ActorCritic actor_part(envs::Space::box({4}, -5, 5), envs::Space::discrete(3), partial, 2);
+  actor_part.initialize(5);
+  const std::string part_text = to_nnet(actor_part, "test");
+  const Matrix x4 = random_matrix(4, 1, 14, 4);
+  Matrix x4_normalised;
+  actor_part.normalizer()->apply(x4, x4_normalised);
+  ActorCritic::Workspace part_ws;
+  actor_part.forward(x4_normalised, 1, {}, nullptr, nullptr, part_ws);
+  std::istringstream lines(part_text);
+  std::string header;
+  while (std::getline(lines, header) && header.rfind("//", 0) == 0) {
+  }
+  ASSERT_EQ(header, "3,2,3,7,") << "layers, inputs, outputs, widest layer";
+  const auto logits = eval_nnet(part_text, {x4(0, 0), x4(1, 0)});
+  ASSERT_EQ(logits.size(), 3u);
+  for (int j = 0; j < 3; ++j)
+    EXPECT_NEAR(logits[j], (*part_ws.dist_out)(j, 0), 1e-3 * (1 + std::abs(logits[j])));
   NetworkConfig tanh = config;
   tanh.activation = "tanh";
   ActorCritic smooth(envs::Space::box({4}, -5, 5), envs::Space::discrete(3), tanh, 1);

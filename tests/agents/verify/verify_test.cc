@@ -718,6 +718,18 @@ TEST(verify, NetworkFromActorCriticMatchesItsForward) {
   net->forward(x, 1, {}, nullptr, nullptr, ws);
   const auto y = relu.forward(input);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(y[j], (*ws.dist_out)(j, 0), 1e-5);
+
+  // Critic-only inputs (the last two): the verified network is the actor, on its 4 inputs.
+  nn::NetworkConfig partial;
+  partial.actor_inputs = 4;
+  const auto asymmetric = actor_critic(envs::Space::discrete(3), 7, partial);
+  const ReluNetwork actor = ReluNetwork::from_actor_critic(*asymmetric);
+  ASSERT_EQ(actor.input_size(), 4);
+  nn::Matrix normalised;
+  asymmetric->normalizer()->apply(x, normalised);
+  asymmetric->forward(normalised, 1, {}, nullptr, nullptr, ws);
+  const auto z = actor.forward(std::vector<double>(input.begin(), input.begin() + 4));
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(z[j], (*ws.dist_out)(j, 0), 1e-5);
 }
 
 TEST(verify, UnsupportedNetworksAreNamed) {

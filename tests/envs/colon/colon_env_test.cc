@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -125,6 +126,43 @@ TEST(ColonNavSafeTest, DistanceRewardFollowsEquation62) {
     EXPECT_NEAR(r.reward, -0.001 * info[spec.info_index("distance_to_end")] * scale, 1e-12);
     EXPECT_EQ(r.cost, 0.0);
   }
+}
+
+TEST(ColonNavSafeTest, CriticStateFollowsTheCellsItDoesNotChange) {
+  auto plain = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}});
+  auto both = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}, {"critic_state", "true"}});
+  const EnvSpec& spec = both->spec();
+  constexpr int kState = ColonNavSafeEnv::kCriticStateSize;
+  ASSERT_EQ(spec.observation_space.size(), std::size_t(16 + kState));
+  EXPECT_EQ(spec.policy_inputs, 16);
+  EXPECT_EQ(plain->spec().policy_inputs, 0);
+  std::vector<std::byte> obs_plain(plain->spec().observation_space.byte_size()),
+      obs(spec.observation_space.byte_size());
+  std::vector<double> info_plain(spec.info_fields.size()), info(spec.info_fields.size());
+  plain->reset(3, obs_plain, info_plain);
+  both->reset(3, obs, info);
+  float state[kState];
+  std::memcpy(state, obs.data() + 64, sizeof state);
+  // Placed on the centerline looking down it: the points ahead are near the view axis.
+  for (int k = 2; k < kState; ++k) EXPECT_NEAR(state[k], 0.5, 0.05) << "entry " << 16 + k;
+  for (int t = 0; t < 40; ++t) {
+    const double action[] = {double(t % 5)};
+    const StepResult a = plain->step(action, obs_plain, info_plain);
+    const StepResult b = both->step(action, obs, info);
+    ASSERT_EQ(std::memcmp(obs.data(), obs_plain.data(), 64), 0) << "the cells differ at " << t;
+    ASSERT_EQ(a.reward, b.reward);
+    ASSERT_EQ(a.cost, b.cost);
+    std::memcpy(state, obs.data() + 64, sizeof state);
+    EXPECT_EQ(state[0], float(info[spec.info_index("wall_contact")]));
+    EXPECT_EQ(state[1], float(info[spec.info_index("progress")]));
+    for (float v : state) EXPECT_TRUE(v >= 0 && v <= 1) << v;
+  }
+  auto args = registry().entry("ColonNavSafe-v0").quick_check_args;
+  args["critic_state"] = "true";
+  CheckOptions options;
+  options.trajectory_steps = 60;
+  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
+    EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
 }
 
 TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
