@@ -128,8 +128,7 @@ std::string ActorCritic::architecture() const {
                      " normalize=" + (normalizer_ ? "1" : "0") +
                      (actor_inputs_ < input_size_ ? " actor_inputs=" + std::to_string(actor_inputs_)
                                                   : std::string()) +
-                     " actor=[" +
-                     actor_body_.describe() + "]";
+                     " actor=[" + actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
   if (lstm_) text += " " + lstm_->describe();
   return text + " policy=[" + policy_head_.describe() + "] value=[" + value_head_.describe() +

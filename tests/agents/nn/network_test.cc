@@ -187,18 +187,15 @@ TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
   EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
   EXPECT_GT((*a.values - *b.values).cwiseAbs().maxCoeff(), 1e-4) << "the critics ignore them";
 
-  NetworkConfig wide = config;
+  const auto error_for = [&](NetworkConfig bad) {
+    return error_of(
+        [&] { ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), bad, 1); });
+  };
+  NetworkConfig wide = config, recurrent = config;
   wide.actor_inputs = 6;
-  EXPECT_NE(error_of([&] {
-              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), wide, 1);
-            }).find("exceed the observation's 5"),
-            std::string::npos);
-  NetworkConfig recurrent = config;
   recurrent.lstm = 4;
-  EXPECT_NE(error_of([&] {
-              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), recurrent, 1);
-            }).find("separate MLP bodies"),
-            std::string::npos);
+  EXPECT_NE(error_for(wide).find("exceed the observation's 5"), std::string::npos);
+  EXPECT_NE(error_for(recurrent).find("separate MLP bodies"), std::string::npos);
 }
 
 TEST(ActorCritic, UnsupportedSpacesAreNamed) {
