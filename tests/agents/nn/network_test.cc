@@ -326,12 +326,16 @@ TEST(NnetExport, EvaluatesLikeTheNetworkWithItsNormaliser) {
   net.initialize(4);
   for (float& p : net.params()) p *= 20;  // beyond the small head init: logits that differ
   net.normalizer()->update(random_matrix(4, 30, 12, 3));
+  // The network's forward on raw inputs: through its normaliser.
+  const auto forward_raw = [](ActorCritic& n, const Matrix& raw, ActorCritic::Workspace& w) {
+    Matrix normalised;
+    n.normalizer()->apply(raw, normalised);
+    n.forward(normalised, static_cast<int>(raw.cols()), {}, nullptr, nullptr, w);
+  };
   const std::string text = to_nnet(net, "test");
   const Matrix x = random_matrix(4, 6, 13, 4);
-  Matrix normalised;
-  net.normalizer()->apply(x, normalised);
   ActorCritic::Workspace ws;
-  net.forward(normalised, 6, {}, nullptr, nullptr, ws);
+  forward_raw(net, x, ws);
   for (int b = 0; b < 6; ++b) {
     std::vector<double> input(4);
     for (int i = 0; i < 4; ++i) input[i] = x(i, b);
@@ -347,10 +351,8 @@ TEST(NnetExport, EvaluatesLikeTheNetworkWithItsNormaliser) {
   actor_part.initialize(5);
   const std::string part_text = to_nnet(actor_part, "test");
   const Matrix x4 = random_matrix(4, 1, 14, 4);
-  Matrix x4_normalised;
-  actor_part.normalizer()->apply(x4, x4_normalised);
   ActorCritic::Workspace part_ws;
-  actor_part.forward(x4_normalised, 1, {}, nullptr, nullptr, part_ws);
+  forward_raw(actor_part, x4, part_ws);
   std::istringstream lines(part_text);
   std::string header;
   while (std::getline(lines, header) && header.rfind("//", 0) == 0) {
