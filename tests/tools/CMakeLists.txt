@@ -119,8 +119,14 @@ cli_error(train_no_env "--env is required" train --out ${TMP}/train_bad)
 cli_error(eval_not_checkpoint "not a surgym checkpoint" eval
           --checkpoint ${CMAKE_CURRENT_SOURCE_DIR}/not_a_colon.xml)
 cli_error(eval_missing_checkpoint "cannot open checkpoint" eval --checkpoint /nonexistent.ckpt)
+cli_error(eval_merge_missing "eval-merge: cannot open '/nonexistent.json'" eval-merge
+          --json ${TMP}/eval_merged.json ${TMP}/eval_checkpoint.json /nonexistent.json)
+set_tests_properties(cli.error.eval_merge_missing PROPERTIES FIXTURES_REQUIRED cli_train)
+cli_error(eval_merge_one "evals: At least 2 required but received 1" eval-merge --json ${TMP}/eval_merged.json
+          ${TMP}/eval_checkpoint.json)
 
 surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
+surgym_test(eval_merge_test SOURCES eval_merge_test.cc LIBS surgym_cli)
 surgym_test(plots_test SOURCES plots_test.cc LIBS surgym_plots ${OpenCV_LIBS})
 
 add_executable(count_video_frames count_video_frames.cc)

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "envs/core/config.h"
@@ -35,6 +36,14 @@ struct EvalArgs : PolicyArgs {
 };
 // Prints the metrics table and returns what --json writes (env, policy, metrics, per_episode).
 nlohmann::json run_eval(const EvalArgs& args);
+// eval's metrics object (mean, std, min, max of each column over the per_episode rows, in their
+// order), printed as a table.
+nlohmann::json episode_metrics(const std::vector<std::string>& columns,
+                               const nlohmann::json& per_episode);
+// Pools eval JSONs (each with a name for errors) of one env, env args and policy into one with
+// the episodes in seed order; throws std::invalid_argument naming the input that does not fit
+// (other policy or setting, a seed twice, not an eval JSON).
+nlohmann::json merge_evals(const std::vector<std::pair<std::string, nlohmann::json>>& evals);
 struct VideoArgs : PolicyArgs {
   std::string out;
   std::string metrics;
