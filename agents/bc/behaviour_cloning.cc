@@ -168,12 +168,12 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
     }
   }
   // Discounted sums to go, restarting at every episode end.
-  const float gamma = static_cast<float>(o.gamma);
+  const float gamma = static_cast<float>(o.gamma), cost_gamma = static_cast<float>(o.cost_gamma);
   float g_reward = 0, g_cost = 0;
   for (std::size_t t = n; t-- > 0;) {
     if (track.ends[t]) g_reward = g_cost = 0;
     g_reward = track.rewards[t] + gamma * g_reward;
-    g_cost = track.costs[t] + gamma * g_cost;
+    g_cost = track.costs[t] + cost_gamma * g_cost;
     track.rewards[t] = g_reward;
     track.costs[t] = g_cost;
   }

@@ -50,6 +50,7 @@ struct RecordOptions {
   int threads = 1;
   std::uint64_t seed = 1;
   double gamma = 0.99;                           // discount of the value targets
+  double cost_gamma = 0.99;                      // discount of the cost-value targets
   int critics = 1;                               // 2: a cost-to-go target as well (L-PPO)
   std::size_t max_bytes = std::size_t(2) << 30;  // observations kept, at most
   // DAgger: when set, this network drives (actions sampled from it) and the expert only labels.

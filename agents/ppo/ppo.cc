@@ -62,6 +62,8 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .integer("bptt", &P::bptt, 1, 100000,
                    "LSTM: truncated back-propagation length (divides num_steps)")
           .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
+          .real("cost_gamma", &P::cost_gamma, 0, 1, "lppo: discount factor of the cost critic")
+          .real("cost_gae_lambda", &P::cost_gae_lambda, 0, 1, "lppo: GAE lambda of the cost")
           .real("lambda_lr", &P::lambda_lr, 0, 100, "lppo: Adam learning rate of the multiplier")
           .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
           .boolean("split_adv_norm", &P::split_adv_norm,
@@ -278,7 +280,9 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
       for (int i = 0; i < E_; ++i)
         if (envs.truncated()[i] && !envs.terminated()[i])
           for (int k = 0; k < K_; ++k)
-            rewards_(k, base + i) += static_cast<float>(params_.gamma) * bootstrap_values_(k, i);
+            rewards_(k, base + i) +=
+                static_cast<float>(k == 0 ? params_.gamma : params_.cost_gamma) *
+                bootstrap_values_(k, i);
     }
     for (int i = 0; i < E_; ++i) {
       next_starts_[i] = envs.has_final(i) ? 1.0f : 0.0f;
@@ -301,20 +305,31 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   return finished_;
 }
 
-void Ppo::compute_advantages() {
-  const float gamma = float(params_.gamma), lam = float(params_.gae_lambda);
-  for (int k = 0; k < K_; ++k) {
-    last_gae_.setZero();
-    for (int t = T_ - 1; t >= 0; --t)
-      for (int i = 0; i < E_; ++i) {
-        const int n = t * E_ + i;
-        const float next_value = t == T_ - 1 ? next_values_(k, i) : values_(k, n + E_);
-        const float nonterminal = 1.0f - dones_[n];
-        const float delta = rewards_(k, n) + gamma * next_value * nonterminal - values_(k, n);
-        last_gae_[i] = delta + gamma * lam * nonterminal * last_gae_[i];
-        advantages_(k, n) = last_gae_[i];
+void generalized_advantages(const nn::Matrix& rewards, const nn::Matrix& values,
+                            std::span<const float> dones, const nn::Matrix& next_values,
+                            std::span<const float> gammas, std::span<const float> lambdas,
+                            nn::Matrix& advantages, nn::Vector& last) {
+  const auto E = next_values.cols(), T = rewards.cols() / E;
+  for (Eigen::Index k = 0; k < rewards.rows(); ++k) {
+    const float gamma = gammas[k], lam = lambdas[k];
+    last.setZero();
+    for (auto t = T - 1; t >= 0; --t)
+      for (Eigen::Index i = 0; i < E; ++i) {
+        const auto n = t * E + i;
+        const float next_value = t == T - 1 ? next_values(k, i) : values(k, n + E);
+        const float nonterminal = 1.0f - dones[n];
+        const float delta = rewards(k, n) + gamma * next_value * nonterminal - values(k, n);
+        last[i] = delta + gamma * lam * nonterminal * last[i];
+        advantages(k, n) = last[i];
       }
   }
+}
+
+void Ppo::compute_advantages() {
+  const float gammas[] = {float(params_.gamma), float(params_.cost_gamma)};
+  const float lambdas[] = {float(params_.gae_lambda), float(params_.cost_gae_lambda)};
+  generalized_advantages(rewards_, values_, dones_, next_values_, gammas, lambdas, advantages_,
+                         last_gae_);
   returns_ = advantages_ + values_;
   policy_advantages(params_, advantages_, lambda_, policy_adv_);
 }

@@ -52,6 +52,8 @@ struct Params {
   int bptt = 16;
   // L-PPO
   double cost_limit = 500;
+  double cost_gamma = 0.99;  // the cost critic's own discount and GAE lambda (OmniSafe's)
+  double cost_gae_lambda = 0.95;
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
   bool split_adv_norm = true;
@@ -107,6 +109,15 @@ LossTerms ppo_loss(const Params& params, const nn::Vector& logp, const nn::Vecto
                    const nn::Vector& advantages, const nn::Matrix& returns,
                    const nn::Matrix& old_values, nn::Vector& dlogp, nn::Vector& dentropy,
                    nn::Matrix& dvalues);
+
+// GAE (Schulman et al. 2016) of each critic k (row k) over a rollout of T steps of E envs,
+// sample t * E + i: rewards, values and the values after the last step (K x E), dones[n] = 1
+// where an episode ended at sample n; critic k discounts by gammas[k] with lambdas[k].
+// `last` is E of scratch.
+void generalized_advantages(const nn::Matrix& rewards, const nn::Matrix& values,
+                            std::span<const float> dones, const nn::Matrix& next_values,
+                            std::span<const float> gammas, std::span<const float> lambdas,
+                            nn::Matrix& advantages, nn::Vector& last);
 
 // The advantage the policy follows, per sample, from the critics' GAE advantages (1 x N for
 // PPO, 2 x N = reward, cost for L-PPO): A_r for PPO; (A_r - lambda A_c) / (1 + lambda) for

@@ -108,6 +108,7 @@ bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& 
   record.threads = std::min(o.threads, p.num_envs);
   record.seed = o.seed;
   record.gamma = p.gamma;
+  record.cost_gamma = p.cost_gamma;
   record.critics = algo.lagrangian() ? 2 : 1;
   bc::CloneOptions clone;
   clone.epochs = p.bc_epochs;

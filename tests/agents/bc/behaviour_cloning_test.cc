@@ -57,6 +57,7 @@ RecordOptions options(long long steps, int threads, int critics = 1) {
   o.threads = threads;
   o.seed = 5;
   o.gamma = 0.9;
+  o.cost_gamma = 0.8;
   o.critics = critics;
   return o;
 }
@@ -74,13 +75,14 @@ TEST(BehaviourCloning, RecordsTheExpertsStepsAndReturnsToGo) {
   EXPECT_NEAR(d.mean_return, 0.9 - 0.1 * (d.mean_length - 1), 1e-9);
   EXPECT_NEAR(d.mean_cost, 0.5 * d.mean_length, 1e-9);
   // Env 0's first episode: the step that reaches the target has reward-to-go 0.9, each step
-  // before it -0.1 + gamma * the next one; the cost-to-go sums 0.5 a step the same way.
+  // before it -0.1 + gamma * the next one; the cost-to-go sums 0.5 a step the same way, with
+  // the cost's own discount.
   int end = 0;
   while (std::abs(d.targets(0, end) - 0.9f) > 1e-6f) ++end;
   ASSERT_GE(end, 2);
   EXPECT_NEAR(d.targets(0, end - 1), -0.1 + 0.9 * 0.9, 1e-6);
   EXPECT_NEAR(d.targets(1, end), 0.5, 1e-6);
-  EXPECT_NEAR(d.targets(1, end - 1), 0.5 + 0.9 * 0.5, 1e-6);
+  EXPECT_NEAR(d.targets(1, end - 1), 0.5 + 0.8 * 0.5, 1e-6);
   // Finished episodes are targets; env 0's last, unfinished one is not (the expert's episode
   // of at most 9 steps straddles step 99 unless one ended exactly there).
   EXPECT_EQ(d.target_weight[0], 1.0f);

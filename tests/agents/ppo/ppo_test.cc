@@ -178,6 +178,44 @@ TEST(Lppo, PolicyAdvantageStandardisesEachCriticSeparately) {
   for (int j = 0; j < N; ++j) EXPECT_EQ(out[j], single(0, j)) << "PPO: A_r untouched";
 }
 
+// GAE per critic: each row discounts by its own gamma and lambda (the cost's are --cost-gamma and
+// --cost-gae-lambda), stops at episode ends and bootstraps from the values after the rollout.
+// Checked against the sum definition A_t = sum_l (gamma lambda)^l delta_{t+l}.
+TEST(Lppo, EachCriticHasItsOwnDiscountAndGaeLambda) {
+  const int T = 4, E = 2, N = T * E;
+  nn::Matrix rewards(2, N), values(2, N), next_values(2, E), advantages(2, N);
+  rewards << 0.1f, -0.2f, 0.3f, 0.0f, -0.1f, 0.2f, 0.05f, 0.4f,  // reward
+      1, 0, 0, 1, 1, 1, 0, 0;                                    // cost
+  values << 0.5f, 0.1f, -0.3f, 0.2f, 0.0f, 0.4f, 0.3f, -0.1f,    //
+      2.0f, 1.0f, 0.5f, 3.0f, 1.5f, 0.2f, 0.7f, 1.1f;
+  next_values << 0.25f, -0.5f, 4.0f, 0.6f;
+  const std::vector<float> dones = {0, 0, 0, 1, 0, 0, 0, 0};  // env 1's episode ends at t = 1
+  nn::Vector last(E);
+  auto reference = [&](int k, int t, int i, float gamma, float lambda) {
+    double a = 0, weight = 1;
+    for (int u = t; u < T; ++u) {
+      const int n = u * E + i;
+      const float next = u == T - 1 ? next_values(k, i) : values(k, n + E);
+      a += weight * (rewards(k, n) + gamma * next * (1 - dones[n]) - values(k, n));
+      if (dones[n]) break;
+      weight *= gamma * lambda;
+    }
+    return a;
+  };
+  const float gammas[] = {0.9f, 0.5f}, lambdas[] = {0.8f, 1.0f};
+  generalized_advantages(rewards, values, dones, next_values, gammas, lambdas, advantages, last);
+  for (int k = 0; k < 2; ++k)
+    for (int t = 0; t < T; ++t)
+      for (int i = 0; i < E; ++i)
+        EXPECT_NEAR(advantages(k, t * E + i), reference(k, t, i, gammas[k], lambdas[k]), 1e-5)
+            << "critic " << k << " t " << t << " env " << i;
+  // The rows really differ from a shared discount: the cost row's values change with its own.
+  const float one_step[] = {0.9f, 0.0f}, zero[] = {0.8f, 0.0f};
+  generalized_advantages(rewards, values, dones, next_values, one_step, zero, advantages, last);
+  for (int n = 0; n < N; ++n) EXPECT_FLOAT_EQ(advantages(1, n), rewards(1, n) - values(1, n));
+  EXPECT_NEAR(advantages(0, 0), reference(0, 0, 0, 0.9f, 0.8f), 1e-5);
+}
+
 // Central differences of the total loss against its analytic gradient, on points away from the
 // clipping kinks.
 TEST(PpoLoss, GradientMatchesFiniteDifferences) {
