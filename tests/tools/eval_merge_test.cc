@@ -56,6 +56,10 @@ TEST(EvalMerge, RefusesWhatIsNotOnePolicyInOneSetting) {
               merge_evals({{"a", a}, {"s", sampled}});
             }),
             "eval-merge: s: stochastic true differs from a's false");
+  // An eval JSON from before eval recorded `stochastic` pools with either.
+  nlohmann::json older = b;
+  older.erase("stochastic");
+  EXPECT_EQ(merge_evals({{"old", older}, {"a", a}})["stochastic"], false);
   nlohmann::json other_metrics = b;
   other_metrics["per_episode"][0].erase("cost");
   EXPECT_EQ(error_of([&] {

@@ -56,7 +56,10 @@ nlohmann::json merge_evals(const std::vector<std::pair<std::string, nlohmann::js
       for (const char* key : {"env", "env_args", "policy", "supervised", "stochastic"}) {
         const nlohmann::json mine = e.value(key, nlohmann::json()),
                              theirs = first.value(key, nlohmann::json());
-        if (mine != theirs)
+        // Files written before eval recorded `stochastic` say nothing of it: no conflict.
+        const bool unknown =
+            std::string(key) == "stochastic" && (mine.is_null() || theirs.is_null());
+        if (mine != theirs && !unknown)
           throw std::invalid_argument(std::string(key) + " " + shown(mine) + " differs from " +
                                       first_name + "'s " + shown(theirs));
       }
@@ -104,7 +107,8 @@ nlohmann::json merge_evals(const std::vector<std::pair<std::string, nlohmann::js
                         {"pooled_from", sources},
                         {"metrics", episode_metrics(columns, per_episode)},
                         {"per_episode", per_episode}};
-  if (first.contains("stochastic")) out["stochastic"] = first["stochastic"];
+  for (const auto& [name, e] : evals)
+    if (e.contains("stochastic")) out["stochastic"] = e["stochastic"];
   return out;
 }
 
