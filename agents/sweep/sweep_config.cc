@@ -299,10 +299,18 @@ std::vector<std::pair<std::string, std::string>> parse_exclusions(
 nlohmann::json RunSpec::to_json() const {
   nlohmann::json evals_json = nlohmann::json::array();
   for (const auto& e : evals) evals_json.push_back({{"label", e.label}, {"args", e.args}});
+  // Hyper-parameters added after sweeps were first written stay out at their defaults, so that
+  // those sweeps keep their hashes and their directories resume.
+  static const envs::KeyValues defaults = ppo::Params::schema().to_key_values(ppo::Params{});
+  envs::KeyValues described = params;
+  for (const char* later : {"cost_gamma", "cost_gae_lambda"}) {
+    const auto it = described.find(later);
+    if (it != described.end() && it->second == defaults.at(later)) described.erase(it);
+  }
   nlohmann::json json = {{"name", name},           {"env", env_id},
                          {"env_label", env_label}, {"env_args", env_args},
                          {"algo", algo},           {"grid", grid_label},
-                         {"params", params},       {"seed", seed},
+                         {"params", described},    {"seed", seed},
                          {"threads", threads},     {"checkpoint_every", checkpoint_every},
                          {"init_from", init_from}, {"eval_episodes", eval_episodes},
                          {"eval_seed", eval_seed}, {"video", video},

@@ -128,6 +128,19 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
   EXPECT_EQ(back.to_json(), s.runs[3].to_json());
 }
 
+// Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
+// lambda): at their defaults a sweep keeps its hash, so its directory still resumes; set, they
+// reach the runs.
+TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
+  const Sweep plain = parse(kBase), same = parse(kBase + "cost_gamma = 0.99\n"),
+              set = parse(kBase + "cost_gamma = 0.999\ncost_gae_lambda = 0.9\n");
+  EXPECT_EQ(same.hash, plain.hash);
+  EXPECT_NE(set.hash, plain.hash);
+  EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("cost_gamma"));
+  EXPECT_EQ(set.runs[0].to_json()["params"]["cost_gamma"], "0.999");
+  EXPECT_EQ(RunSpec::from_json(set.runs[0].to_json()).params.at("cost_gae_lambda"), "0.9");
+}
+
 // eval.stochastic reaches the runs and their JSON; left out or false, a sweep keeps the hash it
 // had before the key existed.
 TEST(SweepConfig, StochasticEvaluation) {
