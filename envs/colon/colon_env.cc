@@ -16,6 +16,8 @@ ColonEnv::ColonEnv(EnvSpec spec, const ColonCommon& common)
       tip_image_(static_cast<std::size_t>(common.image_size) * common.image_size * 3),
       detector_(common.image_size, common.image_size) {
   physics_.set_timestep(common.control_dt / common.substeps);
+  if (common.fov > 0)
+    physics_.model()->cam_fovy[require_id(physics_.model(), mjOBJ_CAMERA, "tip")] = common.fov;
   // OpenCV's worker threads would compete with the VectorEnv's (as llvmpipe's do): the images
   // here are small, so every OpenCV call runs on the calling thread.
   cv::setNumThreads(0);

@@ -29,6 +29,7 @@ struct ColonCommon {
   int substeps;
   double start_noise;
   double cull_distance;
+  double fov;  // tip camera's vertical field of view (deg); 0 = the model's
 };
 
 // A turn of the view in image terms: right = +1 turns the view towards the image's right

@@ -51,14 +51,16 @@ const ConfigSchema<ColonNavConfig>& ColonNavConfig::schema() {
           .real("abort_fraction", &C::abort_fraction, 0.01, 5,
                 "wall displacement / local diameter that ends the episode")
           .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")
-          .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off");
+          .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off")
+          .real("fov", &C::fov, 0, 170,
+                "tip camera's vertical field of view (deg), 0 = the model's (100)");
   return schema;
 }
 
 ColonNavEnv::ColonNavEnv(const ColonNavConfig& config)
     : ColonEnv(colon_nav_spec(config),
                {config.colon, config.image_size, config.lens, config.control_dt, config.substeps,
-                config.start_noise, config.cull_distance}),
+                config.start_noise, config.cull_distance, config.fov}),
       config_(config) {}
 
 void ColonNavEnv::encode(Steer steer, std::span<double> action) const {

@@ -28,6 +28,7 @@ struct ColonNavConfig {
   // Renderer distance cull (m), 0 = off. Walls farther than 0.2 m are unlit: culling them
   // changed the 128 px tip image by < 0.01 gray levels on average along C0 (measured).
   double cull_distance = 0.2;
+  double fov = 0;  // tip camera's vertical field of view (deg); 0 = the model's (100)
 
   static const ConfigSchema<ColonNavConfig>& schema();
 };

@@ -68,14 +68,17 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
           .real("turn", &C::turn, 0, 0.5, "rotation of a turning action (rad per step)")
           .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")
           .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off")
+          .real("fov", &C::fov, 0, 170,
+                "tip camera's vertical field of view (deg), 0 = the model's (100)")
           .boolean("critic_state", &C::critic_state,
                    "append simulator state for the critics only (policies see the 16 cells)");
   return schema;
 }
 
 ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
-    : ColonEnv(safe_spec(config), {config.colon, config.image_size, config.lens, config.control_dt,
-                                   config.substeps, config.start_noise, config.cull_distance}),
+    : ColonEnv(safe_spec(config),
+               {config.colon, config.image_size, config.lens, config.control_dt, config.substeps,
+                config.start_noise, config.cull_distance, config.fov}),
       config_(config),
       unit_(config.distance_unit == "m"    ? 1
             : config.distance_unit == "cm" ? 100

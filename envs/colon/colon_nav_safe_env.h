@@ -33,6 +33,7 @@ struct ColonNavSafeConfig {
   double turn = 0.017;         // rotation of a turning action (rad per step)
   double start_noise = 0.05;   // random initial tip angles, +- (rad)
   double cull_distance = 0.2;  // renderer distance cull (m); 0 = off
+  double fov = 0;              // tip camera's vertical field of view (deg); 0 = the model's (100)
   // Appends kCriticStateSize entries of simulator state to the 16 cells for the critics only
   // (EnvSpec::policy_inputs = 16): a learner's value estimate can then see what the cells hide.
   bool critic_state = false;

@@ -133,17 +133,33 @@ TEST(GridControllerTest, HoldsStillWhenTheDarkIsCentred) {
   EXPECT_EQ(steer_for(cells, {.deadband = 0.01}).right, 1);
 }
 
-TEST(GridControllerTest, CrossesTheShortColonFromItsObservationAlone) {
-  ColonNavSafeEnv env({.colon = "S0"});
+// Runs the grid controller through ColonNavSafe-v0 on S0 with the tip camera's field of view
+// `fov` (0: the model's 100 deg); returns the episode's cost, and whether it reached the end.
+double grid_controller_cost_on_s0(double fov, bool* success) {
+  ColonNavSafeEnv env({.colon = "S0", .fov = fov});
   std::vector<std::byte> obs(env.spec().observation_space.byte_size());
   std::vector<double> info(env.spec().info_fields.size()), action(1);
   env.reset(0, obs, info);
+  double cost = 0;
   StepResult r;
   do {
     env.encode(grid_controller(obs, {}), action);
     r = env.step(action, obs, info);
+    cost += r.cost;
   } while (!r.terminated && !r.truncated);
-  EXPECT_EQ(info[env.spec().info_index("success")], 1.0);
+  *success = info[env.spec().info_index("success")] == 1.0;
+  return cost;
+}
+
+// The grid controller crosses S0 from its observation alone. Through 100 deg the camera cannot see
+// the inner wall of a bend that the capsule's side rubs (about half of S0's steps touch it);
+// through a capsule endoscope's 150 deg the dark cells alone steer it clear of every wall.
+TEST(GridControllerTest, AWideAngleCameraShowsTheWallItWouldRub) {
+  bool narrow_success = false, wide_success = false;
+  EXPECT_GT(grid_controller_cost_on_s0(0, &narrow_success), 500);
+  EXPECT_EQ(grid_controller_cost_on_s0(150, &wide_success), 0);
+  EXPECT_TRUE(narrow_success);
+  EXPECT_TRUE(wide_success);
 }
 
 TEST(PControllerTest, CentresAnOffCentreLumen) {
