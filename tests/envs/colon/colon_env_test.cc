@@ -2,10 +2,13 @@
 // on rendered frames, the reward formulas, wall deformation and the safety-property file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "envs/colon/baselines.h"
 #include "envs/colon/colon_nav_env.h"
@@ -176,6 +179,32 @@ TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
   const bool detected = info[spec.info_index("lumen_detected")] != 0;
   EXPECT_TRUE(detected);
   EXPECT_NEAR(r.reward, detected ? 1 - info[spec.info_index("lumen_distance")] : -1, 1e-12);
+}
+
+// The cells at the start, looking down the lumen, through the tip camera's field of view `fov`.
+std::array<float, 16> start_cells(const std::string& fov) {
+  KeyValues args = {{"start_noise", "0"}};
+  if (!fov.empty()) args["fov"] = fov;
+  auto env = registry().make("ColonNavSafe-v0", args);
+  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
+  std::vector<double> info(env->spec().info_fields.size());
+  env->reset(0, obs, info);
+  std::array<float, 16> cells;
+  std::memcpy(cells.data(), obs.data(), sizeof cells);
+  return cells;
+}
+
+TEST(ColonNavSafeTest, FovZeroKeepsTheModelsCameraAndAWiderOneSeesMoreLitWall) {
+  const auto model = start_cells(""), hundred = start_cells("100"), wide = start_cells("150");
+  EXPECT_EQ(model, hundred);  // the generated models' tip camera sees 100 deg
+  // A wider view takes in more of the lit wall around the capsule, and the dark far lumen
+  // fills less of each cell.
+  const auto mean = [](const std::array<float, 16>& c) {
+    return std::accumulate(c.begin(), c.end(), 0.0) / 16;
+  };
+  EXPECT_GT(mean(wide), mean(model) + 0.05);
+  EXPECT_GT(*std::min_element(wide.begin(), wide.end()),
+            *std::min_element(model.begin(), model.end()) + 0.1);
 }
 
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
