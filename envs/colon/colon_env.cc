@@ -16,6 +16,8 @@ ColonEnv::ColonEnv(EnvSpec spec, const ColonCommon& common)
       tip_image_(static_cast<std::size_t>(common.image_size) * common.image_size * 3),
       detector_(common.image_size, common.image_size) {
   physics_.set_timestep(common.control_dt / common.substeps);
+  // Set on the loaded model, so that generated patients take it too. Through the models' 100 deg
+  // the camera cannot see the wall beside the capsule; capsule endoscopes see 140-172 deg.
   if (common.fov > 0)
     physics_.model()->cam_fovy[require_id(physics_.model(), mjOBJ_CAMERA, "tip")] = common.fov;
   // OpenCV's worker threads would compete with the VectorEnv's (as llvmpipe's do): the images
