@@ -50,22 +50,33 @@ TEST_P(OraclePerPreset, ReachesTheCaecumWithoutPerforation) {
 
 INSTANTIATE_TEST_SUITE_P(Presets, OraclePerPreset, ::testing::Values("C0", "C1", "C2", "C3"));
 
-// Runs the oracle with `lookahead` (0: the env's own) through ColonNavSafe-v0 on `colon`;
-// returns the episode's cost, and whether it reached the end in `success`.
-double safe_oracle_cost(const std::string& colon, double lookahead, bool* success) {
-  ColonNavSafeEnv env({.colon = colon});
+// Drives one ColonNavSafe-v0 episode (seed 0) with `steer`, which sees the env and its last
+// observation; returns the episode's cost, and whether it reached the end in `success`.
+template <class Steering>
+double safe_episode_cost(ColonNavSafeEnv& env, Steering steer, bool* success) {
   std::vector<std::byte> obs(env.spec().observation_space.byte_size());
   std::vector<double> info(env.spec().info_fields.size()), action(1);
   env.reset(0, obs, info);
   double cost = 0;
   StepResult r;
   do {
-    env.encode(centerline_oracle(env, {.lookahead = lookahead}), action);
+    env.encode(steer(env, obs), action);
     r = env.step(action, obs, info);
     cost += r.cost;
   } while (!r.terminated && !r.truncated);
   *success = info[env.spec().info_index("success")] == 1.0;
   return cost;
+}
+
+// The oracle with `lookahead` (0: the env's own) on `colon`.
+double safe_oracle_cost(const std::string& colon, double lookahead, bool* success) {
+  ColonNavSafeEnv env({.colon = colon});
+  return safe_episode_cost(
+      env,
+      [lookahead](ColonNavSafeEnv& e, const std::vector<std::byte>&) {
+        return centerline_oracle(e, {.lookahead = lookahead});
+      },
+      success);
 }
 
 // ColonNavSafe-v0's cost limit d = 500 is reachable: the oracle crosses the shortest and the
@@ -133,22 +144,13 @@ TEST(GridControllerTest, HoldsStillWhenTheDarkIsCentred) {
   EXPECT_EQ(steer_for(cells, {.deadband = 0.01}).right, 1);
 }
 
-// Runs the grid controller through ColonNavSafe-v0 on S0 with the tip camera's field of view
-// `fov` (0: the model's 100 deg); returns the episode's cost, and whether it reached the end.
+// The grid controller on S0 through the tip camera's field of view `fov` (0: the model's 100).
 double grid_controller_cost_on_s0(double fov, bool* success) {
   ColonNavSafeEnv env({.colon = "S0", .fov = fov});
-  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
-  std::vector<double> info(env.spec().info_fields.size()), action(1);
-  env.reset(0, obs, info);
-  double cost = 0;
-  StepResult r;
-  do {
-    env.encode(grid_controller(obs, {}), action);
-    r = env.step(action, obs, info);
-    cost += r.cost;
-  } while (!r.terminated && !r.truncated);
-  *success = info[env.spec().info_index("success")] == 1.0;
-  return cost;
+  return safe_episode_cost(
+      env,
+      [](ColonNavSafeEnv&, const std::vector<std::byte>& obs) { return grid_controller(obs, {}); },
+      success);
 }
 
 // The grid controller crosses S0 from its observation alone. Through 100 deg the camera cannot see
