@@ -71,7 +71,10 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
           .real("fov", &C::fov, 0, 170,
                 "tip camera's vertical field of view (deg), 0 = the model's (100)")
           .boolean("critic_state", &C::critic_state,
-                   "append simulator state for the critics only (policies see the 16 cells)");
+                   "append simulator state for the critics only (policies see the 16 cells)")
+          .integer("stall_steps", &C::stall_steps, 0, 10'000'000,
+                   "end the episode as a failure (-10) after this many steps without 5 mm of "
+                   "progress, 0 = never");
   return schema;
 }
 
@@ -120,6 +123,8 @@ void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::sp
   start_episode();
   steps_ = collisions_ = 0;
   path_ = 0;
+  stall_mark_ = physics_.progress().s;
+  stall_count_ = 0;
   std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
   observe(obs);
   write_info(info, false, false);
@@ -160,23 +165,31 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   const double s = physics_.progress().s, length = physics_.centerline().length();
   const bool success = s >= length - kCaecumLength;
   const bool left_rectum = s <= kRectumExit;
+  if (s > stall_mark_ + kStallProgress) {
+    stall_mark_ = s;
+    stall_count_ = 0;
+  } else {
+    ++stall_count_;
+  }
+  const bool stalled = config_.stall_steps > 0 && stall_count_ >= config_.stall_steps;
 
   StepResult r;
   r.cost = contact ? 1 : 0;
   if (config_.reward == "lumen") {
-    r.reward = lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum ? kEndBonus : 0);
+    r.reward =
+        lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);
   } else if (success) {
     r.reward = kEndBonus;  // eq 6.2
-  } else if (left_rectum) {
+  } else if (left_rectum || stalled) {
     // Not in eq 6.2: as eq 5.1 does, -10 for backing out, else leaving would end the
-    // distance penalty for free.
+    // distance penalty for free; the same for stalling, which ends the episode too.
     r.reward = -kEndBonus;
   } else if (contact) {
     r.reward = -config_.beta;
   } else {
     r.reward = -config_.eta * std::max(0.0, length - s) * unit_;
   }
-  r.terminated = success || left_rectum;
+  r.terminated = success || left_rectum || stalled;
   write_info(info, r.terminated || steps_ >= config_.max_steps, success);
   return r;
 }

@@ -37,6 +37,12 @@ struct ColonNavSafeConfig {
   // Appends kCriticStateSize entries of simulator state to the 16 cells for the critics only
   // (EnvSpec::policy_inputs = 16): a learner's value estimate can then see what the cells hide.
   bool critic_state = false;
+  // Ends the episode as a failure (-10, as for leaving the rectum) once the tip has not
+  // advanced kStallProgress along the centerline for this many steps; 0 = never. A capsule
+  // pinned against the wall of a bend otherwise fills the rest of its 10,000 steps there: a
+  // near-deterministic policy has no way out that one sampled action could find, and its
+  // rollouts would hold nothing but that wall.
+  int stall_steps = 0;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };
@@ -47,6 +53,7 @@ class ColonNavSafeEnv : public ColonEnv {
   // centerline points kCriticLookaheads ahead of the tip, each mapped into [0, 1].
   static constexpr double kCriticLookaheads[] = {0.005, 0.01, 0.02, 0.04};
   static constexpr int kCriticStateSize = 2 + 2 * std::size(kCriticLookaheads);
+  static constexpr double kStallProgress = 0.005;  // m; 17 steps of insertion at 3 mm/s
   // Actions (Fig 6.3a).
   enum Action { kCentre = 0, kUp = 1, kDown = 2, kRight = 3, kLeft = 4 };
 
@@ -69,6 +76,8 @@ class ColonNavSafeEnv : public ColonEnv {
   double unit_ = 100;  // dist_t unit per metre
   int steps_ = 0, collisions_ = 0;
   double path_ = 0, last_tip_[3] = {};
+  double stall_mark_ = 0;  // centerline arc length the tip must pass by kStallProgress
+  int stall_count_ = 0;    // steps since it last did
 };
 
 // The 4x4 grid of Fig 6.3b: cell (r, c) = mean gray level of its pixels / 255, row-major

@@ -207,6 +207,40 @@ TEST(ColonNavSafeTest, FovZeroKeepsTheModelsCameraAndAWiderOneSeesMoreLitWall) {
             *std::min_element(model.begin(), model.end()) + 0.1);
 }
 
+// Steps a capsule that does not advance (speed 0) until its episode ends or `limit` steps.
+struct StoppedEpisode {
+  int steps = 0;
+  StepResult last;
+};
+StoppedEpisode run_stopped_capsule(const std::string& stall_steps, int limit) {
+  KeyValues args = {{"start_noise", "0"}, {"speed", "0"}, {"max_steps", std::to_string(limit)}};
+  if (!stall_steps.empty()) args["stall_steps"] = stall_steps;
+  auto env = registry().make("ColonNavSafe-v0", args);
+  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
+  std::vector<double> info(env->spec().info_fields.size());
+  env->reset(0, obs, info);
+  const double action[] = {ColonNavSafeEnv::kCentre};
+  StoppedEpisode out;
+  while (out.steps < limit) {
+    out.last = env->step(action, obs, info);
+    ++out.steps;
+    if (out.last.terminated) break;
+  }
+  return out;
+}
+
+TEST(ColonNavSafeTest, StallStepsEndsAnEpisodeThatMakesNoProgressAsAFailure) {
+  const StoppedEpisode stalled = run_stopped_capsule("30", 100);
+  EXPECT_EQ(stalled.steps, 30);
+  EXPECT_TRUE(stalled.last.terminated);
+  EXPECT_EQ(stalled.last.reward, -10.0);
+  // Off by default: the same capsule runs to the time limit.
+  const StoppedEpisode free = run_stopped_capsule("", 100);
+  EXPECT_EQ(free.steps, 100);
+  EXPECT_FALSE(free.last.terminated);
+  EXPECT_GT(free.last.reward, -1.0);
+}
+
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
   std::vector<std::uint8_t> rgb(8 * 8 * 3, 0);
   // Top-right 2x2 block white: cell 3.
