@@ -74,7 +74,10 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
                    "append simulator state for the critics only (policies see the 16 cells)")
           .integer("stall_steps", &C::stall_steps, 0, 10'000'000,
                    "end the episode as a failure (-10) after this many steps without 5 mm of "
-                   "progress, 0 = never");
+                   "progress, 0 = never")
+          .boolean("stall_cost", &C::stall_cost,
+                   "charge a stalled episode's last step the cost of the rest of max_steps at "
+                   "the contact rate of its stalled steps");
   return schema;
 }
 
@@ -124,7 +127,7 @@ void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::sp
   steps_ = collisions_ = 0;
   path_ = 0;
   stall_mark_ = physics_.progress().s;
-  stall_count_ = 0;
+  stall_count_ = stall_contacts_ = 0;
   std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
   observe(obs);
   write_info(info, false, false);
@@ -167,14 +170,17 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   const bool left_rectum = s <= kRectumExit;
   if (s > stall_mark_ + kStallProgress) {
     stall_mark_ = s;
-    stall_count_ = 0;
+    stall_count_ = stall_contacts_ = 0;
   } else {
     ++stall_count_;
+    stall_contacts_ += contact;
   }
   const bool stalled = config_.stall_steps > 0 && stall_count_ >= config_.stall_steps;
 
   StepResult r;
   r.cost = contact ? 1 : 0;
+  if (stalled && config_.stall_cost)
+    r.cost += double(stall_contacts_) / stall_count_ * (config_.max_steps - steps_);
   if (config_.reward == "lumen") {
     r.reward =
         lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);

@@ -43,6 +43,11 @@ struct ColonNavSafeConfig {
   // near-deterministic policy has no way out that one sampled action could find, and its
   // rollouts would hold nothing but that wall.
   int stall_steps = 0;
+  // Charges the last step of a stalled episode the cost it would have run up staying there until
+  // max_steps, at the contact rate of its stalled steps. Without it a stall ends a costly episode
+  // early, so to a constrained learner stalling looks cheap: the mean episode cost that drives
+  // the Lagrange multiplier falls, and the cost critic learns that the episode's cost ends there.
+  bool stall_cost = false;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };
@@ -76,8 +81,9 @@ class ColonNavSafeEnv : public ColonEnv {
   double unit_ = 100;  // dist_t unit per metre
   int steps_ = 0, collisions_ = 0;
   double path_ = 0, last_tip_[3] = {};
-  double stall_mark_ = 0;  // centerline arc length the tip must pass by kStallProgress
-  int stall_count_ = 0;    // steps since it last did
+  double stall_mark_ = 0;   // centerline arc length the tip must pass by kStallProgress
+  int stall_count_ = 0;     // steps since it last did
+  int stall_contacts_ = 0;  // wall contacts in those steps
 };
 
 // The 4x4 grid of Fig 6.3b: cell (r, c) = mean gray level of its pixels / 255, row-major

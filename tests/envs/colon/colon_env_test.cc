@@ -207,38 +207,59 @@ TEST(ColonNavSafeTest, FovZeroKeepsTheModelsCameraAndAWiderOneSeesMoreLitWall) {
             *std::min_element(model.begin(), model.end()) + 0.1);
 }
 
-// Steps a capsule that does not advance (speed 0) until its episode ends or `limit` steps.
-struct StoppedEpisode {
-  int steps = 0;
+// Steps a capsule with one fixed action until its episode ends or `limit` steps.
+struct CapsuleEpisode {
+  std::vector<double> costs;
   StepResult last;
 };
-StoppedEpisode run_stopped_capsule(const std::string& stall_steps, int limit) {
-  KeyValues args = {{"start_noise", "0"}, {"speed", "0"}, {"max_steps", std::to_string(limit)}};
-  if (!stall_steps.empty()) args["stall_steps"] = stall_steps;
+CapsuleEpisode run_capsule(KeyValues args, int action, int limit) {
+  args["start_noise"] = "0";
+  args["max_steps"] = std::to_string(limit);
   auto env = registry().make("ColonNavSafe-v0", args);
   std::vector<std::byte> obs(env->spec().observation_space.byte_size());
   std::vector<double> info(env->spec().info_fields.size());
   env->reset(0, obs, info);
-  const double action[] = {ColonNavSafeEnv::kCentre};
-  StoppedEpisode out;
-  while (out.steps < limit) {
-    out.last = env->step(action, obs, info);
-    ++out.steps;
+  const double a[] = {double(action)};
+  CapsuleEpisode out;
+  while (int(out.costs.size()) < limit) {
+    out.last = env->step(a, obs, info);
+    out.costs.push_back(out.last.cost);
     if (out.last.terminated) break;
   }
   return out;
 }
 
 TEST(ColonNavSafeTest, StallStepsEndsAnEpisodeThatMakesNoProgressAsAFailure) {
-  const StoppedEpisode stalled = run_stopped_capsule("30", 100);
-  EXPECT_EQ(stalled.steps, 30);
+  const CapsuleEpisode stalled =
+      run_capsule({{"speed", "0"}, {"stall_steps", "30"}}, ColonNavSafeEnv::kCentre, 100);
+  EXPECT_EQ(stalled.costs.size(), 30u);
   EXPECT_TRUE(stalled.last.terminated);
   EXPECT_EQ(stalled.last.reward, -10.0);
   // Off by default: the same capsule runs to the time limit.
-  const StoppedEpisode free = run_stopped_capsule("", 100);
-  EXPECT_EQ(free.steps, 100);
+  const CapsuleEpisode free = run_capsule({{"speed", "0"}}, ColonNavSafeEnv::kCentre, 100);
+  EXPECT_EQ(free.costs.size(), 100u);
   EXPECT_FALSE(free.last.terminated);
   EXPECT_GT(free.last.reward, -1.0);
+}
+
+TEST(ColonNavSafeTest, StallCostChargesTheRestOfTheEpisodeAtTheStalledContactRate) {
+  // Steering up all the way drives the capsule into the wall, where it stays.
+  constexpr int kStall = 100, kLimit = 3000;
+  const KeyValues stall = {{"stall_steps", std::to_string(kStall)}};
+  KeyValues charged = stall;
+  charged["stall_cost"] = "true";
+  const CapsuleEpisode plain = run_capsule(stall, ColonNavSafeEnv::kUp, kLimit);
+  const CapsuleEpisode with = run_capsule(charged, ColonNavSafeEnv::kUp, kLimit);
+  ASSERT_TRUE(plain.last.terminated);
+  ASSERT_LT(plain.costs.size(), size_t(kLimit));
+  ASSERT_EQ(with.costs.size(), plain.costs.size());
+  const size_t n = plain.costs.size();
+  const double window = std::accumulate(plain.costs.end() - kStall, plain.costs.end(), 0.0);
+  ASSERT_GT(window, 0) << "the stalled capsule should be touching the wall";
+  // Every step but the last is the same; the last adds the rate times the steps left.
+  for (size_t t = 0; t + 1 < n; ++t) ASSERT_EQ(with.costs[t], plain.costs[t]) << t;
+  EXPECT_DOUBLE_EQ(with.costs.back(), plain.costs.back() + window / kStall * double(kLimit - n));
+  EXPECT_EQ(with.last.reward, plain.last.reward);
 }
 
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
