@@ -88,7 +88,12 @@ ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
       config_(config),
       unit_(config.distance_unit == "m"    ? 1
             : config.distance_unit == "cm" ? 100
-                                           : 1000) {}
+                                           : 1000) {
+  // Silently doing nothing would let a run believe its stalls are charged.
+  if (config.stall_cost && config.stall_steps == 0)
+    throw ConfigError(
+        "ColonNavSafe-v0: stall_cost=true needs stall_steps > 0 (no stall to charge)");
+}
 
 void ColonNavSafeEnv::encode(Steer steer, std::span<double> action) const {
   // One action turns one way: horizontal corrections first.

@@ -260,6 +260,8 @@ TEST(ColonNavSafeTest, StallCostChargesTheRestOfTheEpisodeAtTheStalledContactRat
   for (size_t t = 0; t + 1 < n; ++t) ASSERT_EQ(with.costs[t], plain.costs[t]) << t;
   EXPECT_DOUBLE_EQ(with.costs.back(), plain.costs.back() + window / kStall * double(kLimit - n));
   EXPECT_EQ(with.last.reward, plain.last.reward);
+  // Without stall_steps there is nothing to charge: refused, not ignored.
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_cost", "true"}}), ConfigError);
 }
 
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
