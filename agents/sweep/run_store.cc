@@ -65,6 +65,17 @@ nlohmann::json read_json(const fs::path& path) {
   }
 }
 
+namespace {
+nlohmann::json without_shard_key(nlohmann::json run) {
+  run.erase("shard_key");
+  return run;
+}
+}  // namespace
+
+bool holds_spec(const fs::path& dir, const RunSpec& spec) {
+  return without_shard_key(read_json(dir / "run.json")) == without_shard_key(spec.to_json());
+}
+
 void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& config_text,
                     bool mix) {
   const fs::path meta = dir / "sweep.json";
@@ -81,6 +92,14 @@ void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& 
     throw std::runtime_error(dir.string() +
                              " exists and is not a sweep directory; use another --out");
   }
+  // A finished run is never rerun, so one of another configuration under a name of this sweep
+  // would pass for this sweep's. Checked before anything here is rewritten.
+  for (const auto& r : sweep.runs) {
+    const fs::path run = run_dir(dir, r.name);
+    if (run_status(run).state == RunState::done && !holds_spec(run, r))
+      throw std::runtime_error((run / "run.json").string() + " holds another configuration of " +
+                               r.name + ", finished; use another --out");
+  }
   fs::create_directories(dir / "runs");
   nlohmann::json names = nlohmann::json::array();
   for (const auto& r : sweep.runs) names.push_back(r.name);
@@ -95,7 +114,7 @@ void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& 
 void prepare_run(const fs::path& dir, const RunSpec& spec) {
   const nlohmann::json json = spec.to_json();
   if (fs::exists(dir / "run.json")) {
-    if (read_json(dir / "run.json") != json)
+    if (!holds_spec(dir, spec))
       throw std::runtime_error((dir / "run.json").string() +
                                " holds another configuration of this run name");
   } else {
@@ -105,7 +124,7 @@ void prepare_run(const fs::path& dir, const RunSpec& spec) {
   write_json_atomic(dir / "manifest.json", build_manifest(content_hash(json.dump())));
 }
 
-std::vector<std::string> merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mix) {
+MergeResult merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mix) {
   const auto source = read_json(from / "sweep.json");
   if (fs::exists(into / "sweep.json")) {
     const auto target = read_json(into / "sweep.json");
@@ -119,15 +138,20 @@ std::vector<std::string> merge_sweep_dirs(const fs::path& from, const fs::path& 
     fs::copy_file(from / "sweep.toml", into / "sweep.toml", fs::copy_options::overwrite_existing);
     write_json_atomic(into / "sweep.json", source);
   }
-  std::vector<std::string> copied;
-  if (!fs::exists(from / "runs")) return copied;
+  MergeResult result;
+  if (!fs::exists(from / "runs")) return result;
   std::vector<fs::path> runs;
   for (const auto& entry : fs::directory_iterator(from / "runs")) runs.push_back(entry.path());
   std::sort(runs.begin(), runs.end());
   for (const auto& run : runs) {
     if (run_status(run).state != RunState::done) continue;
     const fs::path target = into / "runs" / run.filename();
-    if (run_status(target).state == RunState::done) continue;
+    if (run_status(target).state == RunState::done) {
+      if (without_shard_key(read_json(run / "run.json")) !=
+          without_shard_key(read_json(target / "run.json")))
+        result.conflicting.push_back(run.filename().string());
+      continue;
+    }
     // Copy under a temporary name, then rename: a merge cut short leaves no half run.
     fs::path tmp = target;
     tmp += ".merging";
@@ -135,9 +159,9 @@ std::vector<std::string> merge_sweep_dirs(const fs::path& from, const fs::path& 
     fs::copy(run, tmp, fs::copy_options::recursive);
     fs::remove_all(target);
     fs::rename(tmp, target);
-    copied.push_back(run.filename().string());
+    result.copied.push_back(run.filename().string());
   }
-  return copied;
+  return result;
 }
 
 }  // namespace surgym::agents::sweep

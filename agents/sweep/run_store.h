@@ -40,8 +40,14 @@ void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& 
 // Reads a JSON file; throws std::runtime_error naming it.
 nlohmann::json read_json(const std::filesystem::path& path);
 
+// Whether the run directory's run.json (which must exist) holds `spec`. The shard key is left
+// out: it numbers the run's place in the sweep file, which adding seeds or envs changes.
+bool holds_spec(const std::filesystem::path& run_dir, const RunSpec& spec);
+
 // Claims `dir` for `sweep`: writes sweep.toml/sweep.json, or checks that the ones there are this
-// sweep's. Another sweep's directory is refused (std::runtime_error naming both) unless `mix`.
+// sweep's. Another sweep's directory is refused (std::runtime_error naming both) unless `mix`;
+// with `mix`, so is a finished run there of another configuration under one of this sweep's
+// run names (nothing is written then).
 void open_sweep_dir(const std::filesystem::path& dir, const Sweep& sweep,
                     const std::string& config_text, bool mix);
 
@@ -49,10 +55,15 @@ void open_sweep_dir(const std::filesystem::path& dir, const Sweep& sweep,
 // hold the same spec (else std::runtime_error).
 void prepare_run(const std::filesystem::path& run_dir, const RunSpec& spec);
 
+struct MergeResult {
+  std::vector<std::string> copied;
+  // Finished in both directories with different configurations (`mix` only): `into`'s is kept.
+  std::vector<std::string> conflicting;
+};
+
 // Copies the finished runs (result.json present) of `from` into the sweep directory `into`,
 // skipping runs `into` already has finished. Both must hold the same sweep (hash) unless `mix`.
-// Returns the names copied.
-std::vector<std::string> merge_sweep_dirs(const std::filesystem::path& from,
-                                          const std::filesystem::path& into, bool mix);
+MergeResult merge_sweep_dirs(const std::filesystem::path& from, const std::filesystem::path& into,
+                             bool mix);
 
 }  // namespace surgym::agents::sweep

@@ -113,7 +113,31 @@ TOML
   fi
   grep -q "holds sweep 'smoke'.*--mix" "$work/mix.log" || fail "unclear mixing error"
   [ "$(wc -l < "$work/mix.log")" = 1 ] || fail "the mixing error is not one line"
-  echo "failures: recorded, others finished, retried; mixing refused"
+  # With --mix, more seeds go into the same directory: the finished runs are kept.
+  "$surgym" sweep "$work/other.toml" --out "$work/out" --mix --jobs 2 > "$work/more.log" 2>&1
+  grep -q "8 done before, 4 to run" "$work/more.log" || fail "added seeds did not keep the done runs"
+
+  # A finished run of another configuration under the same name is refused, not passed off as
+  # this config's; nothing runs.
+  sed 's/total_steps = 1024/total_steps = 2048/' "$config" > "$work/changed.toml"
+  if "$surgym" sweep "$work/changed.toml" --out "$work/out" --mix > "$work/changed.log" 2>&1; then
+    fail "a finished run of another configuration was taken as done"
+  fi
+  grep -q "S0-[a-z-]*s1/run.json holds another configuration of S0-[a-z-]*s1, finished" \
+    "$work/changed.log" || fail "unclear error for a finished run of another configuration"
+  [ "$(wc -l < "$work/changed.log")" = 1 ] || fail "that error is not one line"
+  [ "$(count "$work"/out/runs/*/result.json)" = 12 ] || fail "the refused sweep ran something"
+
+  # Merging a directory whose finished run has another configuration keeps the target's, and
+  # says so.
+  cp -r "$work/out" "$work/out2"
+  sed -i 's/"seed": 1,/"seed": 7,/' "$work/out2/runs/S0-ppo-s1/run.json"
+  "$surgym" sweep-merge --out "$work/out" "$work/out2" --mix > "$work/merge.log" 2>&1
+  grep -q "warning: kept $work/out's S0-ppo-s1: $work/out2's has another configuration" \
+    "$work/merge.log" || fail "a conflicting run in a merge was not reported"
+  [ "$(grep -c warning "$work/merge.log")" = 1 ] || fail "identical runs reported as conflicting"
+  grep -q '"seed": 1,' "$work/out/runs/S0-ppo-s1/run.json" || fail "the merge replaced a run"
+  echo "failures: recorded, others finished, retried; mixing refused; seeds added; conflicts refused"
   ;;
 regress)
   goldens=$(dirname "$config")/goldens

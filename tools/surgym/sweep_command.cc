@@ -213,9 +213,12 @@ void run_merge(const std::string& out, const std::vector<std::string>& sources, 
   for (const auto& source : sources) {
     if (!fs::exists(fs::path(source) / "sweep.json"))
       throw std::runtime_error(source + ": not a sweep directory (no sweep.json)");
-    const auto copied = sweep::merge_sweep_dirs(source, out, mix);
-    std::printf("%s: %zu finished run(s) merged\n", source.c_str(), copied.size());
-    total += static_cast<int>(copied.size());
+    const auto merged = sweep::merge_sweep_dirs(source, out, mix);
+    for (const auto& name : merged.conflicting)
+      std::fprintf(stderr, "surgym: warning: kept %s's %s: %s's has another configuration\n",
+                   out.c_str(), name.c_str(), source.c_str());
+    std::printf("%s: %zu finished run(s) merged\n", source.c_str(), merged.copied.size());
+    total += static_cast<int>(merged.copied.size());
   }
   std::printf("merged %d run(s) into %s; report them with: surgym report %s\n", total, out.c_str(),
               out.c_str());
