@@ -262,7 +262,10 @@ void add_sweep(CLI::App& app) {
       ->check(CLI::Range(1, 4096));
   cmd->add_option("--shard", a->shard,
                   "run only shard i of n (i/n, e.g. $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
-  cmd->add_flag("--mix", a->mix, "allow a sweep directory that holds another config's runs");
+  cmd->add_flag(
+      "--mix", a->mix,
+      "add this config's runs to a directory that holds another config's (a run finished there "
+      "under one of this config's run names must have this config's configuration)");
   cmd->add_flag("--list", a->list, "list the runs (of the shard) and their state, run nothing");
   cmd->footer(
       "Examples:\n"
@@ -284,7 +287,10 @@ void add_sweep(CLI::App& app) {
   auto mix = std::make_shared<bool>(false);
   merge->add_option("--out", *out, "the merged sweep directory")->required();
   merge->add_option("sources", *sources, "sweep directories of the shards")->required();
-  merge->add_flag("--mix", *mix, "merge directories of different sweep configs");
+  merge->add_flag(
+      "--mix", *mix,
+      "merge directories of different sweep configs (a run finished in both with different "
+      "configurations keeps OUT's, with a warning)");
   merge->footer("Example:\n  surgym sweep-merge --out runs/E5 runs/E5_part*");
   merge->callback([out, sources, mix] { run_merge(*out, *sources, *mix); });
 }
