@@ -1,9 +1,0 @@
-#!/usr/bin/env bash
-# Seed 5 of E5_C3_fov150_lam1 without the stall charge (a) and without stall ends at all (b):
-# training only, to see whether the charged stalls' lumps drive its collapse.
-S=build/bin/surgym  # run from the repository root
-mkdir -p runs
-common="--env ColonNavSafe-v0 --env-arg colon=C3 --env-arg fov=150 --algo lppo --seed 5 --total-steps 300000 --num-envs 4 --num-steps 64 --bc-steps 100000 --bc-expert grid --cost-limit 500 --target-kl 0.05 --lambda-init 1 --threads 1"
-$S train $common --env-arg stall_steps=300 --out runs/diag_nocharge > runs/diag_nocharge.log 2>&1 &
-$S train $common --out runs/diag_nostall > runs/diag_nostall.log 2>&1 &
-wait
