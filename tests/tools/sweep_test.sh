@@ -35,6 +35,8 @@ determinism)
   [ -f "$work/single/report/cost_curves.png" ] || fail "no cost curves"
   [ "$(ls "$work/single/runs" | wc -l)" = 8 ] || fail "expected 8 runs"
   grep -q "| S0 | lppo | - | return | 2 |" "$work/single/report/report.md" || fail "no lppo row"
+  grep -q "^8 finished runs, 8 of the sweep file's 8 " "$work/single/report/report.md" ||
+    fail "the report does not count the sweep file's runs"
 
   # A rerun of a finished sweep runs nothing.
   "$surgym" sweep "$config" --out "$work/single" --jobs 2 2>&1 | tee "$work/rerun.log"
@@ -137,6 +139,11 @@ TOML
     "$work/merge.log" || fail "a conflicting run in a merge was not reported"
   [ "$(grep -c warning "$work/merge.log")" = 1 ] || fail "identical runs reported as conflicting"
   grep -q '"seed": 1,' "$work/out/runs/S0-ppo-s1/run.json" || fail "the merge replaced a run"
+  # The smoke sweep again (2 of the 3 seeds): nothing to run, and its report says how many of
+  # the 12 runs it reports are the sweep file's.
+  "$surgym" sweep "$config" --out "$work/out" --mix --jobs 2 > "$work/again.log" 2>&1
+  grep -q "^12 finished runs, 8 of the sweep file's 8 " "$work/out/report/report.md" ||
+    fail "the report does not tell the sweep file's runs from the others"
   echo "failures: recorded, others finished, retried; mixing refused; seeds added; conflicts refused"
   ;;
 regress)

@@ -213,7 +213,13 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
   md << "# Sweep report: " << meta.value("name", dir.filename().string()) << "\n\n";
   if (!meta.value("description", "").empty()) md << meta.value("description", "") << "\n\n";
   md << runs.size() << " finished runs";
-  if (meta.contains("runs")) md << " of " << meta["runs"].size() << " in the sweep";
+  if (meta.contains("runs")) {
+    // A sweep-merge --mix directory holds runs of other sweeps beside those sweep.json lists.
+    std::size_t listed = 0;
+    for (const auto& r : runs)
+      for (const auto& name : meta["runs"]) listed += name.get<std::string>() == r.spec.name;
+    md << ", " << listed << " of the sweep file's " << meta["runs"].size();
+  }
   md << " (" << dir.string()
      << "). Per group (the runs that differ only in their seed): mean "
         "+- std (population), median, and the interquartile mean (IQM) with a 95 % "
