@@ -144,6 +144,11 @@ TOML
   "$surgym" sweep "$config" --out "$work/out" --mix --jobs 2 > "$work/again.log" 2>&1
   grep -q "^12 finished runs, 8 of the sweep file's 8 " "$work/out/report/report.md" ||
     fail "the report does not tell the sweep file's runs from the others"
+  # A damaged sweep.json (a run name that is not a string): one line naming it.
+  sed -i 's/"S0-ppo-s1"/1/' "$work/out/sweep.json"
+  if "$surgym" report "$work/out" > "$work/damaged.log" 2>&1; then fail "a damaged sweep.json was reported"; fi
+  grep -q "sweep.json: 'runs' is not a list of run names" "$work/damaged.log" || fail "unclear sweep.json error"
+  [ "$(wc -l < "$work/damaged.log")" = 1 ] || fail "the sweep.json error is not one line"
   echo "failures: recorded, others finished, retried; mixing refused; seeds added; conflicts refused"
   ;;
 regress)

@@ -215,10 +215,15 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
   md << runs.size() << " finished runs";
   if (meta.contains("runs")) {
     // A sweep-merge --mix directory holds runs of other sweeps beside those sweep.json lists.
+    const auto& names = meta["runs"];
+    const auto is_name = [](const nlohmann::json& n) { return n.is_string(); };
+    if (!names.is_array() || !std::all_of(names.begin(), names.end(), is_name))
+      throw std::runtime_error((dir / "sweep.json").string() +
+                               ": 'runs' is not a list of run names (damaged?)");
     std::size_t listed = 0;
     for (const auto& r : runs)
-      for (const auto& name : meta["runs"]) listed += name.get<std::string>() == r.spec.name;
-    md << ", " << listed << " of the sweep file's " << meta["runs"].size();
+      for (const auto& name : names) listed += name.get<std::string>() == r.spec.name;
+    md << ", " << listed << " of the sweep file's " << names.size();
   }
   md << " (" << dir.string()
      << "). Per group (the runs that differ only in their seed): mean "
