@@ -77,7 +77,10 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
                    "progress, 0 = never")
           .boolean("stall_cost", &C::stall_cost,
                    "charge a stalled episode's last step the cost of the rest of max_steps at "
-                   "the contact rate of its stalled steps");
+                   "the contact rate of its stalled steps")
+          .boolean("stall_reward", &C::stall_reward,
+                   "charge a stalled episode's last step, in place of the -10, the eq 6.2 reward "
+                   "of the rest of max_steps at the rates of its stalled steps");
   return schema;
 }
 
@@ -93,6 +96,11 @@ ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
   if (config.stall_cost && config.stall_steps == 0)
     throw ConfigError(
         "ColonNavSafe-v0: stall_cost=true needs stall_steps > 0 (no stall to charge)");
+  if (config.stall_reward && config.stall_steps == 0)
+    throw ConfigError(
+        "ColonNavSafe-v0: stall_reward=true needs stall_steps > 0 (no stall to charge)");
+  if (config.stall_reward && config.reward != "distance")
+    throw ConfigError("ColonNavSafe-v0: stall_reward=true needs reward=distance (eq 6.2's rates)");
 }
 
 void ColonNavSafeEnv::encode(Steer steer, std::span<double> action) const {
@@ -182,23 +190,27 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   }
   const bool stalled = config_.stall_steps > 0 && stall_count_ >= config_.stall_steps;
 
+  // A stall's charges: the steps left until max_steps at its stalled steps' contact share.
+  const double contact_share = stalled ? double(stall_contacts_) / stall_count_ : 0;
+  const double steps_left = config_.max_steps - steps_;
+  const double free_step = -config_.eta * std::max(0.0, length - s) * unit_;  // eq 6.2
+
   StepResult r;
   r.cost = contact ? 1 : 0;
-  if (stalled && config_.stall_cost)
-    r.cost += double(stall_contacts_) / stall_count_ * (config_.max_steps - steps_);
+  if (stalled && config_.stall_cost) r.cost += contact_share * steps_left;
   if (config_.reward == "lumen") {
     r.reward =
         lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);
   } else if (success) {
     r.reward = kEndBonus;  // eq 6.2
-  } else if (left_rectum || stalled) {
+  } else if (left_rectum || (stalled && !config_.stall_reward)) {
     // Not in eq 6.2: as eq 5.1 does, -10 for backing out, else leaving would end the
     // distance penalty for free; the same for stalling, which ends the episode too.
     r.reward = -kEndBonus;
-  } else if (contact) {
-    r.reward = -config_.beta;
   } else {
-    r.reward = -config_.eta * std::max(0.0, length - s) * unit_;
+    r.reward = contact ? -config_.beta : free_step;
+    if (stalled)
+      r.reward += steps_left * (contact_share * -config_.beta + (1 - contact_share) * free_step);
   }
   r.terminated = success || left_rectum || stalled;
   write_info(info, r.terminated || steps_ >= config_.max_steps, success);

@@ -48,6 +48,13 @@ struct ColonNavSafeConfig {
   // early, so to a constrained learner stalling looks cheap: the mean episode cost that drives
   // the Lagrange multiplier falls, and the cost critic learns that the episode's cost ends there.
   bool stall_cost = false;
+  // Charges the last step of a stalled episode, in place of the -10, the eq 6.2 reward it would
+  // have collected staying there until max_steps, at the rates of its stalled steps (-beta on a
+  // contact step, -eta x dist_t otherwise). A stall end then only saves rollout steps: pinned
+  // against the wall until the time limit, as without stall_steps, costs about -0.01 a step,
+  // far more than the -10 of a quick stall, which trained from scratch outweighs a contact-heavy
+  // success (about -18 against -15) and became the policy.
+  bool stall_reward = false;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };

@@ -209,8 +209,9 @@ TEST(ColonNavSafeTest, FovZeroKeepsTheModelsCameraAndAWiderOneSeesMoreLitWall) {
 
 // Steps a capsule with one fixed action until its episode ends or `limit` steps.
 struct CapsuleEpisode {
-  std::vector<double> costs;
+  std::vector<double> costs, rewards;
   StepResult last;
+  double distance_to_end = 0;  // after the last step, in m
 };
 CapsuleEpisode run_capsule(KeyValues args, int action, int limit) {
   args["start_noise"] = "0";
@@ -224,8 +225,10 @@ CapsuleEpisode run_capsule(KeyValues args, int action, int limit) {
   while (int(out.costs.size()) < limit) {
     out.last = env->step(a, obs, info);
     out.costs.push_back(out.last.cost);
+    out.rewards.push_back(out.last.reward);
     if (out.last.terminated) break;
   }
+  out.distance_to_end = info[1];  // info_fields: wall_contact, distance_to_end, ...
   return out;
 }
 
@@ -262,6 +265,47 @@ TEST(ColonNavSafeTest, StallCostChargesTheRestOfTheEpisodeAtTheStalledContactRat
   EXPECT_EQ(with.last.reward, plain.last.reward);
   // Without stall_steps there is nothing to charge: refused, not ignored.
   EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_cost", "true"}}), ConfigError);
+}
+
+TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRewards) {
+  constexpr int kStall = 100, kLimit = 3000;
+  constexpr double kBeta = 0.01, kEta = 0.001, kCm = 100;
+  // Two stalls, one per eq 6.2 rate: steering up pins the capsule against the wall (every
+  // stalled step a contact); at speed 0 it stays free in the lumen (none).
+  const std::pair<KeyValues, int> stalls[] = {
+      {{{"stall_steps", std::to_string(kStall)}, {"distance_unit", "cm"}}, ColonNavSafeEnv::kUp},
+      {{{"stall_steps", std::to_string(kStall)}, {"distance_unit", "cm"}, {"speed", "0"}},
+       ColonNavSafeEnv::kCentre}};
+  std::vector<double> shares;
+  for (const auto& [stall, action] : stalls) {
+    KeyValues charged = stall;
+    charged["stall_reward"] = "true";
+    const CapsuleEpisode plain = run_capsule(stall, action, kLimit);
+    const CapsuleEpisode with = run_capsule(charged, action, kLimit);
+    ASSERT_TRUE(plain.last.terminated);
+    ASSERT_EQ(with.rewards.size(), plain.rewards.size());
+    const size_t n = plain.rewards.size();
+    ASSERT_LT(n, size_t(kLimit));
+    EXPECT_EQ(plain.rewards.back(), -10.0);
+    const double share =
+        std::accumulate(plain.costs.end() - kStall, plain.costs.end(), 0.0) / kStall;
+    shares.push_back(share);
+    for (size_t t = 0; t + 1 < n; ++t) ASSERT_EQ(with.rewards[t], plain.rewards[t]) << t;
+    // The last step: its own eq 6.2 reward, plus the steps left at the stalled steps' rates.
+    const double free_step = -kEta * plain.distance_to_end * kCm;
+    const double own = plain.costs.back() > 0 ? -kBeta : free_step;
+    const double rest = double(kLimit - n) * (share * -kBeta + (1 - share) * free_step);
+    EXPECT_NEAR(with.rewards.back(), own + rest, 1e-9);
+    EXPECT_LT(with.rewards.back(), -10.0) << "staying until the limit is worse than a quick stall";
+    EXPECT_EQ(with.costs, plain.costs);  // the cost is stall_cost's business
+  }
+  EXPECT_EQ(shares, (std::vector<double>{1.0, 0.0})) << "each stall should check one rate";
+  // Refused, not ignored, where there is no stall or no eq 6.2 to charge.
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_reward", "true"}}), ConfigError);
+  EXPECT_THROW(
+      registry().make("ColonNavSafe-v0",
+                      {{"stall_reward", "true"}, {"stall_steps", "10"}, {"reward", "lumen"}}),
+      ConfigError);
 }
 
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
