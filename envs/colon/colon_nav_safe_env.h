@@ -50,10 +50,10 @@ struct ColonNavSafeConfig {
   bool stall_cost = false;
   // Charges the last step of a stalled episode, in place of the -10, the eq 6.2 reward it would
   // have collected staying there until max_steps, at the rates of its stalled steps (-beta on a
-  // contact step, -eta x dist_t otherwise). A stall end then only saves rollout steps: pinned
-  // against the wall until the time limit, as without stall_steps, costs about -0.01 a step,
-  // far more than the -10 of a quick stall, which trained from scratch outweighs a contact-heavy
-  // success (about -18 against -15) and became the policy.
+  // contact step, -eta x dist_t otherwise). A stall end then only saves rollout steps. Why:
+  // pinned against the wall until the time limit (as without stall_steps) is about -0.01 a step,
+  // -86 after 1,400 steps of C3; a quick stall's -10 made it about -18, better than a
+  // contact-heavy success (about -15 to -28), and trained from scratch stalling became the policy.
   bool stall_reward = false;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
