@@ -52,8 +52,8 @@ struct ColonNavSafeConfig {
   // have collected staying there until max_steps, at the rates of its stalled steps (-beta on a
   // contact step, -eta x dist_t otherwise). A stall end then only saves rollout steps. Why:
   // pinned against the wall until the time limit (as without stall_steps) is about -0.01 a step,
-  // -86 after 1,400 steps of C3; a quick stall's -10 made it about -18, better than a
-  // contact-heavy success (about -15 to -28), and trained from scratch stalling became the policy.
+  // -86 after 1,400 steps of C3; a quick stall's -10 made it -18 to -21, against -15 to -28 for
+  // a contact-heavy success, and trained from scratch stalling became the policy.
   bool stall_reward = false;
 
   static const ConfigSchema<ColonNavSafeConfig>& schema();
