@@ -319,3 +319,6 @@ set_tests_properties(cli_verify.error.select_cnn PROPERTIES FIXTURES_REQUIRED sw
 # A crash says what happened and how to continue; the run it interrupted resumes.
 add_test(NAME cli.crash_report COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/crash_report.sh ${SURGYM} ${TMP})
 set_tests_properties(cli.crash_report PROPERTIES LABELS release-only)
+# The files the help texts' examples name exist (users copy them as they are).
+add_test(NAME cli.help_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_paths.sh ${SURGYM}
+                                     ${PROJECT_SOURCE_DIR})

@@ -253,7 +253,8 @@ void add_sweep(CLI::App& app) {
       "run a sweep (envs x algos x grid x seeds, a TOML file): one directory per run, resumable, "
       "shardable, under mpirun too; writes DIR/report at the end");
   auto a = std::make_shared<SweepArgs>();
-  cmd->add_option("config", a->config, "the sweep file (TOML; see configs/ and the README)")
+  cmd->add_option("config", a->config,
+                  "the sweep file (TOML; the thesis experiments: benchmarks/experiments/)")
       ->required();
   cmd->add_option("--out", a->out, "the sweep directory (rerun the same command to continue)")
       ->required();
@@ -269,9 +270,9 @@ void add_sweep(CLI::App& app) {
   cmd->add_flag("--list", a->list, "list the runs (of the shard) and their state, run nothing");
   cmd->footer(
       "Examples:\n"
-      "  surgym sweep configs/sweeps/E5_smoke.toml --out runs/E5_smoke --jobs 2\n"
-      "  mpirun -np 4 surgym sweep configs/sweeps/E5.toml --out /shared/E5\n"
-      "  surgym sweep configs/sweeps/E5.toml --out E5_part3 --shard 3/8");
+      "  surgym sweep benchmarks/experiments/E5_smoke.toml --out runs/E5_smoke --jobs 2\n"
+      "  mpirun -np 4 surgym sweep benchmarks/experiments/E5.toml --out /shared/E5\n"
+      "  surgym sweep benchmarks/experiments/E5.toml --out E5_part3 --shard 3/8");
   cmd->callback([a] { run_sweep_command(*a); });
 
   auto* one = app.add_subcommand("sweep-run", "run one run of a sweep (what `sweep` starts)");
