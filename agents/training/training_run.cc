@@ -3,10 +3,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "envs/core/vector_env.h"
 
@@ -54,13 +57,19 @@ class ProgressLog {
   ProgressLog(const fs::path& path, std::vector<std::string> columns, long long keep_rows)
       : columns_(std::move(columns)) {
     std::vector<std::string> kept;
+    kept_sums_.assign(columns_.size(), 0.0);
     if (keep_rows > 0) {
       std::ifstream in(path);
       std::string line;
       if (!std::getline(in, line) || line != header())
         throw std::runtime_error(path.string() + ": not this run's progress log (header differs)");
-      while (static_cast<long long>(kept.size()) < keep_rows && std::getline(in, line))
+      while (static_cast<long long>(kept.size()) < keep_rows && std::getline(in, line)) {
+        std::stringstream cells(line);
+        std::string text;
+        for (std::size_t c = 0; c < columns_.size() && std::getline(cells, text, ','); ++c)
+          if (!text.empty()) kept_sums_[c] += std::strtod(text.c_str(), nullptr);
         kept.push_back(line);
+      }
       if (static_cast<long long>(kept.size()) < keep_rows)
         throw std::runtime_error(path.string() + ": has " + std::to_string(kept.size()) +
                                  " rows, the checkpoint is at update " + std::to_string(keep_rows));
@@ -84,6 +93,13 @@ class ProgressLog {
     out_.flush();
   }
 
+  // A column's sum over the rows kept from before the resume.
+  double kept_sum(const std::string& column) const {
+    for (std::size_t c = 0; c < columns_.size(); ++c)
+      if (columns_[c] == column) return kept_sums_[c];
+    throw std::logic_error("progress log: no column " + column);
+  }
+
  private:
   std::string header() const {
     std::string text;
@@ -91,8 +107,37 @@ class ProgressLog {
     return text;
   }
   std::vector<std::string> columns_;
+  std::vector<double> kept_sums_;
   std::ofstream out_;
 };
+
+// The run's wall-clock totals over all its processes, up to its latest.ckpt. Kept beside the
+// checkpoint, not in it, so that identical runs keep bitwise-identical checkpoints.
+struct RunTime {
+  double wall_s = 0, rollout_s = 0, update_s = 0;
+};
+
+void save_run_time(const fs::path& path, long long update, const RunTime& t) {
+  write_json(path, {{"update", update},
+                    {"wall_s", t.wall_s},
+                    {"rollout_s", t.rollout_s},
+                    {"update_s", t.update_s}});
+}
+
+// The time of the updates before a resume: time.json when it belongs to the checkpoint; else
+// (a run from before the file, or stopped between the two writes) the progress log's times,
+// which leave out the warm start and the set-up.
+RunTime load_run_time(const fs::path& path, long long update, const ProgressLog& log) {
+  if (fs::exists(path)) {
+    std::ifstream in(path);
+    const auto json = nlohmann::json::parse(in, nullptr, false);
+    if (!json.is_discarded() && json.value("update", -1LL) == update)
+      return {json.value("wall_s", 0.0), json.value("rollout_s", 0.0), json.value("update_s", 0.0)};
+  }
+  RunTime t{0, log.kept_sum("time/rollout_s"), log.kept_sum("time/update_s")};
+  t.wall_s = t.rollout_s + t.update_s;
+  return t;
+}
 
 // The warm start: clones the expert into the fresh network over bc_rounds rounds (DAgger after
 // the first), writes DIR/bc.json. False when stopped on request (nothing is kept).
@@ -259,9 +304,16 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   envs::VectorEnv vector(factory, o.params.num_envs, std::min(o.threads, o.params.num_envs));
   ppo::Ppo algo(o.params, vector.spec(), o.seed);
   const bool from_checkpoint = exists && fs::exists(latest);
-  if (from_checkpoint)
-    algo.resume(nn::Checkpoint::load(latest), vector);
-  else {
+  // The last 20 episodes' returns and costs (the progress line, summary.json): in the
+  // checkpoint, so that a resumed run reports what an uninterrupted one does.
+  std::deque<double> recent_returns, recent_costs;
+  if (from_checkpoint) {
+    const nn::Checkpoint checkpoint = nn::Checkpoint::load(latest);
+    algo.resume(checkpoint, vector);
+    for (const auto& [key, recent] :
+         {std::pair{"recent_returns", &recent_returns}, std::pair{"recent_costs", &recent_costs}})
+      for (double v : checkpoint.header.value(key, std::vector<double>())) recent->push_back(v);
+  } else {
     if (!o.init_from.empty()) algo.initialize_from(nn::Checkpoint::load(o.init_from));
     if (o.params.bc_steps > 0 && !warm_start(o, factory, algo)) return {};
     algo.start(vector);
@@ -287,10 +339,19 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
 
   nlohmann::json header = {
       {"format", "surgym-checkpoint-v1"}, {"env", o.env_id}, {"env_args", o.env_args}};
+  const fs::path time_path = o.out / "time.json";
+  const RunTime before =
+      from_checkpoint ? load_run_time(time_path, algo.update_index(), log) : RunTime{};
   RunResult result;
+  result.rollout_s = before.rollout_s;
+  result.update_s = before.update_s;
   const auto save = [&](const fs::path& path) {
+    header["recent_returns"] = recent_returns;
+    header["recent_costs"] = recent_costs;
     algo.checkpoint(vector, header).save(path);
     result.checkpoint = path;
+    save_run_time(time_path, algo.update_index(),
+                  {before.wall_s + seconds_since(start), result.rollout_s, result.update_s});
   };
   const long long first_step = algo.global_step();
   if (o.progress)
@@ -301,7 +362,6 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                    (from_checkpoint ? " from update " + std::to_string(algo.update_index()) : "") +
                    " -> " + o.out.string(),
                true);
-  std::deque<double> recent_returns, recent_costs;
   std::vector<double> row(columns.size());
   while (!algo.done()) {
     const auto t0 = Clock::now();
@@ -373,9 +433,9 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   result.finished = algo.done();
   result.global_step = algo.global_step();
   result.updates = algo.update_index();
-  result.wall_s = seconds_since(start);
+  if (result.finished) save(o.out / "final.ckpt");
+  result.wall_s = before.wall_s + seconds_since(start);
   if (result.finished) {
-    save(o.out / "final.ckpt");
     double mean_ret = 0;
     for (double r : recent_returns) mean_ret += r / double(recent_returns.size());
     write_json(o.out / "summary.json",

@@ -4,7 +4,9 @@
 //   progress.csv     one row per update, namespaced columns (charts/, losses/, safety/, time/)
 //   latest.ckpt      written every `checkpoint_every` updates, on interrupt and at the end
 //   final.ckpt       the finished run's checkpoint
-//   summary.json     written when the run finishes: steps, wall time, the learner's share
+//   time.json        the wall-clock totals up to latest.ckpt (so that a resumed run's add up)
+//   summary.json     written when the run finishes: steps, wall time, the learner's share, over
+//                    all the processes that ran it
 //   bc.json          with a warm start: the demonstrations and how well they were cloned
 // A run interrupted (SIGINT/SIGTERM, or a crash after a checkpoint) continues with resume=true
 // and ends bitwise identical to an uninterrupted run (except the wall-clock columns, time/* and
@@ -46,7 +48,7 @@ struct RunOptions {
 struct RunResult {
   bool finished = false;  // all updates done (else stopped on request)
   long long global_step = 0, updates = 0;
-  double wall_s = 0, rollout_s = 0, update_s = 0;  // this process's share
+  double wall_s = 0, rollout_s = 0, update_s = 0;  // the whole run's, over all its processes
   std::filesystem::path checkpoint;  // the last one written; empty when stopped before any
                                      // (during a warm start)
 };

@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <utility>
 
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/colon_nav_safe_env.h"
@@ -31,6 +33,42 @@ std::string deterministic_columns(const fs::path& csv) {
     out += line + "\n";
   }
   return out;
+}
+
+nlohmann::json read_json(const fs::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// The sum of one progress.csv column (every update once, whichever process ran it).
+double column_sum(const fs::path& csv, const std::string& name) {
+  std::ifstream in(csv);
+  std::string line, cell;
+  std::getline(in, line);
+  std::stringstream header(line);
+  int index = 0;
+  while (std::getline(header, cell, ',') && cell != name) ++index;
+  double sum = 0;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    for (int k = 0; k <= index; ++k) std::getline(row, cell, ',');
+    sum += std::stod(cell);
+  }
+  return sum;
+}
+
+// summary.json describes the whole run, not the last process's part of it: its times are the
+// progress log's, its recent return the uninterrupted run's.
+void expect_whole_run_summary(const fs::path& whole, const fs::path& run) {
+  const nlohmann::json a = read_json(whole / "summary.json"), b = read_json(run / "summary.json");
+  EXPECT_EQ(a["recent_episodic_return"], b["recent_episodic_return"]);
+  const fs::path csv = run / "progress.csv";
+  for (const auto& [key, column] :
+       {std::pair{"rollout_s", "time/rollout_s"}, std::pair{"update_s", "time/update_s"}}) {
+    const double logged = column_sum(csv, column);
+    EXPECT_NEAR(b[key].get<double>(), logged, 1e-6 * logged + 1e-9) << key;
+  }
+  EXPECT_GE(b["wall_s"].get<double>(), b["rollout_s"].get<double>() + b["update_s"].get<double>());
 }
 
 const envs::Registry& registry() {
@@ -114,12 +152,36 @@ void expect_resume_identical(RunOptions options, const std::string& name, int st
   EXPECT_EQ(read_file(whole / "final.ckpt"), read_file(parts / "final.ckpt"));
   EXPECT_EQ(deterministic_columns(whole / "progress.csv"),
             deterministic_columns(parts / "progress.csv"));
+  expect_whole_run_summary(whole, parts);
   fs::remove_all(whole);
   fs::remove_all(parts);
 }
 
 TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
   expect_resume_identical(toy_run({}), "toy", 5);  // 5 is not a checkpoint_every multiple
+}
+
+// A sweep resumes a run whose training has finished to evaluate it: the summary stays the
+// run's, also for a run from before time.json (its times then come from the progress log).
+TEST(TrainingRun, ResumingAFinishedRunKeepsItsSummary) {
+  const fs::path whole = temp_dir("finished_whole"), dir = temp_dir("finished");
+  train(toy_run(whole), registry());
+  RunOptions o = toy_run(dir);
+  train(o, registry());
+  const nlohmann::json before = read_json(dir / "summary.json");
+  ASSERT_FALSE(before["recent_episodic_return"].is_null());  // episodes ended in the last part
+  o.resume = true;
+  EXPECT_TRUE(train(o, registry()).finished);
+  const nlohmann::json after = read_json(dir / "summary.json");
+  EXPECT_EQ(after["rollout_s"], before["rollout_s"]);
+  EXPECT_EQ(after["update_s"], before["update_s"]);
+  EXPECT_GE(after["wall_s"].get<double>(), before["wall_s"].get<double>());
+  expect_whole_run_summary(whole, dir);
+  fs::remove(dir / "time.json");
+  train(o, registry());
+  expect_whole_run_summary(whole, dir);
+  fs::remove_all(whole);
+  fs::remove_all(dir);
 }
 
 // The colon env is restored by replaying each env's journalled episode (MuJoCo state,
