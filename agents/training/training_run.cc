@@ -125,15 +125,18 @@ void save_run_time(const fs::path& path, long long update, const RunTime& t) {
 }
 
 // The time of the updates before a resume: time.json when it belongs to the checkpoint; else
-// (a run from before the file, or stopped between the two writes) the progress log's times,
-// which leave out the warm start and the set-up.
+// (a run from before the file, one stopped between the two writes, a damaged file) the progress
+// log's times, which leave out the warm start and the set-up.
 RunTime load_run_time(const fs::path& path, long long update, const ProgressLog& log) {
-  if (fs::exists(path)) {
-    std::ifstream in(path);
-    const auto json = nlohmann::json::parse(in, nullptr, false);
-    if (!json.is_discarded() && json.value("update", -1LL) == update)
-      return {json.value("wall_s", 0.0), json.value("rollout_s", 0.0), json.value("update_s", 0.0)};
-  }
+  std::ifstream in(path);
+  const auto json = nlohmann::json::parse(in, nullptr, false);
+  const auto number = [&](const char* key) {
+    return json.is_object() && json.contains(key) && json[key].is_number();
+  };
+  if (number("update") && json["update"] == update && number("wall_s") && number("rollout_s") &&
+      number("update_s"))
+    return {json["wall_s"].get<double>(), json["rollout_s"].get<double>(),
+            json["update_s"].get<double>()};
   RunTime t{0, log.kept_sum("time/rollout_s"), log.kept_sum("time/update_s")};
   t.wall_s = t.rollout_s + t.update_s;
   return t;

@@ -162,7 +162,8 @@ TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
 }
 
 // A sweep resumes a run whose training has finished to evaluate it: the summary stays the
-// run's, also for a run from before time.json (its times then come from the progress log).
+// run's, also for a run from before time.json or with a damaged one (its times then come from
+// the progress log).
 TEST(TrainingRun, ResumingAFinishedRunKeepsItsSummary) {
   const fs::path whole = temp_dir("finished_whole"), dir = temp_dir("finished");
   train(toy_run(whole), registry());
@@ -180,6 +181,11 @@ TEST(TrainingRun, ResumingAFinishedRunKeepsItsSummary) {
   fs::remove(dir / "time.json");
   train(o, registry());
   expect_whole_run_summary(whole, dir);
+  for (const char* damaged : {"", "{\"update\": \"12\", \"wall_s\": 1}", "[1, 2]"}) {
+    std::ofstream(dir / "time.json") << damaged;
+    train(o, registry());
+    expect_whole_run_summary(whole, dir);
+  }
   fs::remove_all(whole);
   fs::remove_all(dir);
 }
