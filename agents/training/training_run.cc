@@ -321,6 +321,25 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     if (o.params.bc_steps > 0 && !warm_start(o, factory, algo)) return {};
     algo.start(vector);
   }
+  // A finished run resumed (a sweep evaluating it) has nothing to train: its files stay as the
+  // training wrote them.
+  const fs::path final_path = o.out / "final.ckpt", summary_path = o.out / "summary.json";
+  if (from_checkpoint && algo.done() && fs::exists(final_path) && fs::exists(summary_path)) {
+    std::ifstream in(summary_path);
+    const auto summary = nlohmann::json::parse(in, nullptr, false);
+    if (summary.is_object() && summary.value("updates", nlohmann::json()) == algo.update_index()) {
+      RunResult done;
+      done.finished = true;
+      done.global_step = algo.global_step();
+      done.updates = algo.update_index();
+      for (const auto& [key, value] :
+           {std::pair{"wall_s", &done.wall_s}, std::pair{"rollout_s", &done.rollout_s},
+            std::pair{"update_s", &done.update_s}})
+        if (summary.contains(key) && summary[key].is_number()) *value = summary[key].get<double>();
+      done.checkpoint = final_path;
+      return done;
+    }
+  }
   fs::create_directories(o.out);
   write_json(config_path, config);
 
@@ -436,12 +455,12 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   result.finished = algo.done();
   result.global_step = algo.global_step();
   result.updates = algo.update_index();
-  if (result.finished) save(o.out / "final.ckpt");
+  if (result.finished) save(final_path);
   result.wall_s = before.wall_s + seconds_since(start);
   if (result.finished) {
     double mean_ret = 0;
     for (double r : recent_returns) mean_ret += r / double(recent_returns.size());
-    write_json(o.out / "summary.json",
+    write_json(summary_path,
                {{"global_step", result.global_step},
                 {"updates", result.updates},
                 {"wall_s", result.wall_s},

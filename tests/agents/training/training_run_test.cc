@@ -161,29 +161,41 @@ TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
   expect_resume_identical(toy_run({}), "toy", 5);  // 5 is not a checkpoint_every multiple
 }
 
-// A sweep resumes a run whose training has finished to evaluate it: the summary stays the
-// run's, also for a run from before time.json or with a damaged one (its times then come from
-// the progress log).
-TEST(TrainingRun, ResumingAFinishedRunKeepsItsSummary) {
-  const fs::path whole = temp_dir("finished_whole"), dir = temp_dir("finished");
-  train(toy_run(whole), registry());
+// A sweep resumes a run whose training has finished to evaluate it: its files stay as they are.
+TEST(TrainingRun, ResumingAFinishedRunKeepsItsFiles) {
+  const fs::path dir = temp_dir("finished");
   RunOptions o = toy_run(dir);
   train(o, registry());
-  const nlohmann::json before = read_json(dir / "summary.json");
-  ASSERT_FALSE(before["recent_episodic_return"].is_null());  // episodes ended in the last part
+  const std::string summary = read_file(dir / "summary.json"),
+                    final = read_file(dir / "final.ckpt");
+  ASSERT_FALSE(read_json(dir / "summary.json")["recent_episodic_return"].is_null());
   o.resume = true;
-  EXPECT_TRUE(train(o, registry()).finished);
-  const nlohmann::json after = read_json(dir / "summary.json");
-  EXPECT_EQ(after["rollout_s"], before["rollout_s"]);
-  EXPECT_EQ(after["update_s"], before["update_s"]);
-  EXPECT_GE(after["wall_s"].get<double>(), before["wall_s"].get<double>());
-  expect_whole_run_summary(whole, dir);
-  fs::remove(dir / "time.json");
-  train(o, registry());
-  expect_whole_run_summary(whole, dir);
-  for (const char* damaged : {"", "{\"update\": \"12\", \"wall_s\": 1}", "[1, 2]"}) {
-    std::ofstream(dir / "time.json") << damaged;
-    train(o, registry());
+  const RunResult again = train(o, registry());
+  EXPECT_TRUE(again.finished);
+  EXPECT_EQ(again.update_s, read_json(dir / "summary.json")["update_s"].get<double>());
+  EXPECT_EQ(read_file(dir / "summary.json"), summary);
+  EXPECT_EQ(read_file(dir / "final.ckpt"), final);
+  fs::remove_all(dir);
+}
+
+// A run interrupted before time.json existed, or with a damaged one, still sums its times over
+// the whole run: from the progress log.
+TEST(TrainingRun, ResumeWithoutATimeFileTakesTheProgressLogsTimes) {
+  const fs::path whole = temp_dir("untimed_whole"), dir = temp_dir("untimed");
+  train(toy_run(whole), registry());
+  for (const char* damaged : {"missing", "", "{\"update\": \"3\", \"wall_s\": 1}", "[1, 2]"}) {
+    fs::remove_all(dir);
+    RunOptions o = toy_run(dir);
+    int polls = 0;
+    o.stop_requested = [&] { return ++polls >= 5; };
+    ASSERT_FALSE(train(o, registry()).finished);
+    if (std::string(damaged) == "missing")
+      fs::remove(dir / "time.json");
+    else
+      std::ofstream(dir / "time.json") << damaged;
+    o.stop_requested = nullptr;
+    o.resume = true;
+    ASSERT_TRUE(train(o, registry()).finished) << damaged;
     expect_whole_run_summary(whole, dir);
   }
   fs::remove_all(whole);
