@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <deque>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -127,16 +128,25 @@ void save_run_time(const fs::path& path, long long update, const RunTime& t) {
 // The time of the updates before a resume: time.json when it belongs to the checkpoint; else
 // (a run from before the file, one stopped between the two writes, a damaged file) the progress
 // log's times, which leave out the warm start and the set-up.
-RunTime load_run_time(const fs::path& path, long long update, const ProgressLog& log) {
+// A JSON file the run wrote, read leniently: a missing or damaged file reads as null.
+nlohmann::json read_run_json(const fs::path& path) {
   std::ifstream in(path);
-  const auto json = nlohmann::json::parse(in, nullptr, false);
-  const auto number = [&](const char* key) {
-    return json.is_object() && json.contains(key) && json[key].is_number();
-  };
-  if (number("update") && json["update"] == update && number("wall_s") && number("rollout_s") &&
-      number("update_s"))
-    return {json["wall_s"].get<double>(), json["rollout_s"].get<double>(),
-            json["update_s"].get<double>()};
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+// The number under key when json is an object holding one there.
+std::optional<double> number_at(const nlohmann::json& json, const char* key) {
+  if (!json.is_object() || !json.contains(key) || !json[key].is_number()) return std::nullopt;
+  return json[key].get<double>();
+}
+
+RunTime load_run_time(const fs::path& path, long long update, const ProgressLog& log) {
+  const auto json = read_run_json(path);
+  const auto saved_update = number_at(json, "update");
+  const auto wall = number_at(json, "wall_s"), rollout = number_at(json, "rollout_s"),
+             learn = number_at(json, "update_s");
+  if (saved_update == static_cast<double>(update) && wall && rollout && learn)
+    return {*wall, *rollout, *learn};
   RunTime t{0, log.kept_sum("time/rollout_s"), log.kept_sum("time/update_s")};
   t.wall_s = t.rollout_s + t.update_s;
   return t;
@@ -325,9 +335,8 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   // training wrote them.
   const fs::path final_path = o.out / "final.ckpt", summary_path = o.out / "summary.json";
   if (from_checkpoint && algo.done() && fs::exists(final_path) && fs::exists(summary_path)) {
-    std::ifstream in(summary_path);
-    const auto summary = nlohmann::json::parse(in, nullptr, false);
-    if (summary.is_object() && summary.value("updates", nlohmann::json()) == algo.update_index()) {
+    const auto summary = read_run_json(summary_path);
+    if (number_at(summary, "updates") == static_cast<double>(algo.update_index())) {
       RunResult done;
       done.finished = true;
       done.global_step = algo.global_step();
@@ -335,7 +344,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
       for (const auto& [key, value] :
            {std::pair{"wall_s", &done.wall_s}, std::pair{"rollout_s", &done.rollout_s},
             std::pair{"update_s", &done.update_s}})
-        if (summary.contains(key) && summary[key].is_number()) *value = summary[key].get<double>();
+        *value = number_at(summary, key).value_or(0.0);
       done.checkpoint = final_path;
       return done;
     }
