@@ -9,7 +9,7 @@ add_custom_target(surgym_build_info
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
   BYPRODUCTS ${SURGYM_BUILD_INFO}
   COMMENT "git commit for run manifests")
-add_library(surgym_sweep sweep_config.cc run_store.cc manifest.cc runner.cc)
+add_library(surgym_sweep sweep_config.cc run_store.cc manifest.cc eta.cc runner.cc)
 surgym_target(surgym_sweep)
 add_dependencies(surgym_sweep surgym_build_info)
 target_include_directories(surgym_sweep PRIVATE ${CMAKE_BINARY_DIR}/generated)

@@ -65,6 +65,28 @@ nlohmann::json read_json(const fs::path& path) {
   }
 }
 
+constexpr const char* kEvalProgressFile = "eval_progress.json";
+
+void write_eval_progress(const fs::path& dir, const EvalProgress& p) {
+  write_json_atomic(dir / kEvalProgressFile, {{"train_seconds", p.train_seconds},
+                                              {"eval_seconds", p.eval_seconds},
+                                              {"episodes_done", p.episodes_done}});
+}
+
+std::optional<EvalProgress> read_eval_progress(const fs::path& dir) {
+  std::ifstream in(dir / kEvalProgressFile);
+  if (!in) return std::nullopt;
+  const auto json = nlohmann::json::parse(in, nullptr, false);
+  try {
+    return EvalProgress{json.at("train_seconds").get<double>(),
+                        json.at("eval_seconds").get<double>(), json.at("episodes_done").get<int>()};
+  } catch (const nlohmann::json::exception&) {  // not an object, a field missing or no number
+    return std::nullopt;
+  }
+}
+
+void remove_eval_progress(const fs::path& dir) { fs::remove(dir / kEvalProgressFile); }
+
 namespace {
 nlohmann::json without_shard_key(nlohmann::json run) {
   run.erase("shard_key");

@@ -8,6 +8,8 @@
 //   DIR/runs/<run>/manifest.json  what built it (manifest.h)
 //   DIR/runs/<run>/train/         the training run (config.json, progress.csv, *.ckpt, ...)
 //   DIR/runs/<run>/log.txt        the run's own output
+//   DIR/runs/<run>/eval_progress.json  while it evaluates: its process's times (for the ETA;
+//                                      the runner removes it when the process ends)
 //   DIR/runs/<run>/result.json    written last: the final evaluation(s) and training summary
 //   DIR/runs/<run>/failed.json    instead, when it failed: the error (a rerun retries it)
 //   DIR/runs/<run>/video.mp4      optional rollout video
@@ -15,6 +17,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +42,17 @@ void write_text_atomic(const std::filesystem::path& path, const std::string& tex
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& json);
 // Reads a JSON file; throws std::runtime_error naming it.
 nlohmann::json read_json(const std::filesystem::path& path);
+
+// A run's process while it evaluates: the seconds it trained and has evaluated, and the
+// evaluation episodes it has run (over all its evaluations).
+struct EvalProgress {
+  double train_seconds = 0, eval_seconds = 0;
+  int episodes_done = 0;
+};
+void write_eval_progress(const std::filesystem::path& run_dir, const EvalProgress& progress);
+// None when the file is absent or damaged.
+std::optional<EvalProgress> read_eval_progress(const std::filesystem::path& run_dir);
+void remove_eval_progress(const std::filesystem::path& run_dir);
 
 // Whether the run directory's run.json (which must exist) holds `spec`. The shard key is left
 // out: it numbers the run's place in the sweep file, which adding seeds or envs changes.

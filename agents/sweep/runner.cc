@@ -16,6 +16,8 @@
 #include <map>
 #include <thread>
 
+#include "agents/sweep/eta.h"
+
 namespace surgym::agents::sweep {
 namespace fs = std::filesystem;
 namespace {
@@ -88,11 +90,40 @@ long long logged_step(const fs::path& run) {
   return std::atoll(last.c_str());  // the first column; 0 for the header
 }
 
+double trained_fraction(const fs::path& run, const RunSpec& spec) {
+  return std::min(1.0, double(logged_step(run)) / std::stod(spec.params.at("total_steps")));
+}
+
+int evaluation_episodes(const RunSpec& spec) {
+  return static_cast<int>(spec.evals.size()) * spec.eval_episodes;
+}
+
 struct Child {
   pid_t pid;
   const RunSpec* spec;
   Clock::time_point start;
+  double start_fraction;  // trained before this process
 };
+
+// What a child's process has done so far: training until it writes its evaluation progress.
+RunWork observe(const Child& c, const fs::path& run) {
+  RunWork w;
+  const double f = trained_fraction(run, *c.spec);
+  const int episodes = evaluation_episodes(*c.spec);
+  if (const auto e = read_eval_progress(run)) {
+    w.train_seconds = e->train_seconds;
+    w.trained = 1 - c.start_fraction;
+    w.eval_seconds = e->eval_seconds;
+    w.episodes_done = e->episodes_done;
+    w.episodes_left = std::max(0, episodes - e->episodes_done);
+  } else {
+    w.train_seconds = seconds_since(c.start);
+    w.trained = f - c.start_fraction;
+    w.untrained = 1 - f;
+    w.episodes_left = episodes;
+  }
+  return w;
+}
 
 }  // namespace
 
@@ -145,30 +176,23 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
 
   std::vector<Child> running;
   std::map<std::string, RunState> outcome;  // of this invocation
-  double done_seconds = 0;
+  std::vector<RunWork> ended;               // the work of this invocation's runs that ended
   int done_count = 0;
   bool signalled = false, summary_due = false;
   auto last_progress = Clock::now();
   const auto progress = [&] {
-    // A run's length: the mean of those finished, else extrapolated from the running ones'
-    // progress; the ETA spreads the work left over the jobs.
-    double run_s = done_count > 0 ? done_seconds / done_count : 0, left_s = 0;
-    std::vector<double> fractions;
-    for (const auto& c : running) {
-      const double f = std::min(1.0, double(logged_step(run_dir(o.dir, c.spec->name))) /
-                                         std::stod(c.spec->params.at("total_steps")));
-      fractions.push_back(f);
-      if (done_count == 0 && f > 0.01) run_s = std::max(run_s, seconds_since(c.start) / f);
-    }
-    for (double f : fractions) left_s += run_s * (1 - f);
-    const double eta = run_s > 0 ? (left_s + run_s * double(pending.size())) / o.jobs : -1;
+    std::vector<RunWork> work = ended;
+    for (const auto& c : running) work.push_back(observe(c, run_dir(o.dir, c.spec->name)));
+    const int episodes = pending.empty() ? 0 : evaluation_episodes(*pending.front());
+    const Eta eta = estimate_eta(work, static_cast<int>(pending.size()), episodes, o.jobs);
     int failed = 0;
     for (const auto& [name, state] : outcome) failed += state == RunState::failed;
     print("sweep " + sweep.name + shard_text + ": " + std::to_string(result.skipped + done_count) +
           " done, " + std::to_string(running.size()) + " running, " +
           std::to_string(pending.size()) + " left, " + std::to_string(failed) +
           " failed | elapsed " + duration_text(seconds_since(start)) + " | ETA " +
-          (eta < 0 ? std::string("?") : duration_text(eta)));
+          (eta.seconds ? duration_text(*eta.seconds) : std::string("?")) +
+          (eta.seconds && !eta.evaluations_timed ? " + evaluations" : ""));
     last_progress = Clock::now();
   };
   const auto fail = [&](const RunSpec& spec, const std::string& error, double seconds,
@@ -209,7 +233,8 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
       const fs::path dir = run_dir(o.dir, spec.name);
       prepare_run(dir, spec);
       fs::remove(dir / "failed.json");
-      running.push_back({spawn(o.worker, dir, dir / "log.txt"), &spec, Clock::now()});
+      running.push_back({spawn(o.worker, dir, dir / "log.txt"), &spec, Clock::now(),
+                         trained_fraction(dir, spec)});
       it = pending.erase(it);
     }
     if (stop) pending.clear();
@@ -240,14 +265,18 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
     if (child == running.end()) continue;
     const RunSpec& spec = *child->spec;
     const double seconds = seconds_since(child->start);
-    running.erase(child);
     const fs::path dir = run_dir(o.dir, spec.name);
+    RunWork work = observe(*child, dir);  // its rates; nothing is left for it in this invocation
+    work.untrained = 0;
+    work.episodes_left = 0;
+    ended.push_back(work);
+    remove_eval_progress(dir);
+    running.erase(child);
     const bool exited = WIFEXITED(status);
     const int code = exited ? WEXITSTATUS(status) : -WTERMSIG(status);
     if (exited && code == 0 && run_status(dir).state == RunState::done) {
       outcome[spec.name] = RunState::done;
       result.launched.push_back({spec.name, RunState::done, seconds, ""});
-      done_seconds += seconds;
       ++done_count;
       print("run " + spec.name + ": done in " + duration_text(seconds));
       summary_due = true;

@@ -29,8 +29,12 @@ fingerprint() {
 
 case $case in
 determinism)
-  "$surgym" sweep "$config" --out "$work/single" --jobs 2
+  "$surgym" sweep "$config" --out "$work/single" --jobs 2 2>&1 | tee "$work/single.log"
   [ -f "$work/single/report/report.md" ] || fail "no report"
+  # Once a run has ended, its training and evaluation times give the ETA of the rest.
+  grep -Eq "^sweep smoke: 1 done, .* \| ETA [0-9]+s$" "$work/single.log" ||
+    fail "no ETA after the first finished run"
+  [ "$(count "$work"/single/runs/*/eval_progress.json)" = 0 ] || fail "eval_progress.json left"
   [ -f "$work/single/report/learning_curves.png" ] || fail "no learning curves"
   [ -f "$work/single/report/cost_curves.png" ] || fail "no cost curves"
   [ "$(ls "$work/single/runs" | wc -l)" = 8 ] || fail "expected 8 runs"

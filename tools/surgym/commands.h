@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -33,6 +34,7 @@ void add_regress(CLI::App& app);
 struct EvalArgs : PolicyArgs {
   std::string json, trajectory_plot;
   int episodes = 10;
+  std::function<void(int episodes_done)> on_episode;  // after each episode
 };
 // Prints the metrics table and returns what --json writes (env, policy, metrics, per_episode).
 nlohmann::json run_eval(const EvalArgs& args);

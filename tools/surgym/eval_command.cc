@@ -175,6 +175,7 @@ nlohmann::json run_eval(const EvalArgs& a) {
     }
     std::fprintf(stderr, "surgym eval: episode %d/%d: return %.2f, length %d\n", e + 1, a.episodes,
                  ret, length);
+    if (a.on_episode) a.on_episode(e + 1);
   }
 
   std::printf("%s, policy %s%s, %zu episodes\n", run.env_id.c_str(), run.label.c_str(),

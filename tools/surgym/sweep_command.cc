@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -147,6 +148,11 @@ void run_one(const fs::path& dir) {
   o.out = dir / "train";
   o.resume = true;
   o.checkpoint_every = spec.checkpoint_every;
+  const auto started = std::chrono::steady_clock::now();
+  const auto seconds_since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
+  sweep::remove_eval_progress(dir);  // an interrupted process's
   if (!spec.init_from.empty())
     o.init_from = dir.parent_path() / spec.init_from / "train" / "final.ckpt";
   auto last = std::chrono::steady_clock::now();
@@ -172,8 +178,17 @@ void run_one(const fs::path& dir) {
 
   const fs::path checkpoint = o.out / "final.ckpt";
   nlohmann::json evaluations = nlohmann::json::array();
+  // For the sweep's ETA: how fast this process evaluates.
+  sweep::EvalProgress progress{seconds_since(started), 0, 0};
+  const auto eval_start = std::chrono::steady_clock::now();
+  int episodes_before = 0;
   for (const auto& target : spec.evals) {
     EvalArgs e;
+    e.on_episode = [&](int done) {
+      progress.eval_seconds = seconds_since(eval_start);
+      progress.episodes_done = episodes_before + done;
+      sweep::write_eval_progress(dir, progress);
+    };
     e.checkpoint = checkpoint.string();
     e.env_args = key_value_list(target.args);
     e.seed = spec.eval_seed;
@@ -183,6 +198,7 @@ void run_one(const fs::path& dir) {
     e.json = (dir / ("eval_" + label + ".json")).string();
     const nlohmann::json out = run_eval(e);
     if (interrupted()) throw Interrupted("run " + spec.name + " stopped during evaluation");
+    episodes_before += spec.eval_episodes;
     evaluations.push_back({{"label", label},
                            {"env_args", out["env_args"]},
                            {"episodes", out["episodes"]},
