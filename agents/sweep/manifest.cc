@@ -35,12 +35,25 @@ nlohmann::json build_manifest(const std::string& config_hash) {
 std::vector<std::string> manifest_differences(const nlohmann::json& a, const nlohmann::json& b) {
   std::vector<std::string> out;
   for (const auto& [key, value] : a.items()) {
-    if (key == "config_hash") continue;
+    if (key == "config_hash" || key == "resumed_by") continue;
     const auto other = b.find(key);
     if (other == b.end() || *other != value)
       out.push_back(key + ": " + value.dump() + " vs " +
                     (other == b.end() ? std::string("(missing)") : other->dump()));
   }
+  return out;
+}
+
+nlohmann::json relaunched_manifest(const nlohmann::json& existing, const nlohmann::json& current) {
+  if (!existing.is_object() || existing.value("format", "") != current.value("format", ""))
+    return current;
+  nlohmann::json out = existing;
+  const nlohmann::json& last =
+      out.contains("resumed_by") && out["resumed_by"].is_array() && !out["resumed_by"].empty()
+          ? out["resumed_by"].back()
+          : out;
+  if (!manifest_differences(last, current).empty() || !manifest_differences(current, last).empty())
+    out["resumed_by"].push_back(current);
   return out;
 }
 

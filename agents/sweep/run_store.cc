@@ -143,7 +143,11 @@ void prepare_run(const fs::path& dir, const RunSpec& spec) {
     fs::create_directories(dir);
     write_json_atomic(dir / "run.json", json);
   }
-  write_json_atomic(dir / "manifest.json", build_manifest(content_hash(json.dump())));
+  const fs::path manifest = dir / "manifest.json";
+  nlohmann::json existing;
+  if (std::ifstream in(manifest); in) existing = nlohmann::json::parse(in, nullptr, false);
+  write_json_atomic(manifest,
+                    relaunched_manifest(existing, build_manifest(content_hash(json.dump()))));
 }
 
 MergeResult merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mix) {

@@ -8,4 +8,5 @@ surgym_test(statistics_test SOURCES sweep/statistics_test.cc LIBS surgym_sweep_s
 surgym_test(verify_test SOURCES verify/verify_test.cc LIBS surgym_verify)
 surgym_test(sweep_config_test SOURCES sweep/sweep_config_test.cc LIBS surgym_sweep)
 surgym_test(sweep_eta_test SOURCES sweep/eta_test.cc LIBS surgym_sweep)
+surgym_test(sweep_manifest_test SOURCES sweep/manifest_test.cc LIBS surgym_sweep)
 surgym_test(behaviour_cloning_test SOURCES bc/behaviour_cloning_test.cc LIBS surgym_bc surgym_training)

@@ -32,7 +32,7 @@ determinism)
   "$surgym" sweep "$config" --out "$work/single" --jobs 2 2>&1 | tee "$work/single.log"
   [ -f "$work/single/report/report.md" ] || fail "no report"
   # Once a run has ended, its training and evaluation times give the ETA of the rest.
-  grep -Eq "^sweep smoke: 1 done, .* \| ETA [0-9]+s$" "$work/single.log" ||
+  grep -Eq "^sweep smoke: 1 done, .* \| ETA [0-9][0-9hms]*$" "$work/single.log" ||
     fail "no ETA after the first finished run"
   [ "$(count "$work"/single/runs/*/eval_progress.json)" = 0 ] || fail "eval_progress.json left"
   [ -f "$work/single/report/learning_curves.png" ] || fail "no learning curves"
@@ -74,9 +74,22 @@ determinism)
   if pgrep -f "sweep-run $work/killed"; then fail "runs outlived the killed sweep"; fi
   left=$(count "$work"/killed/runs/*/result.json)
   [ "$left" -lt 8 ] || fail "the sweep finished before it was killed"
+  # One interrupted run as if another build had started it: its manifest keeps that build and
+  # lists the one that finishes it, and the report says so.
+  partial=
+  for run in "$work"/killed/runs/*/; do
+    [ -f "$run/train/latest.ckpt" ] && [ ! -f "$run/result.json" ] && partial=$run && break
+  done
+  [ -n "$partial" ] || fail "no interrupted run with a checkpoint"
+  sed -i 's/"git_commit": "[^"]*"/"git_commit": "an-earlier-build"/' "$partial/manifest.json"
   "$surgym" sweep "$config" --out "$work/killed" --jobs 2 2>&1 | tee "$work/resumed.log"
   grep -q "$left done before, $((8 - left)) to run" "$work/resumed.log" ||
     fail "the rerun did not run exactly the $((8 - left)) missing runs"
+  grep -q '"git_commit": "an-earlier-build"' "$partial/manifest.json" ||
+    fail "the manifest lost the build that started the run"
+  grep -q '"resumed_by"' "$partial/manifest.json" || fail "the manifest lacks the resuming build"
+  grep -q "1 run(s) resumed by another build" "$work/resumed.log" ||
+    fail "the report does not say that a run was resumed by another build"
 
   fingerprint "$work/single" > "$work/single.txt"
   fingerprint "$work/mpi" > "$work/mpi.txt"

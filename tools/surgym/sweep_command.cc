@@ -49,6 +49,11 @@ std::string self_path() {
   return path.string();
 }
 
+// The report's warnings (runs built differently, resumed by another build, ...) on stderr.
+void print_warnings(const ReportSummary& summary) {
+  for (const auto& w : summary.warnings) std::fprintf(stderr, "surgym: warning: %s\n", w.c_str());
+}
+
 void run_sweep_command(const SweepArgs& a) {
   std::ifstream in(a.config);
   if (!in) throw std::runtime_error(a.config + ": cannot read the sweep file");
@@ -117,7 +122,7 @@ void run_sweep_command(const SweepArgs& a) {
   const bool reporter = job_id.empty() ? shards == 1 : shard == 0;
   if (reporter && counts.done > 0) {
     const fs::path report = fs::path(a.out) / "report";
-    write_sweep_report(a.out, report);
+    print_warnings(write_sweep_report(a.out, report));
     std::printf("wrote the report: %s/report.md (tables: summary.csv, plots: *.png)\n",
                 report.string().c_str());
   }
@@ -243,7 +248,7 @@ void run_merge(const std::string& out, const std::vector<std::string>& sources, 
 void run_report(const std::string& dir, std::string out) {
   if (out.empty()) out = (fs::path(dir) / "report").string();
   const ReportSummary summary = write_sweep_report(dir, out);
-  for (const auto& w : summary.warnings) std::fprintf(stderr, "surgym: warning: %s\n", w.c_str());
+  print_warnings(summary);
   std::printf("%d finished runs: wrote %s/report.md, summary.csv, aggregate.csv and plots\n",
               summary.runs, out.c_str());
 }

@@ -172,18 +172,23 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
     }
     for (const auto& d : sweep::manifest_differences(runs.front().manifest, r.manifest))
       differences[d].push_back(r.spec.name);
-    if (r.manifest.value("git_dirty", false))
-      differences["built with local changes"].push_back(r.spec.name);
+    bool dirty = r.manifest.value("git_dirty", false);
+    if (const auto later = r.manifest.find("resumed_by"); later != r.manifest.end()) {
+      differences["resumed by another build (manifest.json's resumed_by)"].push_back(r.spec.name);
+      for (const auto& m : *later) dirty = dirty || m.value("git_dirty", false);
+    }
+    if (dirty) differences["built with local changes"].push_back(r.spec.name);
   }
   for (const auto& [what, names] : differences) {
     std::string list;
     for (std::size_t i = 0; i < names.size() && i < 5; ++i) list += (i ? ", " : "") + names[i];
     if (names.size() > 5) list += ", ...";
-    summary.warnings.push_back(what.rfind("built with", 0) == 0 || what == "no manifest.json"
-                                   ? std::to_string(names.size()) + " run(s) " + what + ": " + list
-                                   : std::to_string(names.size()) +
-                                         " run(s) built differently from " +
-                                         runs.front().spec.name + " (" + what + "): " + list);
+    summary.warnings.push_back(
+        what.rfind("built with", 0) == 0 || what.rfind("resumed by", 0) == 0 ||
+                what == "no manifest.json"
+            ? std::to_string(names.size()) + " run(s) " + what + ": " + list
+            : std::to_string(names.size()) + " run(s) built differently from " +
+                  runs.front().spec.name + " (" + what + "): " + list);
   }
 
   // Scores: (evaluation, group, metric) -> one value per run.
