@@ -6,11 +6,16 @@ namespace surgym::agents::sweep {
 
 Eta estimate_eta(const std::vector<RunWork>& launched, int pending, int episodes_per_run,
                  int jobs) {
-  // Too little progress extrapolates wildly (a warm start trains no steps at all).
+  // Too little progress extrapolates wildly.
   constexpr double kMinTrained = 0.01;
-  double train_s = 0, trained = 0, eval_s = 0;
+  double train_s = 0, trained = 0, eval_s = 0, setup_s = 0;
   long long episodes = 0;
+  int setups = 0;
   for (const RunWork& r : launched) {
+    if (r.setup_seconds) {
+      setup_s += *r.setup_seconds;
+      ++setups;
+    }
     if (r.trained >= kMinTrained) {
       train_s += r.train_seconds;
       trained += r.trained;
@@ -18,19 +23,20 @@ Eta estimate_eta(const std::vector<RunWork>& launched, int pending, int episodes
     eval_s += r.eval_seconds;
     episodes += r.episodes_done;
   }
-  const std::optional<double> training =
-      trained > 0 ? std::optional(train_s / trained) : std::nullopt;  // one whole training
-  const std::optional<double> episode =
-      episodes > 0 ? std::optional(eval_s / double(episodes)) : std::nullopt;
+  // The seconds of one whole training and of one evaluation episode, where they were timed.
+  const bool training_timed = trained > 0, episodes_timed = episodes > 0;
+  const double training = training_timed ? train_s / trained : 0;
+  const double episode = episodes_timed ? eval_s / double(episodes) : 0;
 
   Eta eta;
   double total = 0, longest = 0;
-  const auto add = [&](double untrained, int episodes_left) {
-    if (untrained > 0 && !training) return false;
-    double left = untrained > 0 ? untrained * *training : 0;
+  const double setup = setups > 0 ? setup_s / setups : 0;
+  const auto add = [&](double setup_left, double untrained, int episodes_left) {
+    if (untrained > 0 && !training_timed) return false;
+    double left = setup_left + untrained * training;
     if (episodes_left > 0) {
-      if (episode)
-        left += episodes_left * *episode;
+      if (episodes_timed)
+        left += episodes_left * episode;
       else
         eta.evaluations_timed = false;
     }
@@ -39,9 +45,9 @@ Eta estimate_eta(const std::vector<RunWork>& launched, int pending, int episodes
     return true;
   };
   for (const RunWork& r : launched)
-    if (!add(r.untrained, r.episodes_left)) return eta;
+    if (!add(0, r.untrained, r.episodes_left)) return eta;
   for (int i = 0; i < pending; ++i)
-    if (!add(1.0, episodes_per_run)) return eta;
+    if (!add(setup, 1.0, episodes_per_run)) return eta;
   eta.seconds = std::max(total / std::max(jobs, 1), longest);
   return eta;
 }

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "agents/sweep/eta.h"
@@ -103,22 +104,35 @@ struct Child {
   const RunSpec* spec;
   Clock::time_point start;
   double start_fraction;  // trained before this process
+  // When the runner first saw an update of this process, and the fraction trained then: the
+  // training rate leaves out the set-up and warm start before it.
+  std::optional<Clock::time_point> first_update;
+  double first_fraction = 0;
 };
 
 // What a child's process has done so far: training until it writes its evaluation progress.
-RunWork observe(const Child& c, const fs::path& run) {
+RunWork observe(Child& c, const fs::path& run) {
   RunWork w;
   const double f = trained_fraction(run, *c.spec);
+  const auto e = read_eval_progress(run);
+  if (!c.first_update && !e && f > c.start_fraction && f < 1) {  // seen while it trains
+    c.first_update = Clock::now();
+    c.first_fraction = f;
+  }
+  const double setup =
+      c.first_update ? std::chrono::duration<double>(*c.first_update - c.start).count() : 0;
+  if (c.first_update && c.start_fraction == 0) w.setup_seconds = setup;
+  const double from = c.first_update ? c.first_fraction : c.start_fraction;
   const int episodes = evaluation_episodes(*c.spec);
-  if (const auto e = read_eval_progress(run)) {
-    w.train_seconds = e->train_seconds;
-    w.trained = 1 - c.start_fraction;
+  if (e) {
+    w.train_seconds = e->train_seconds - setup;
+    w.trained = 1 - from;
     w.eval_seconds = e->eval_seconds;
     w.episodes_done = e->episodes_done;
     w.episodes_left = std::max(0, episodes - e->episodes_done);
   } else {
-    w.train_seconds = seconds_since(c.start);
-    w.trained = f - c.start_fraction;
+    w.train_seconds = seconds_since(c.start) - setup;
+    w.trained = f - from;
     w.untrained = 1 - f;
     w.episodes_left = episodes;
   }
@@ -182,7 +196,7 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   auto last_progress = Clock::now();
   const auto progress = [&] {
     std::vector<RunWork> work = ended;
-    for (const auto& c : running) work.push_back(observe(c, run_dir(o.dir, c.spec->name)));
+    for (auto& c : running) work.push_back(observe(c, run_dir(o.dir, c.spec->name)));
     const int episodes = pending.empty() ? 0 : evaluation_episodes(*pending.front());
     const Eta eta = estimate_eta(work, static_cast<int>(pending.size()), episodes, o.jobs);
     int failed = 0;
@@ -234,7 +248,7 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
       prepare_run(dir, spec);
       fs::remove(dir / "failed.json");
       running.push_back({spawn(o.worker, dir, dir / "log.txt"), &spec, Clock::now(),
-                         trained_fraction(dir, spec)});
+                         trained_fraction(dir, spec), std::nullopt, 0});
       it = pending.erase(it);
     }
     if (stop) pending.clear();

@@ -71,6 +71,17 @@ TEST(SweepEta, PendingRunsTakeAWholeTrainingAndTheirEpisodes) {
   EXPECT_DOUBLE_EQ(*estimate_eta(ended, 0, 10, 2).seconds, 0);
 }
 
+TEST(SweepEta, PendingRunsAlsoTakeTheFreshRunsMeanSetUp) {
+  // Two fresh runs waited 400 s and 200 s (a warm start) before their first update, then trained
+  // a quarter in 100 s; a pending run: 300 s of set-up and 400 s of training.
+  RunWork a = training(100, 0.25, 0.75, 0), b = a;
+  a.setup_seconds = 400;
+  b.setup_seconds = 200;
+  EXPECT_DOUBLE_EQ(*estimate_eta({a, b}, 0, 0, 2).seconds, 300);  // their own: 300 s each
+  EXPECT_DOUBLE_EQ(*estimate_eta({a, b}, 1, 0, 3).seconds, 700);
+  EXPECT_DOUBLE_EQ(*estimate_eta({a, b}, 2, 0, 2).seconds, (600 + 1400) / 2.0);
+}
+
 TEST(SweepEta, RatesPoolOverRunsThatTrained) {
   // 300 s for 0.5 and 100 s for 0.5: a whole training takes 400 s; the run with 0.5 left, 200 s.
   const std::vector<RunWork> work = {training(300, 0.5, 0, 0), training(100, 0.5, 0.5, 0)};
