@@ -9,7 +9,8 @@
 //   DIR/runs/<run>/train/         the training run (config.json, progress.csv, *.ckpt, ...)
 //   DIR/runs/<run>/log.txt        the run's own output
 //   DIR/runs/<run>/eval_progress.json  while it evaluates: its process's times (for the ETA;
-//                                      the runner removes it when the process ends)
+//                                      the runner removes it when the process ends, or at
+//                                      its next start if it was killed before)
 //   DIR/runs/<run>/result.json    written last: the final evaluation(s) and training summary
 //   DIR/runs/<run>/failed.json    instead, when it failed: the error (a rerun retries it)
 //   DIR/runs/<run>/video.mp4      optional rollout video

@@ -170,8 +170,10 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   std::vector<const RunSpec*> pending;
   int resuming = 0, retrying = 0;
   for (const RunSpec* r : sweep.shard(o.shard, o.shards)) {
-    const RunStatus s = run_status(run_dir(o.dir, r->name));
+    const fs::path dir = run_dir(o.dir, r->name);
+    const RunStatus s = run_status(dir);
     if (s.state == RunState::done) {
+      remove_eval_progress(dir);  // left by a sweep killed as the run's process ended
       ++result.skipped;
       continue;
     }

@@ -62,13 +62,29 @@ determinism)
   # Kill the sweep (SIGKILL: no chance to clean up) once some runs finished and others run.
   "$surgym" sweep "$config" --out "$work/killed" --jobs 2 > "$work/killed.log" 2>&1 &
   pid=$!
+  # The moment: 3 runs done and another with a checkpoint but no result. A run may finish while
+  # this looks, so the sweep and its runs are stopped (SIGSTOP) before the look that decides.
+  interrupted_run() {
+    for run in "$work"/killed/runs/*/; do
+      [ -f "$run/train/latest.ckpt" ] && [ ! -f "$run/result.json" ] && echo "$run" && return
+    done
+    return 0
+  }
+  moment() {
+    [ "$(count "$work"/killed/runs/*/result.json)" -ge 3 ] && [ -n "$(interrupted_run)" ]
+  }
   for _ in $(seq 1 2400); do
-    done=$(count "$work"/killed/runs/*/result.json)
-    ckpts=$(count "$work"/killed/runs/*/train/latest.ckpt)
-    [ "$done" -ge 3 ] && [ "$ckpts" -gt "$done" ] && break
+    if moment; then
+      kill -STOP $pid
+      children=$(pgrep -f "sweep-run $work/killed" || true)
+      [ -z "$children" ] || kill -STOP $children 2>/dev/null || true  # one may have just ended
+      moment && break
+      [ -z "$children" ] || kill -CONT $children 2>/dev/null || true
+      kill -CONT $pid
+    fi
     sleep 0.05
   done
-  kill -9 $pid
+  kill -9 $pid  # its runs die with it (PR_SET_PDEATHSIG), stopped or not
   wait $pid 2>/dev/null || true
   sleep 0.5
   if pgrep -f "sweep-run $work/killed"; then fail "runs outlived the killed sweep"; fi
@@ -76,12 +92,13 @@ determinism)
   [ "$left" -lt 8 ] || fail "the sweep finished before it was killed"
   # One interrupted run as if another build had started it: its manifest keeps that build and
   # lists the one that finishes it, and the report says so.
-  partial=
-  for run in "$work"/killed/runs/*/; do
-    [ -f "$run/train/latest.ckpt" ] && [ ! -f "$run/result.json" ] && partial=$run && break
-  done
+  partial=$(interrupted_run)
   [ -n "$partial" ] || fail "no interrupted run with a checkpoint"
   sed -i 's/"git_commit": "[^"]*"/"git_commit": "an-earlier-build"/' "$partial/manifest.json"
+  # A finished run's evaluation progress, as a kill between its process's end and the runner's
+  # clean-up leaves it: the rerun removes it.
+  finished=$(dirname "$(ls "$work"/killed/runs/*/result.json | head -1)")
+  echo '{"train_seconds": 1, "eval_seconds": 1, "episodes_done": 2}' > "$finished/eval_progress.json"
   "$surgym" sweep "$config" --out "$work/killed" --jobs 2 2>&1 | tee "$work/resumed.log"
   grep -q "$left done before, $((8 - left)) to run" "$work/resumed.log" ||
     fail "the rerun did not run exactly the $((8 - left)) missing runs"
@@ -90,6 +107,8 @@ determinism)
   grep -q '"resumed_by"' "$partial/manifest.json" || fail "the manifest lacks the resuming build"
   grep -q "1 run(s) resumed by another build" "$work/resumed.log" ||
     fail "the report does not say that a run was resumed by another build"
+  [ "$(count "$work"/killed/runs/*/eval_progress.json)" = 0 ] ||
+    fail "eval_progress.json left after the rerun"
 
   fingerprint "$work/single" > "$work/single.txt"
   fingerprint "$work/mpi" > "$work/mpi.txt"
