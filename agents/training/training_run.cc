@@ -393,6 +393,9 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                    (from_checkpoint ? " from update " + std::to_string(algo.update_index()) : "") +
                    " -> " + o.out.string(),
                true);
+  // SPS and the ETA time the training loop alone: a warm start's recording and cloning can
+  // take longer than the training itself.
+  const auto training_start = Clock::now();
   std::vector<double> row(columns.size());
   while (!algo.done()) {
     const auto t0 = Clock::now();
@@ -432,8 +435,8 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
       row[c++] = v;
     if (algo.lagrangian())
       for (double v : {stats.cost_value_loss, stats.lambda, o.params.cost_limit}) row[c++] = v;
-    const double elapsed = seconds_since(start);
-    const double sps = static_cast<double>(algo.global_step() - first_step) / elapsed;
+    const double sps =
+        static_cast<double>(algo.global_step() - first_step) / seconds_since(training_start);
     for (double v : {sps, rollout_s, update_s}) row[c++] = v;
     log.write(row);
 

@@ -5,10 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
 
 #include "agents/nn/actor_critic.h"
 #include "agents/training/training_run.h"
@@ -287,6 +291,37 @@ TEST(BehaviourCloning, WarmStartsATrainingRunTheSameOnAnyThreadCount) {
   EXPECT_GT(std::stod(row.substr(0, row.find(','))), 0.0) << row;
   fs::remove_all(one);
   fs::remove_all(two);
+}
+
+// The progress line's SPS and ETA, and charts/SPS, time the training loop, not the warm start
+// before it. The time the last row's SPS implies must lie between the "training ..." line
+// (printed after the warm start) and the last step's line.
+TEST(BehaviourCloning, WarmStartIsLeftOutOfTheTrainingRate) {
+  const fs::path dir = temp_dir("rate");
+  auto o = warm_run(dir, 1);
+  using Clock = std::chrono::steady_clock;
+  std::optional<Clock::time_point> training, last_step;
+  o.progress = [&](const std::string& line, bool) {
+    if (line.rfind("training ", 0) == 0) training = Clock::now();
+    if (line.rfind("step ", 0) == 0) last_step = Clock::now();
+  };
+  ASSERT_TRUE(training::train(o, testing::toy_registry()).finished);
+  ASSERT_TRUE(training && last_step);
+  std::ifstream csv(dir / "progress.csv");
+  std::string header, row, last;
+  std::getline(csv, header);
+  while (std::getline(csv, row)) last = row;
+  const auto cell = [](const std::string& line, const std::string& names, const std::string& name) {
+    std::stringstream n(names), v(line);
+    std::string a, b;
+    while (std::getline(n, a, ',') && std::getline(v, b, ','))
+      if (a == name) return std::stod(b);
+    throw std::runtime_error("no column " + name);
+  };
+  const double implied = cell(last, header, "global_step") / cell(last, header, "charts/SPS");
+  const double loop = std::chrono::duration<double>(*last_step - *training).count();
+  EXPECT_LE(implied, loop * (1 + 1e-6)) << "the training rate counts the warm start";
+  fs::remove_all(dir);
 }
 
 TEST(BehaviourCloning, DaggerRoundsRecordMoreAndStayDeterministic) {
