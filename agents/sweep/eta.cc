@@ -31,11 +31,15 @@ Eta estimate_eta(const std::vector<RunWork>& launched, int pending, int episodes
   Eta eta;
   double total = 0, longest = 0;
   const double setup = setups > 0 ? setup_s / setups : 0;
-  const auto add = [&](double setup_left, double untrained, int episodes_left) {
+  // own_episode: a run's own seconds per episode, once it has timed some. Its policy sets how
+  // long its episodes are (one that stalls ends them sooner), so it beats the pooled rate.
+  const auto add = [&](double setup_left, double untrained, int episodes_left, double own_episode) {
     if (untrained > 0 && !training_timed) return false;
     double left = setup_left + untrained * training;
     if (episodes_left > 0) {
-      if (episodes_timed)
+      if (own_episode > 0)
+        left += episodes_left * own_episode;
+      else if (episodes_timed)
         left += episodes_left * episode;
       else
         eta.evaluations_timed = false;
@@ -45,9 +49,11 @@ Eta estimate_eta(const std::vector<RunWork>& launched, int pending, int episodes
     return true;
   };
   for (const RunWork& r : launched)
-    if (!add(0, r.untrained, r.episodes_left)) return eta;
+    if (!add(0, r.untrained, r.episodes_left,
+             r.episodes_done > 0 ? r.eval_seconds / r.episodes_done : 0))
+      return eta;
   for (int i = 0; i < pending; ++i)
-    if (!add(setup, 1.0, episodes_per_run)) return eta;
+    if (!add(setup, 1.0, episodes_per_run, 0)) return eta;
   eta.seconds = std::max(total / std::max(jobs, 1), longest);
   return eta;
 }

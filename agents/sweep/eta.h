@@ -1,7 +1,7 @@
 // A sweep's ETA from what its runs did in this invocation: the seconds a fresh run takes before
 // its first update (set-up and warm start), of a whole training (measured on the runs that
 // trained, per fraction of their total steps) and of one evaluation episode. The sweep's runs
-// are taken to be alike in length.
+// are taken to be alike in length, except that a run evaluating goes on at its own episode rate.
 #pragma once
 
 #include <optional>

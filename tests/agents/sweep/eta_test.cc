@@ -82,6 +82,16 @@ TEST(SweepEta, PendingRunsAlsoTakeTheFreshRunsMeanSetUp) {
   EXPECT_DOUBLE_EQ(*estimate_eta({a, b}, 2, 0, 2).seconds, (600 + 1400) / 2.0);
 }
 
+TEST(SweepEta, ARunEvaluatingGoesOnAtItsOwnEpisodeRate) {
+  // One policy stalls (90 episodes in 360 s), the other reaches the end (30 in 360 s): the
+  // second's 70 episodes left take 840 s, not 70 at the pooled 6 s. A pending run takes the
+  // pooled rate: 100 s of training and 100 episodes of 6 s.
+  const std::vector<RunWork> work = {evaluating(100, 1, 360, 90, 10),
+                                     evaluating(100, 1, 360, 30, 70)};
+  EXPECT_DOUBLE_EQ(*estimate_eta(work, 0, 100, 2).seconds, 840);
+  EXPECT_DOUBLE_EQ(*estimate_eta(work, 1, 100, 1).seconds, 40 + 840 + 700);
+}
+
 TEST(SweepEta, RatesPoolOverRunsThatTrained) {
   // 300 s for 0.5 and 100 s for 0.5: a whole training takes 400 s; the run with 0.5 left, 200 s.
   const std::vector<RunWork> work = {training(300, 0.5, 0, 0), training(100, 0.5, 0.5, 0)};
