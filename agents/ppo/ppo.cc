@@ -64,8 +64,12 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
           .real("cost_gamma", &P::cost_gamma, 0, 1, "lppo: discount factor of the cost critic")
           .real("cost_gae_lambda", &P::cost_gae_lambda, 0, 1, "lppo: GAE lambda of the cost")
-          .real("lambda_lr", &P::lambda_lr, 0, 100, "lppo: Adam learning rate of the multiplier")
+          .real("lambda_lr", &P::lambda_lr, 0, 100,
+                "lppo: learning rate of the multiplier (Adam's; sgd's per unit of excess cost)")
           .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
+          .choice("lambda_optimizer", &P::lambda_optimizer, {"adam", "sgd"},
+                  "lppo: adam (OmniSafe), or sgd: lambda += lambda_lr (mean episode cost - d), "
+                  "which turns as soon as the cost crosses d and steps in proportion to it")
           .boolean("split_adv_norm", &P::split_adv_norm,
                    "lppo: standardise the reward and cost advantages separately over the "
                    "rollout before combining them")
@@ -356,14 +360,17 @@ void policy_advantages(const Params& params, nn::Matrix& advantages, double lamb
 }
 
 void Ppo::update_lambda() {
-  // OmniSafe: Adam on the loss -lambda (J_c - d), then lambda >= 0. A rollout in which no
-  // episode finished leaves lambda as it is.
+  // Gradient ascent on lambda (J_c - d), then lambda >= 0: by Adam on its negation (OmniSafe),
+  // or plainly. A rollout in which no episode finished leaves lambda as it is.
   if (recent_costs_.empty()) return;
   double mean_cost = 0;
   for (double c : recent_costs_) mean_cost += c;
   mean_cost /= static_cast<double>(recent_costs_.size());
   const float grad = -static_cast<float>(mean_cost - params_.cost_limit);
-  lambda_adam_.step(lambda_param_, std::span(&grad, 1));
+  if (params_.lambda_optimizer == "sgd")
+    lambda_param_[0] -= static_cast<float>(params_.lambda_lr) * grad;
+  else
+    lambda_adam_.step(lambda_param_, std::span(&grad, 1));
   lambda_param_[0] = std::max(0.0f, lambda_param_[0]);
   lambda_ = lambda_param_[0];
 }

@@ -56,6 +56,7 @@ struct Params {
   double cost_gae_lambda = 0.95;
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
+  std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d)
   bool split_adv_norm = true;
   // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
   long long bc_steps = 0;  // 0 = none

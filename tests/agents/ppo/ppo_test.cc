@@ -30,8 +30,8 @@ Params toy_params(const std::string& algo = "ppo") {
 
 // Mean episodic return per update of a run, and the returns of its last 100 episodes.
 struct Curve {
-  std::vector<double> per_update, lambdas;
-  double final_mean = 0, final_cost = 0;  // over the last 100 episodes
+  std::vector<double> per_update, per_update_cost, lambdas;  // NaN where no episode ended
+  double final_mean = 0, final_cost = 0;                     // over the last 100 episodes
 };
 
 Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) {
@@ -42,13 +42,16 @@ Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) 
   std::vector<double> last, last_costs;
   while (!algo.done()) {
     const auto& episodes = algo.collect(vector);
-    double sum = 0;
+    double sum = 0, cost = 0;
     for (const auto& e : episodes) {
       sum += e.ret;
+      cost += e.cost;
       last.push_back(e.ret);
       last_costs.push_back(e.cost);
     }
     curve.per_update.push_back(episodes.empty() ? std::nan("") : sum / double(episodes.size()));
+    curve.per_update_cost.push_back(episodes.empty() ? std::nan("")
+                                                     : cost / double(episodes.size()));
     algo.update();
     curve.lambdas.push_back(algo.lambda());
   }
@@ -124,6 +127,30 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
   p.lambda_init = 0;
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
+}
+
+// lambda_optimizer=sgd steps lambda by lambda_lr times the rollout's mean episode cost minus d,
+// down as well as up, and not below 0.
+TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
+  Params p = toy_params("lppo");
+  p.lambda_optimizer = "sgd";
+  p.lambda_lr = 0.05;
+  p.lambda_init = 0.3;
+  p.cost_limit = 8;  // the first rollouts' episodes cost 15-17, a trained policy's 5-6
+  const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
+  double lambda = p.lambda_init;
+  int up = 0, down = 0;
+  for (std::size_t k = 0; k < curve.lambdas.size(); ++k) {
+    const double cost = curve.per_update_cost[k];
+    const double expected =
+        std::isnan(cost) ? lambda : std::max(0.0, lambda + p.lambda_lr * (cost - p.cost_limit));
+    EXPECT_NEAR(curve.lambdas[k], expected, 1e-5 * (1 + expected)) << "update " << k;
+    up += curve.lambdas[k] > lambda;
+    down += curve.lambdas[k] < lambda;
+    lambda = curve.lambdas[k];
+  }
+  EXPECT_GT(up, 0);
+  EXPECT_GT(down, 0);
 }
 
 // The constraint binds the policy, not only the multiplier: with a fast mode that pays 1 a
