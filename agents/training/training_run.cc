@@ -478,7 +478,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                 {"wall_s", result.wall_s},
                 {"rollout_s", result.rollout_s},
                 {"update_s", result.update_s},
-                {"update_share", result.update_s / result.wall_s},
+                {"update_share", result.update_share()},
                 {"recent_episodic_return",
                  recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}});
   }

@@ -49,6 +49,11 @@ struct RunResult {
   bool finished = false;  // all updates done (else stopped on request)
   long long global_step = 0, updates = 0;
   double wall_s = 0, rollout_s = 0, update_s = 0;  // the whole run's, over all its processes
+  // The learner's share of the training loop (its rollouts and updates): set-up and a
+  // behaviour-cloning warm start, which can outlast the training, are left out.
+  double update_share() const {
+    return rollout_s + update_s > 0 ? update_s / (rollout_s + update_s) : 0.0;
+  }
   std::filesystem::path checkpoint;  // the last one written; empty when stopped before any
                                      // (during a warm start)
 };

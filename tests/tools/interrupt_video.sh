@@ -7,8 +7,14 @@ rm -f "$out"
 "$surgym" video Fixture-v0 --policy random --episodes 1000 --max-frames 1000000 --size 256 \
   --out "$out" 2>"$3/interrupt.err" &
 pid=$!
-sleep 3
-kill -INT $pid
+# Interrupt once frames are being written (the command reports every 100): a fixed sleep could
+# land before the first frame on a slow or sanitized build.
+for _ in $(seq 600); do
+  grep -q "^surgym video: [0-9]* frames" "$3/interrupt.err" && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.2
+done
+kill -INT $pid 2>/dev/null || true  # an early exit is reported below with its code
 rc=0
 wait $pid || rc=$?
 [ "$rc" -eq 130 ] || { echo "exit code $rc, expected 130"; cat "$3/interrupt.err"; exit 1; }

@@ -121,8 +121,8 @@ void run_train(TrainArgs& a) {
                       "; continue with: surgym train --out " + a.out + " --resume");
   std::printf(
       "trained %lld steps in %.0f s (%lld updates); learner updates took %.1f %% of the "
-      "wall time (rollouts %.1f s, updates %.1f s)\n",
-      result.global_step, result.wall_s, result.updates, 100.0 * result.update_s / result.wall_s,
+      "training loop (rollouts %.1f s, updates %.1f s)\n",
+      result.global_step, result.wall_s, result.updates, 100.0 * result.update_share(),
       result.rollout_s, result.update_s);
   std::printf("wrote %s, %s/progress.csv, %s\n", result.checkpoint.string().c_str(), a.out.c_str(),
               curves.string().c_str());

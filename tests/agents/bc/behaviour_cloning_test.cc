@@ -296,7 +296,7 @@ TEST(BehaviourCloning, WarmStartsATrainingRunTheSameOnAnyThreadCount) {
 // The progress line's SPS and ETA, and charts/SPS, time the training loop, not the warm start
 // before it. The time the last row's SPS implies must lie between the "training ..." line
 // (printed after the warm start) and the last step's line.
-TEST(BehaviourCloning, WarmStartIsLeftOutOfTheTrainingRate) {
+TEST(BehaviourCloning, WarmStartIsLeftOutOfTheTrainingRateAndTheLearnersShare) {
   const fs::path dir = temp_dir("rate");
   auto o = warm_run(dir, 1);
   using Clock = std::chrono::steady_clock;
@@ -321,6 +321,13 @@ TEST(BehaviourCloning, WarmStartIsLeftOutOfTheTrainingRate) {
   const double implied = cell(last, header, "global_step") / cell(last, header, "charts/SPS");
   const double loop = std::chrono::duration<double>(*last_step - *training).count();
   EXPECT_LE(implied, loop * (1 + 1e-6)) << "the training rate counts the warm start";
+  // The learner's share is of the training loop's rollouts and updates, not of a wall time
+  // that the warm start dominates.
+  const auto summary = nlohmann::json::parse(read_file(dir / "summary.json"));
+  const double rollout = summary["rollout_s"], update = summary["update_s"];
+  EXPECT_LE(rollout + update, loop);
+  EXPECT_GT(summary["wall_s"].get<double>(), rollout + update);
+  EXPECT_DOUBLE_EQ(summary["update_share"].get<double>(), update / (rollout + update));
   fs::remove_all(dir);
 }
 
