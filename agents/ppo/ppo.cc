@@ -414,12 +414,17 @@ UpdateStats Ppo::update() {
   out.grad_norm = sums.grad_norm / m;
   out.learning_rate = adam_->lr();
   out.lambda = lambda_;
-  // Explained variance of the reward critic over the rollout (before this update's steps).
-  const auto y = returns_.row(0).cast<double>();
-  const auto diff = (returns_.row(0) - values_.row(0)).cast<double>();
-  const double var_y = (y.array() - y.mean()).square().mean();
-  const double var_diff = (diff.array() - diff.mean()).square().mean();
-  out.explained_variance = var_y == 0 ? std::nan("") : 1.0 - var_diff / var_y;
+  // Explained variance of each critic over the rollout (before this update's steps): the cost
+  // critic's says whether the cost advantage L-PPO weighs by lambda carries information.
+  const auto explained_variance = [&](int k) {
+    const auto y = returns_.row(k).cast<double>();
+    const auto diff = (returns_.row(k) - values_.row(k)).cast<double>();
+    const double var_y = (y.array() - y.mean()).square().mean();
+    const double var_diff = (diff.array() - diff.mean()).square().mean();
+    return var_y == 0 ? std::nan("") : 1.0 - var_diff / var_y;
+  };
+  out.explained_variance = explained_variance(0);
+  if (lagrangian()) out.cost_explained_variance = explained_variance(1);
   ++update_;
   return out;
 }

@@ -95,7 +95,8 @@ struct Episode {
 
 struct UpdateStats {
   double policy_loss = 0, value_loss = 0, cost_value_loss = 0, entropy = 0, approx_kl = 0,
-         clipfrac = 0, explained_variance = 0, grad_norm = 0, learning_rate = 0, lambda = 0;
+         clipfrac = 0, explained_variance = 0, cost_explained_variance = 0, grad_norm = 0,
+         learning_rate = 0, lambda = 0;
 };
 
 // The PPO minibatch loss: clipped surrogate, clipped value loss per critic, entropy bonus:

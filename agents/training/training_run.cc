@@ -362,7 +362,8 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
         "losses/approx_kl", "losses/clipfrac", "losses/explained_variance", "losses/grad_norm"})
     columns.push_back(c);
   if (algo.lagrangian())
-    for (const char* c : {"losses/cost_value_loss", "safety/lambda", "safety/cost_limit"})
+    for (const char* c : {"losses/cost_value_loss", "losses/cost_explained_variance",
+                          "safety/lambda", "safety/cost_limit"})
       columns.push_back(c);
   // Wall-clock columns last: the only ones that differ between identical runs.
   for (const char* c : {"charts/SPS", "time/rollout_s", "time/update_s"}) columns.push_back(c);
@@ -434,7 +435,9 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                      stats.approx_kl, stats.clipfrac, stats.explained_variance, stats.grad_norm})
       row[c++] = v;
     if (algo.lagrangian())
-      for (double v : {stats.cost_value_loss, stats.lambda, o.params.cost_limit}) row[c++] = v;
+      for (double v : {stats.cost_value_loss, stats.cost_explained_variance, stats.lambda,
+                       o.params.cost_limit})
+        row[c++] = v;
     const double sps =
         static_cast<double>(algo.global_step() - first_step) / seconds_since(training_start);
     for (double v : {sps, rollout_s, update_s}) row[c++] = v;

@@ -4,10 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/colon_nav_safe_env.h"
@@ -33,6 +36,14 @@ std::string deterministic_columns(const fs::path& csv) {
     out += line + "\n";
   }
   return out;
+}
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  for (std::string cell; std::getline(in, cell, sep);) cells.push_back(cell);
+  if (!line.empty() && line.back() == sep) cells.emplace_back();
+  return cells;
 }
 
 nlohmann::json read_json(const fs::path& path) {
@@ -111,9 +122,21 @@ TEST(TrainingRun, WritesItsFilesAndColumns) {
                              "charts/SPS", "losses/policy_loss", "losses/value_loss",
                              "losses/entropy", "safety/lambda", "episode/success"})
     EXPECT_NE(header.find(column), std::string::npos) << column;
-  int rows = 0;
-  for (std::string line; std::getline(csv, line);) ++rows;
+  // The cost critic's explained variance: at most 1 (1 - Var[returns - values] / Var[returns]),
+  // and written where the rollout's cost returns vary.
+  const auto names = split(header, ',');
+  const auto ev = std::find(names.begin(), names.end(), "losses/cost_explained_variance");
+  ASSERT_NE(ev, names.end());
+  int rows = 0, finite = 0;
+  for (std::string line; std::getline(csv, line);) {
+    ++rows;
+    const std::string cell = split(line, ',')[ev - names.begin()];
+    if (cell.empty()) continue;  // NaN: the rollout's cost returns did not vary
+    ++finite;
+    EXPECT_LE(std::stod(cell), 1.0) << "row " << rows;
+  }
   EXPECT_EQ(rows, 12);
+  EXPECT_GT(finite, 0);
   // A second run into the same directory would mix two runs: refused.
   EXPECT_NE(error_of([&] { train(toy_run(dir), registry()); }).find("--resume"), std::string::npos);
   fs::remove_all(dir);
