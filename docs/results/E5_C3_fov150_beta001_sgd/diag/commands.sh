@@ -13,3 +13,6 @@ for s in 4 3; do
       --json runs/s${s}_lr1e3/eval_C3.json >> runs/s${s}_lr1e3.log 2>&1 ) &
 done
 wait
+# Seed 4 of the sweep again, unchanged, by a build with losses/cost_explained_variance (449c567):
+# the same run, with the cost critic's explained variance in its progress log.
+$S train ${common% --learning-rate 0.001} --seed 4 --out runs/s4_cost_ev > runs/s4_cost_ev.log 2>&1
