@@ -70,6 +70,11 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .choice("lambda_optimizer", &P::lambda_optimizer, {"adam", "sgd"},
                   "lppo: adam (OmniSafe), or sgd: lambda += lambda_lr (mean episode cost - d), "
                   "which turns as soon as the cost crosses d and steps in proportion to it")
+          .integer("lambda_cost_window", &P::lambda_cost_window, 0, 1'000'000,
+                   "lppo: 0 = step the multiplier on the mean cost of the episodes that ended in "
+                   "the rollout (none ended: no step); N = on the mean cost of the last N "
+                   "episodes, at every update once one has ended (OmniSafe's logger window), so "
+                   "envs whose episodes end together still move it every update")
           .boolean("split_adv_norm", &P::split_adv_norm,
                    "lppo: standardise the reward and cost advantages separately over the "
                    "rollout before combining them")
@@ -202,6 +207,7 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   // At most one episode per env step.
   finished_.reserve(N);
   recent_costs_.reserve(N);
+  cost_window_.resize(static_cast<std::size_t>(params_.lambda_cost_window));
 }
 
 void Ppo::start(envs::VectorEnv& envs) {
@@ -305,7 +311,13 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   global_step_ += static_cast<long long>(E_) * T_;
   evaluate_values(envs, false, next_values_);
   recent_costs_.clear();
-  for (const auto& e : finished_) recent_costs_.push_back(e.cost);
+  for (const auto& e : finished_) {
+    recent_costs_.push_back(e.cost);
+    if (cost_window_.empty()) continue;
+    cost_window_[window_next_] = e.cost;
+    window_next_ = (window_next_ + 1) % cost_window_.size();
+    window_count_ = std::min(window_count_ + 1, cost_window_.size());
+  }
   return finished_;
 }
 
@@ -361,11 +373,15 @@ void policy_advantages(const Params& params, nn::Matrix& advantages, double lamb
 
 void Ppo::update_lambda() {
   // Gradient ascent on lambda (J_c - d), then lambda >= 0: by Adam on its negation (OmniSafe),
-  // or plainly. A rollout in which no episode finished leaves lambda as it is.
-  if (recent_costs_.empty()) return;
+  // or plainly. With no episode to average (none finished in the rollout, or none yet in the
+  // window) lambda stays as it is.
+  const std::span<const double> costs = cost_window_.empty()
+                                            ? std::span<const double>(recent_costs_)
+                                            : std::span(cost_window_).first(window_count_);
+  if (costs.empty()) return;
   double mean_cost = 0;
-  for (double c : recent_costs_) mean_cost += c;
-  mean_cost /= static_cast<double>(recent_costs_.size());
+  for (double c : costs) mean_cost += c;
+  mean_cost /= static_cast<double>(costs.size());
   const float grad = -static_cast<float>(mean_cost - params_.cost_limit);
   if (params_.lambda_optimizer == "sgd")
     lambda_param_[0] -= static_cast<float>(params_.lambda_lr) * grad;
@@ -559,6 +575,13 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
   out.put("lambda_adam_v", lambda_adam_.v());
   const std::uint64_t lambda_t = static_cast<std::uint64_t>(lambda_adam_.steps());
   out.put("lambda_adam_t", std::span(&lambda_t, 1));
+  if (!cost_window_.empty()) {  // oldest first (absent otherwise: older checkpoints stay valid)
+    std::vector<double> window;
+    for (std::size_t k = 0; k < window_count_; ++k)
+      window.push_back(cost_window_[(window_next_ + cost_window_.size() - window_count_ + k) %
+                                    cost_window_.size()]);
+    out.put("lambda_cost_window", window);
+  }
   // The envs' journal.
   std::vector<std::uint64_t> episodes, lengths;
   std::vector<double> actions;
@@ -609,6 +632,16 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   lambda_adam_.m() = ck.floats("lambda_adam_m", 1);
   lambda_adam_.v() = ck.floats("lambda_adam_v", 1);
   lambda_adam_.steps() = static_cast<long long>(ck.words("lambda_adam_t", 1)[0]);
+  if (!cost_window_.empty()) {
+    const auto window = ck.doubles("lambda_cost_window");
+    if (window.size() > cost_window_.size())
+      throw nn::CheckpointError("checkpoint holds " + std::to_string(window.size()) +
+                                " episode costs for a lambda_cost_window of " +
+                                std::to_string(cost_window_.size()));
+    std::copy(window.begin(), window.end(), cost_window_.begin());
+    window_count_ = window.size();
+    window_next_ = window_count_ % cost_window_.size();
+  }
   global_step_ = h.at("global_step").get<long long>();
   update_ = h.at("update").get<long long>();
   next_starts_ = ck.floats("next_starts", E_);

@@ -57,6 +57,7 @@ struct Params {
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
   std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d)
+  int lambda_cost_window = 0;  // J_c over the last this many episodes, every update; 0 = rollout's
   bool split_adv_norm = true;
   // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
   long long bc_steps = 0;  // 0 = none
@@ -185,6 +186,9 @@ class Ppo {
   std::vector<float> lambda_param_{0.0f};
   nn::Adam lambda_adam_{1};
   std::vector<double> recent_costs_;  // episode costs of the last rollout
+  // With lambda_cost_window > 0: the costs of the last episodes, a ring written at window_next_.
+  std::vector<double> cost_window_;
+  std::size_t window_count_ = 0, window_next_ = 0;
 
   // Rollout buffers, sample (t, i) at t * E + i.
   std::vector<std::byte> obs_;

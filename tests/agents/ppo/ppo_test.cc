@@ -153,6 +153,51 @@ TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
   EXPECT_GT(down, 0);
 }
 
+// lambda_cost_window=N steps lambda at every update on the mean cost of the last N episodes,
+// also after rollouts in which none finished (2 envs x 4 steps against episodes of up to 20
+// steps: most rollouts finish none), so envs whose episodes end together still move it.
+TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
+  Params p = toy_params("lppo");
+  p.num_envs = 2;
+  p.num_steps = 4;
+  p.minibatch_size = 8;
+  p.total_steps = 2 * 4 * 80;
+  p.lambda_optimizer = "sgd";
+  p.lambda_lr = 0.01;
+  p.lambda_init = 0.3;
+  p.cost_limit = 8;
+  p.lambda_cost_window = 5;
+  envs::VectorEnv vector(
+      testing::toy_registry().factory("Target-v0", {{"action", "discrete"}, {"cost", "1"}}),
+      p.num_envs);
+  Ppo algo(p, vector.spec(), 1);
+  algo.start(vector);
+  std::vector<double> costs;      // every finished episode's, in order
+  double lambda = algo.lambda();  // lambda_init as a float
+  int moved_without_episodes = 0, updates_before_first = 0;
+  while (!algo.done()) {
+    const auto& episodes = algo.collect(vector);
+    for (const auto& e : episodes) costs.push_back(e.cost);
+    const bool none = episodes.empty();
+    algo.update();
+    double expected = lambda;
+    if (costs.empty()) {
+      ++updates_before_first;
+    } else {
+      const std::size_t n = std::min<std::size_t>(5, costs.size());
+      double mean = 0;
+      for (std::size_t k = costs.size() - n; k < costs.size(); ++k) mean += costs[k] / double(n);
+      expected = std::max(0.0, lambda + p.lambda_lr * (mean - p.cost_limit));
+    }
+    EXPECT_NEAR(algo.lambda(), expected, 1e-5 * (1 + expected)) << "update " << algo.update_index();
+    moved_without_episodes += none && algo.lambda() != lambda;
+    lambda = algo.lambda();
+  }
+  EXPECT_GT(updates_before_first, 0);  // lambda waited for the first episode
+  EXPECT_GT(moved_without_episodes, 10);
+  EXPECT_GT(costs.size(), 10u);  // the window slid
+}
+
 // The constraint binds the policy, not only the multiplier: with a fast mode that pays 1 a
 // step, PPO takes it (about 3 fast steps an episode, cost 2.9-3.1 on these seeds) and L-PPO
 // learns to go slow (cost 0, return 0.44-0.47 against PPO's 0.69-0.71).
@@ -308,6 +353,10 @@ TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
   p.lstm = 8;
   p.bptt = 5;
   EXPECT_NE(error_of([&] { p.validate(); }).find("bptt 5"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              schema.parse({{"lambda_cost_window", "-1"}});
+            }).find("lambda_cost_window"),
+            std::string::npos);
   Params q;
   q.hidden = "64,x";
   EXPECT_NE(error_of([&] { q.validate(); }).find("hidden"), std::string::npos);

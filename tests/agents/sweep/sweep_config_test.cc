@@ -129,17 +129,23 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
 }
 
 // Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
-// lambda, the multiplier's optimizer): at their defaults a sweep keeps its hash, so its
-// directory still resumes; set, they reach the runs.
+// lambda, the multiplier's optimizer and its cost window): at their defaults a sweep keeps its
+// hash, so its directory still resumes; set, they reach the runs.
 TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
   const Sweep plain = parse(kBase),
-              same = parse(kBase + "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\n"),
+              same =
+                  parse(kBase +
+                        "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\nlambda_cost_window = 0\n"),
+              window = parse(kBase + "lambda_cost_window = 64\n"),
               set = parse(kBase + "cost_gamma = 0.999\ncost_gae_lambda = 0.9\n"),
               sgd = parse(kBase + "lambda_optimizer = \"sgd\"\n");
   EXPECT_EQ(same.hash, plain.hash);
   EXPECT_NE(set.hash, plain.hash);
   EXPECT_NE(sgd.hash, plain.hash);
+  EXPECT_NE(window.hash, plain.hash);
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_optimizer"));
+  EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_cost_window"));
+  EXPECT_EQ(RunSpec::from_json(window.runs[0].to_json()).params.at("lambda_cost_window"), "64");
   EXPECT_EQ(RunSpec::from_json(sgd.runs[0].to_json()).params.at("lambda_optimizer"), "sgd");
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("cost_gamma"));
   EXPECT_EQ(set.runs[0].to_json()["params"]["cost_gamma"], "0.999");

@@ -183,6 +183,16 @@ TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
   expect_resume_identical(toy_run({}), "toy", 5);  // 5 is not a checkpoint_every multiple
 }
 
+// The multiplier's window of episode costs spans rollouts, so it travels in the checkpoint: a
+// window of 20 episodes holds several rollouts' worth here (4 envs x 16 steps finish 3-8).
+TEST(TrainingRun, ResumeWithACostWindowIsBitwiseIdentical) {
+  RunOptions o = toy_run({});
+  o.params.lambda_optimizer = "sgd";
+  o.params.lambda_lr = 0.01;
+  o.params.lambda_cost_window = 20;
+  expect_resume_identical(o, "window", 5);
+}
+
 // A sweep resumes a run whose training has finished to evaluate it: its files stay as they are.
 TEST(TrainingRun, ResumingAFinishedRunKeepsItsFiles) {
   const fs::path dir = temp_dir("finished");
