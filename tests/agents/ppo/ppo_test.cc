@@ -198,6 +198,28 @@ TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
   EXPECT_GT(costs.size(), 10u);  // the window slid
 }
 
+// A checkpoint whose window holds more episode costs than this run's window can take is refused
+// with a message that names both sizes.
+TEST(Lppo, CheckpointWithALargerCostWindowIsRefused) {
+  Params p = toy_params("lppo");
+  p.lambda_cost_window = 20;
+  const envs::EnvFactory factory =
+      testing::toy_registry().factory("Target-v0", {{"action", "discrete"}, {"cost", "1"}});
+  envs::VectorEnv vector(factory, p.num_envs);
+  Ppo algo(p, vector.spec(), 1);
+  algo.start(vector);
+  for (int k = 0; k < 3; ++k) {  // 8 envs x 32 steps end more than 2 episodes a rollout
+    algo.collect(vector);
+    algo.update();
+  }
+  const nn::Checkpoint checkpoint = algo.checkpoint(vector, {});
+  p.lambda_cost_window = 2;
+  envs::VectorEnv other(factory, p.num_envs);
+  Ppo smaller(p, other.spec(), 1);
+  const std::string error = error_of([&] { smaller.resume(checkpoint, other); });
+  EXPECT_NE(error.find("episode costs for a lambda_cost_window of 2"), std::string::npos) << error;
+}
+
 // The constraint binds the policy, not only the multiplier: with a fast mode that pays 1 a
 // step, PPO takes it (about 3 fast steps an episode, cost 2.9-3.1 on these seeds) and L-PPO
 // learns to go slow (cost 0, return 0.44-0.47 against PPO's 0.69-0.71).
