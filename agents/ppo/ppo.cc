@@ -44,6 +44,11 @@ const envs::ConfigSchema<Params>& Params::schema() {
                    "env steps to train for (all envs together)")
           .integer("num_envs", &P::num_envs, 1, 1024, "parallel envs (a VectorEnv)")
           .integer("num_steps", &P::num_steps, 1, 1'000'000, "rollout steps per env per update")
+          .integer("stagger_steps", &P::stagger_steps, 0, 1'000'000'000LL,
+                   "spread the envs' episodes apart: env i's first episode is cut (truncated, "
+                   "bootstrapped, left out of the episode statistics) after i x this / "
+                   "num_envs steps; a typical episode length spreads them over the task. 0 = "
+                   "all envs start together")
           .real("learning_rate", &P::learning_rate, 1e-9, 1, "Adam learning rate")
           .boolean("anneal_lr", &P::anneal_lr, "decay the learning rate linearly to 0")
           .real("gamma", &P::gamma, 0, 1, "discount factor")
@@ -208,13 +213,15 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   finished_.reserve(N);
   recent_costs_.reserve(N);
   cost_window_.resize(static_cast<std::size_t>(params_.lambda_cost_window));
+  if (params_.stagger_steps > 0)
+    for (int i = 0; i < E_; ++i) first_episode_limits_.push_back(params_.stagger_steps * i / E_);
 }
 
 void Ppo::start(envs::VectorEnv& envs) {
   if (envs.num_envs() != E_)
     throw std::invalid_argument("Ppo: VectorEnv has " + std::to_string(envs.num_envs()) +
                                 " envs, params say " + std::to_string(E_));
-  envs.reset_episodic(seed_);
+  envs.reset_episodic(seed_, first_episode_limits_);
 }
 
 void Ppo::evaluate_values(envs::VectorEnv& envs, bool finals, Matrix& out) {
@@ -297,12 +304,14 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     for (int i = 0; i < E_; ++i) {
       next_starts_[i] = envs.has_final(i) ? 1.0f : 0.0f;
       if (!envs.has_final(i)) continue;
-      Episode& episode = finished_.emplace_back();
-      episode.ret = episode_return_[i];
-      episode.cost = episode_cost_[i];
-      episode.length = episode_length_[i];
-      for (int index : metric_index_)
-        episode.metrics[episode.metric_count++] = envs.final_info(i)[index];
+      if (!envs.cut(i)) {  // a staggered start's cut episode is partial: no statistics
+        Episode& episode = finished_.emplace_back();
+        episode.ret = episode_return_[i];
+        episode.cost = episode_cost_[i];
+        episode.length = episode_length_[i];
+        for (int index : metric_index_)
+          episode.metrics[episode.metric_count++] = envs.final_info(i)[index];
+      }
       episode_return_[i] = episode_cost_[i] = 0;
       episode_length_[i] = 0;
       journal_[i].clear();
@@ -661,7 +670,7 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
     replays[i].actions = std::span(actions).subspan(offset, lengths[i]);
     offset += lengths[i];
   }
-  envs.reset_episodic(seed_);
+  envs.reset_episodic(seed_, first_episode_limits_);
   envs.replay(replays);
   for (int i = 0; i < E_; ++i) {
     journal_[i].assign(replays[i].actions.begin(), replays[i].actions.end());

@@ -36,6 +36,9 @@ struct Params {
   long long total_steps = 1'000'000;
   int num_envs = 4;
   int num_steps = 64;
+  // Env i's first episode is cut (truncated) after i x stagger_steps / num_envs steps, so that the
+  // envs' episodes run out of phase and a rollout mixes parts of the task; 0 = all in step.
+  long long stagger_steps = 0;
   double learning_rate = 3e-4;
   bool anneal_lr = true;
   double gamma = 0.99;
@@ -185,7 +188,8 @@ class Ppo {
   double lambda_ = 0;
   std::vector<float> lambda_param_{0.0f};
   nn::Adam lambda_adam_{1};
-  std::vector<double> recent_costs_;  // episode costs of the last rollout
+  std::vector<long long> first_episode_limits_;  // per env, from stagger_steps (empty: none)
+  std::vector<double> recent_costs_;             // episode costs of the last rollout
   // With lambda_cost_window > 0: the costs of the last episodes, a ring written at window_next_.
   std::vector<double> cost_window_;
   std::size_t window_count_ = 0, window_next_ = 0;

@@ -1,5 +1,6 @@
 #include "envs/core/vector_env.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -37,7 +38,9 @@ VectorEnv::VectorEnv(const EnvFactory& factory, int num_envs, int num_threads)
   terminated_.resize(num_envs);
   truncated_.resize(num_envs);
   has_final_.resize(num_envs);
+  cut_.resize(num_envs);
   episode_.resize(num_envs);
+  first_limit_.resize(num_envs);
 }
 
 VectorEnv::~VectorEnv() {
@@ -73,13 +76,24 @@ std::span<const double> VectorEnv::final_info(int i) const {
 void VectorEnv::reset(std::optional<std::uint64_t> seed) {
   seed_ = seed;
   episodic_ = false;
+  std::fill(first_limit_.begin(), first_limit_.end(), 0);
   run(Job::kReset);
 }
 
-void VectorEnv::reset_episodic(std::uint64_t seed) {
+void VectorEnv::reset_episodic(std::uint64_t seed,
+                               std::span<const long long> first_episode_limits) {
+  if (!first_episode_limits.empty() &&
+      first_episode_limits.size() != static_cast<std::size_t>(num_envs_))
+    throw std::invalid_argument("VectorEnv::reset_episodic: one first-episode limit per env");
   seed_ = seed;
   episodic_ = true;
+  std::fill(first_limit_.begin(), first_limit_.end(), 0);
+  std::copy(first_episode_limits.begin(), first_episode_limits.end(), first_limit_.begin());
   run(Job::kReset);
+}
+
+bool VectorEnv::at_first_episode_limit(int i) const {
+  return episode_[i] == 0 && first_limit_[i] > 0 && envs_[i]->elapsed_steps() >= first_limit_[i];
 }
 
 std::uint64_t VectorEnv::episode_seed(std::uint64_t seed, int env, std::uint64_t episode) {
@@ -161,20 +175,21 @@ void VectorEnv::do_job(Job job, int worker) {
                           : seed_   ? std::optional(*seed_ + i)
                                     : std::nullopt,
                           obs_slot(i), info_slot(infos_, i));
-          has_final_[i] = 0;
+          has_final_[i] = cut_[i] = 0;
           break;
         case Job::kReplay: {
           Replay& r = replays_[i];
           episode_[i] = r.episode;
           envs_[i]->reset(episode_seed(*seed_, i, r.episode), obs_slot(i), info_slot(infos_, i));
-          has_final_[i] = 0;
+          has_final_[i] = cut_[i] = 0;
           r.reward_sum = r.cost_sum = 0;
           for (std::size_t k = 0; k < r.actions.size(); k += action_size_) {
             const StepResult step = envs_[i]->step(r.actions.subspan(k, action_size_), obs_slot(i),
                                                    info_slot(infos_, i));
             r.reward_sum += step.reward;
             r.cost_sum += step.cost;
-            if ((step.terminated || step.truncated) && k + action_size_ < r.actions.size())
+            const bool ended = step.terminated || step.truncated || at_first_episode_limit(i);
+            if (ended && k + action_size_ < r.actions.size())
               throw std::runtime_error(spec().id + " env " + std::to_string(i) +
                                        ": replayed episode ended early (step " +
                                        std::to_string(k / action_size_) +
@@ -188,8 +203,9 @@ void VectorEnv::do_job(Job job, int worker) {
           rewards_[i] = r.reward;
           costs_[i] = r.cost;
           terminated_[i] = r.terminated;
-          truncated_[i] = r.truncated;
-          has_final_[i] = r.terminated || r.truncated;
+          cut_[i] = !r.terminated && !r.truncated && at_first_episode_limit(i);
+          truncated_[i] = r.truncated || cut_[i];
+          has_final_[i] = r.terminated || truncated_[i];
           if (has_final_[i]) {
             std::memcpy(final_obs_.data() + i * obs_stride_, obs_slot(i).data(), obs_stride_);
             std::memcpy(info_slot(final_infos_, i).data(), info_slot(infos_, i).data(),

@@ -39,7 +39,9 @@ class VectorEnv {
   // Resets every env for a resumable run: episode k of env i (k = 0 now, counting autoresets)
   // is seeded with episode_seed(seed, i, k), so an env's state is a function of its episode
   // index and the actions taken since that episode began, which replay() re-enacts.
-  void reset_episodic(std::uint64_t seed);
+  // With first_episode_limits (one per env; 0 = none), env i's episode 0 is cut after that many
+  // steps, reported as truncated, so that the envs' later episodes run out of phase.
+  void reset_episodic(std::uint64_t seed, std::span<const long long> first_episode_limits = {});
   static std::uint64_t episode_seed(std::uint64_t seed, int env, std::uint64_t episode);
   // Episode index of env i since reset_episodic (0 after a plain reset).
   std::uint64_t episode_index(int i) const { return episode_[i]; }
@@ -73,6 +75,8 @@ class VectorEnv {
   std::span<const double> infos() const { return infos_; }
   std::span<const double> info(int i) const;
   bool has_final(int i) const { return has_final_[i] != 0; }
+  // Whether env i's episode ended in the last step() by its first-episode limit.
+  bool cut(int i) const { return cut_[i] != 0; }
   std::span<const std::byte> final_observation(int i) const { return slot(final_obs_, i); }
   std::span<const double> final_info(int i) const;
 
@@ -86,6 +90,7 @@ class VectorEnv {
   std::span<const std::byte> slot(const std::vector<std::byte>& buffer, int i) const;
   std::span<std::byte> obs_slot(int i);
   std::span<double> info_slot(std::vector<double>& buffer, int i);
+  bool at_first_episode_limit(int i) const;
   // Runs `job` on every worker (the calling thread is worker 0) and waits for all of them.
   void run(Job job);
   void worker_loop(int worker);
@@ -97,11 +102,12 @@ class VectorEnv {
   std::size_t obs_stride_ = 0, info_size_ = 0, action_size_ = 0;
   std::vector<std::byte> obs_, final_obs_;
   std::vector<double> rewards_, costs_, infos_, final_infos_;
-  std::vector<std::uint8_t> terminated_, truncated_, has_final_;
+  std::vector<std::uint8_t> terminated_, truncated_, has_final_, cut_;
   std::span<const double> actions_;
   std::optional<std::uint64_t> seed_;
   bool episodic_ = false;               // reset_episodic seeding in force
   std::vector<std::uint64_t> episode_;  // per env
+  std::vector<long long> first_limit_;  // per env, 0 = none (reset_episodic's)
   std::span<Replay> replays_;
 
   std::vector<std::thread> threads_;

@@ -198,6 +198,39 @@ TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
   EXPECT_GT(costs.size(), 10u);  // the window slid
 }
 
+// With stagger_steps, env i's first episode is cut after i x stagger / E steps (here 4, 8 and
+// 12 of Target-v0's 20), and those partial episodes are not reported: every reported episode
+// either reached its target or ran the 20 steps to its time limit. The envs then run out of
+// phase, so the whole episodes end in more rollouts than when all start together.
+TEST(Ppo, StaggeredStartsReportOnlyWholeEpisodes) {
+  const auto rollouts_with_episodes = [](long long stagger, int& partial) {
+    Params p = toy_params();
+    p.num_envs = 4;
+    p.num_steps = 2;
+    p.minibatch_size = 8;
+    p.total_steps = 4 * 2 * 60;
+    p.learning_rate = 1e-9;  // the initial policy throughout: it seldom reaches a target
+    p.stagger_steps = stagger;
+    envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"action", "discrete"}}),
+                           p.num_envs);
+    Ppo algo(p, vector.spec(), 3);
+    algo.start(vector);
+    int rollouts = 0;
+    while (!algo.done()) {
+      const auto& episodes = algo.collect(vector);
+      rollouts += !episodes.empty();
+      for (const auto& e : episodes) partial += e.length < 20 && e.metrics[0] == 0;
+      algo.update();
+    }
+    return rollouts;
+  };
+  int partial = 0;
+  const int together = rollouts_with_episodes(0, partial);
+  const int staggered = rollouts_with_episodes(16, partial);
+  EXPECT_EQ(partial, 0);
+  EXPECT_GT(staggered, together);
+}
+
 // A checkpoint whose window holds more episode costs than this run's window can take is refused
 // with a message that names both sizes.
 TEST(Lppo, CheckpointWithALargerCostWindowIsRefused) {
@@ -378,6 +411,10 @@ TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
   EXPECT_NE(error_of([&] {
               schema.parse({{"lambda_cost_window", "-1"}});
             }).find("lambda_cost_window"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              schema.parse({{"stagger_steps", "-1"}});
+            }).find("stagger_steps"),
             std::string::npos);
   Params q;
   q.hidden = "64,x";

@@ -129,20 +129,25 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
 }
 
 // Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
-// lambda, the multiplier's optimizer and its cost window): at their defaults a sweep keeps its
-// hash, so its directory still resumes; set, they reach the runs.
+// lambda, the multiplier's optimizer and its cost window, staggered starts): at their defaults a
+// sweep keeps its hash, so its directory still resumes; set, they reach the runs.
 TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
   const Sweep plain = parse(kBase),
               same =
                   parse(kBase +
-                        "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\nlambda_cost_window = 0\n"),
+                        "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\nlambda_cost_window = 0\n"
+                        "stagger_steps = 0\n"),
               window = parse(kBase + "lambda_cost_window = 64\n"),
+              stagger = parse(kBase + "stagger_steps = 4900\n"),
               set = parse(kBase + "cost_gamma = 0.999\ncost_gae_lambda = 0.9\n"),
               sgd = parse(kBase + "lambda_optimizer = \"sgd\"\n");
   EXPECT_EQ(same.hash, plain.hash);
   EXPECT_NE(set.hash, plain.hash);
   EXPECT_NE(sgd.hash, plain.hash);
   EXPECT_NE(window.hash, plain.hash);
+  EXPECT_NE(stagger.hash, plain.hash);
+  EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("stagger_steps"));
+  EXPECT_EQ(RunSpec::from_json(stagger.runs[0].to_json()).params.at("stagger_steps"), "4900");
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_optimizer"));
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_cost_window"));
   EXPECT_EQ(RunSpec::from_json(window.runs[0].to_json()).params.at("lambda_cost_window"), "64");

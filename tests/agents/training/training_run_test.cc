@@ -193,6 +193,17 @@ TEST(TrainingRun, ResumeWithACostWindowIsBitwiseIdentical) {
   expect_resume_identical(o, "window", 5);
 }
 
+// Staggered starts: the interrupt comes 1-2 rollouts in, before env 1's first episode is cut
+// at step 10, so the resumed run must replay that episode and still cut it there.
+TEST(TrainingRun, ResumeWithStaggeredStartsIsBitwiseIdentical) {
+  RunOptions o = toy_run({});
+  o.params.num_steps = 4;
+  o.params.minibatch_size = 16;
+  o.params.total_steps = 4 * 4 * 30;
+  o.params.stagger_steps = 40;  // env i's first episode cut after 10 i steps
+  expect_resume_identical(o, "stagger", 2);
+}
+
 // A sweep resumes a run whose training has finished to evaluate it: its files stay as they are.
 TEST(TrainingRun, ResumingAFinishedRunKeepsItsFiles) {
   const fs::path dir = temp_dir("finished");

@@ -75,6 +75,42 @@ TEST(VectorEnvTest, SameStepAutoresetKeepsFinalObservation) {
   EXPECT_EQ(vec.env(0).elapsed_steps(), 1);
 }
 
+TEST(VectorEnvTest, FirstEpisodeLimitsCutOnlyTheFirstEpisodeAndHoldThroughReplay) {
+  const auto factory = fixture({{"max_steps", "10"}});
+  const long long limits[] = {0, 3};
+  const std::vector<double> still(4, 0.0);  // no motion: no episode reaches the goal
+  VectorEnv vec(factory, 2, 2);
+  vec.reset_episodic(7, limits);
+  for (int t = 1; t <= 13; ++t) {
+    vec.step(still);
+    ASSERT_FALSE(vec.terminated()[0] || vec.terminated()[1]) << "step " << t;
+    EXPECT_EQ(vec.has_final(0), t == 10) << "step " << t;  // env 0's own time limit only
+    EXPECT_FALSE(vec.cut(0));
+    EXPECT_EQ(vec.has_final(1), t == 3 || t == 13) << "step " << t;  // cut, then a full one
+    EXPECT_EQ(vec.cut(1), t == 3) << "step " << t;
+    EXPECT_EQ(vec.truncated()[1] != 0, t == 3 || t == 13) << "step " << t;
+  }
+  EXPECT_EQ(vec.episode_index(1), 2u);
+
+  // Resumed two steps into env 1's first episode, the cut comes at the same step.
+  VectorEnv resumed(factory, 2, 1);
+  resumed.reset_episodic(7, limits);
+  std::vector<VectorEnv::Replay> replays(2);
+  replays[1].actions = std::span(still).first(4);
+  resumed.replay(replays);
+  resumed.step(still);
+  EXPECT_TRUE(resumed.cut(1));
+  // A journal that runs past the cut is not this run's.
+  const std::vector<double> longer(8, 0.0);
+  replays[1].actions = longer;
+  EXPECT_THROW(resumed.replay(replays), std::runtime_error);
+  EXPECT_THROW(resumed.reset_episodic(7, std::span(limits).first(1)), std::invalid_argument);
+  // A plain reset drops the limits.
+  resumed.reset(1);
+  for (int t = 0; t < 3; ++t) resumed.step(still);
+  EXPECT_FALSE(resumed.has_final(1));
+}
+
 TEST(VectorEnvTest, InvalidActionNamesEnvAndChangesNothing) {
   VectorEnv vec(fixture({}), 3, 2);
   vec.reset(4);
