@@ -20,10 +20,19 @@ run s3_stagger 3 "--algo lppo --lambda-init 1 --lambda-lr 0.00075 --stagger-step
 wait
 # 3. staggered starts: the multiplier at e16's rate per step (16 times its pace), and PPO
 run s2_stagger_llr 2 "--algo lppo --lambda-init 1 --lambda-lr 0.012 --stagger-steps 4900" &
-run s2_stagger_ppo 2 "--algo ppo --stagger-steps 4900" &
+run s2_stagger_ppo 2 "--algo ppo --lambda-init 1 --lambda-lr 0.012 --stagger-steps 4900" &
 wait
 # 4. the cost alone: lambda fixed at 1000 (the reward advantage weighs 1/1001), with and without
 # staggered starts
 run s2_stagger_cost_only 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900" &
 run s2_cost_only 2 "--algo lppo --lambda-init 1000 --lambda-lr 0" &
+wait
+# 5. the cost alone, staggered: no entropy bonus; a 1,000-step cost horizon
+run s2_stagger_cost_only_ent0 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --ent-coef 0" &
+run s2_stagger_cost_only_g999 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --cost-gamma 0.999 --cost-gae-lambda 0.99" &
+wait
+# 6. the cost alone, staggered, no entropy bonus: the policy's learning rate at 1e-3; the
+# critics given the simulator state (the actor still sees the 16 cells)
+run s2_stagger_cost_only_ent0_lr1e3 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --ent-coef 0 --learning-rate 0.001" &
+run s2_stagger_cost_only_ent0_state 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --ent-coef 0 --env-arg critic_state=true" &
 wait
