@@ -36,3 +36,7 @@ wait
 run s2_stagger_cost_only_ent0_lr1e3 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --ent-coef 0 --learning-rate 0.001" &
 run s2_stagger_cost_only_ent0_state 2 "--algo lppo --lambda-init 1000 --lambda-lr 0 --stagger-steps 4900 --ent-coef 0 --env-arg critic_state=true" &
 wait
+# 7. the PPO / L-PPO pair with staggered starts, no entropy bonus and state critics
+run s2_state_stagger_ent0_lppo 2 "--algo lppo --lambda-init 1 --lambda-lr 0.012 --stagger-steps 4900 --ent-coef 0 --env-arg critic_state=true" &
+run s2_state_stagger_ent0_ppo 2 "--algo ppo --lambda-init 1 --lambda-lr 0.012 --stagger-steps 4900 --ent-coef 0 --env-arg critic_state=true" &
+wait
