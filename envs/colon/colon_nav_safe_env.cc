@@ -20,8 +20,8 @@ EnvSpec safe_spec(const ColonNavSafeConfig& c) {
                    // episode metrics (Table 6.1), 0 until the final step
                    "success", "collisions", "normalized_distance"};
   s.episode_metrics = {"success", "collisions", "normalized_distance"};
-  s.max_episode_steps = c.max_steps;
-  s.fps = 1 / c.control_dt;
+  s.max_episode_steps = (c.max_steps + c.action_repeat - 1) / c.action_repeat;  // decisions
+  s.fps = 1 / (c.control_dt * c.action_repeat);
   s.cameras = {"tip", "overview"};
   return s;
 }
@@ -66,6 +66,8 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
           .integer("substeps", &C::substeps, 1, 100, "physics steps per env step")
           .real("speed", &C::speed, 0, 0.1, "constant insertion speed (m/s)")
           .real("turn", &C::turn, 0, 0.5, "rotation of a turning action (rad per step)")
+          .integer("action_repeat", &C::action_repeat, 1, 1000,
+                   "env steps each action is held for (reward and cost summed; one image each)")
           .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")
           .real("cull_distance", &C::cull_distance, 0, 10, "renderer distance cull (m), 0 = off")
           .real("fov", &C::fov, 0, 170,
@@ -143,7 +145,7 @@ void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::sp
   stall_count_ = stall_contacts_ = 0;
   std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
   observe(obs);
-  write_info(info, false, false);
+  write_info(info, physics_.wall_contact(), false, false);
 }
 
 StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<std::byte> obs,
@@ -168,9 +170,28 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   }
   double rotation[3];
   steer_rotation(steer, config_.turn, rotation);
-  physics_.drive(rotation, config_.speed * config_.control_dt, config_.substeps);
-  observe(obs);
 
+  StepResult r;
+  bool any_contact = false, success = false;
+  int held = 0;
+  for (; held < config_.action_repeat && !r.terminated && steps_ < config_.max_steps; ++held) {
+    bool contact = false;
+    const StepResult one = env_step(rotation, &contact, &success);
+    r.reward += one.reward;
+    r.cost += one.cost;
+    r.terminated = one.terminated;
+    any_contact = any_contact || contact;
+  }
+  observe(obs);
+  // Eq 5.1 scores the image: the one rendered at the decision's end, for each held step.
+  if (config_.reward == "lumen") r.reward += held * lumen_reward(lumen_);
+  write_info(info, any_contact, r.terminated || steps_ >= config_.max_steps, success);
+  return r;
+}
+
+StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out,
+                                     bool* success_out) {
+  physics_.drive(rotation, config_.speed * config_.control_dt, config_.substeps);
   ++steps_;
   const double* tip = physics_.tip_position();
   path_ += std::hypot(tip[0] - last_tip_[0], tip[1] - last_tip_[1], tip[2] - last_tip_[2]);
@@ -198,9 +219,8 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   StepResult r;
   r.cost = contact ? 1 : 0;
   if (stalled && config_.stall_cost) r.cost += contact_share * steps_left;
-  if (config_.reward == "lumen") {
-    r.reward =
-        lumen_reward(lumen_) + (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);
+  if (config_.reward == "lumen") {  // its lumen term is added per decision, in do_step
+    r.reward = (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);
   } else if (success) {
     r.reward = kEndBonus;  // eq 6.2
   } else if (left_rectum || (stalled && !config_.stall_reward)) {
@@ -213,14 +233,15 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
       r.reward += steps_left * (contact_share * -config_.beta + (1 - contact_share) * free_step);
   }
   r.terminated = success || left_rectum || stalled;
-  write_info(info, r.terminated || steps_ >= config_.max_steps, success);
+  *contact_out = contact;
+  *success_out = success;
   return r;
 }
 
-void ColonNavSafeEnv::write_info(std::span<double> info, bool ended, bool success) {
+void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, bool ended, bool success) {
   const double* tip = physics_.tip_position();
   const double s = physics_.progress().s, length = physics_.centerline().length();
-  const double values[] = {physics_.wall_contact() ? 1.0 : 0.0,
+  const double values[] = {contact ? 1.0 : 0.0,
                            std::max(0.0, length - s),
                            s / length,
                            lumen_.detected ? 1.0 : 0.0,

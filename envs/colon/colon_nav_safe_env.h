@@ -24,13 +24,20 @@ struct ColonNavSafeConfig {
   // the summed distance term (about -3 over a C0 episode); in cm (about -280) it would not,
   // and leaving the colon early would be the best policy.
   std::string distance_unit = "m";
-  int image_size = 64;         // tip image side before the 4x4 reduction (pixels)
-  bool lens = false;           // lens effects (off: vignetting would dim the corner cells)
-  int max_steps = 10000;       // truncation
-  double control_dt = 0.1;     // simulated seconds per step
-  int substeps = 5;            // physics steps per env step
-  double speed = 0.003;        // constant insertion speed (m/s)
-  double turn = 0.017;         // rotation of a turning action (rad per step)
+  int image_size = 64;      // tip image side before the 4x4 reduction (pixels)
+  bool lens = false;        // lens effects (off: vignetting would dim the corner cells)
+  int max_steps = 10000;    // truncation (env steps, whatever action_repeat is)
+  double control_dt = 0.1;  // simulated seconds per step
+  int substeps = 5;         // physics steps per env step
+  double speed = 0.003;     // constant insertion speed (m/s)
+  double turn = 0.017;      // rotation of a turning action (rad per step)
+  // Env steps one action is held for: a decision turns the tip by turn x action_repeat and
+  // advances it speed x control_dt x action_repeat, so the path keeps the curvature of
+  // 0.017 rad per 0.3 mm. Reward and cost are summed over the held steps and the tip image is
+  // rendered once per decision. Why: one step's 0.017 rad changes the contacts of a bend taken
+  // 100-300 steps later too little for a learner to credit it; held for k steps, an action has
+  // k times the effect and a discount of 0.99 per decision spans k times the distance.
+  int action_repeat = 1;
   double start_noise = 0.05;   // random initial tip angles, +- (rad)
   double cull_distance = 0.2;  // renderer distance cull (m); 0 = off
   double fov = 0;              // tip camera's vertical field of view (deg); 0 = the model's (100)
@@ -82,11 +89,13 @@ class ColonNavSafeEnv : public ColonEnv {
 
  private:
   void observe(std::span<std::byte> obs);
-  void write_info(std::span<double> info, bool ended, bool success);
+  void write_info(std::span<double> info, bool contact, bool ended, bool success);
+  // One env step of the held action: physics, then eq 6.2's reward and the cost of that step.
+  StepResult env_step(const double rotation[3], bool* contact, bool* success);
 
   ColonNavSafeConfig config_;
-  double unit_ = 100;  // dist_t unit per metre
-  int steps_ = 0, collisions_ = 0;
+  double unit_ = 100;               // dist_t unit per metre
+  int steps_ = 0, collisions_ = 0;  // env steps (not decisions) and wall-contact steps
   double path_ = 0, last_tip_[3] = {};
   double stall_mark_ = 0;   // centerline arc length the tip must pass by kStallProgress
   int stall_count_ = 0;     // steps since it last did
