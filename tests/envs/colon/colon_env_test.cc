@@ -308,6 +308,79 @@ TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRew
       ConfigError);
 }
 
+// Steps an env with action_repeat = k one decision at a time and a plain one k steps per
+// decision, with the same actions: the held env must be the plain one seen every k steps.
+// Writes the episode's cost to *total_cost.
+void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decision),
+                              double* total_cost) {
+  args["start_noise"] = "0";
+  auto plain = registry().make("ColonNavSafe-v0", args);
+  args["action_repeat"] = std::to_string(k);
+  auto held = registry().make("ColonNavSafe-v0", args);
+  const EnvSpec& spec = held->spec();
+  const int max_steps = plain->spec().max_episode_steps;
+  EXPECT_EQ(spec.max_episode_steps, (max_steps + k - 1) / k);
+  EXPECT_DOUBLE_EQ(spec.fps, plain->spec().fps / k);
+  std::vector<std::byte> obs_plain(spec.observation_space.byte_size()),
+      obs(spec.observation_space.byte_size());
+  std::vector<double> info_plain(spec.info_fields.size()), info(spec.info_fields.size());
+  plain->reset(5, obs_plain, info_plain);
+  held->reset(5, obs, info);
+  const int contact = spec.info_index("wall_contact");
+  *total_cost = 0;
+  int steps = 0, decisions = 0;
+  for (bool over = false; !over; ++decisions) {
+    const double a[] = {double(action_at(decisions))};
+    double reward = 0, cost = 0;
+    bool touched = false;
+    StepResult p;
+    for (int j = 0; j < k && steps < max_steps; ++j, ++steps) {
+      p = plain->step(a, obs_plain, info_plain);
+      reward += p.reward;
+      cost += p.cost;
+      touched = touched || info_plain[contact] > 0;
+      if (p.terminated) break;
+    }
+    const StepResult h = held->step(a, obs, info);
+    ASSERT_EQ(h.reward, reward) << "decision " << decisions;
+    ASSERT_EQ(h.cost, cost) << "decision " << decisions;
+    ASSERT_EQ(h.terminated, p.terminated) << "decision " << decisions;
+    ASSERT_EQ(h.truncated, p.truncated) << "decision " << decisions;
+    ASSERT_EQ(obs, obs_plain) << "the image after decision " << decisions;
+    EXPECT_EQ(info[contact], touched ? 1.0 : 0.0) << "any contact in the held steps";
+    for (const char* field :
+         {"distance_to_end", "progress", "tip_x", "success", "collisions", "normalized_distance"})
+      ASSERT_EQ(info[spec.info_index(field)], info_plain[spec.info_index(field)]) << field;
+    *total_cost += cost;
+    over = h.terminated || h.truncated;
+  }
+  EXPECT_EQ(decisions, (steps + k - 1) / k);
+}
+
+TEST(ColonNavSafeTest, ActionRepeatHoldsEachActionAndSumsRewardAndCost) {
+  // Steering up pins the capsule against the wall; then right and centre. 150 steps with k = 4
+  // end on a decision that holds 2: the time limit falls inside it.
+  double cost = 0;
+  expect_held_equals_plain(
+      {{"max_steps", "150"}, {"beta", "0.5"}}, 4,
+      [](int d) { return d < 25  ? int(ColonNavSafeEnv::kUp)
+                         : d % 2 ? 3
+                                 : 0; }, &cost);
+  EXPECT_GT(cost, 0) << "the capsule should touch the wall, so that summing costs is tested";
+  // A stall that ends the episode at step 30, inside the 8th decision of 4 steps.
+  expect_held_equals_plain(
+      {{"speed", "0"}, {"stall_steps", "30"}, {"max_steps", "100"}}, 4,
+      [](int) { return int(ColonNavSafeEnv::kCentre); }, &cost);
+  EXPECT_EQ(cost, 0);
+  auto args = registry().entry("ColonNavSafe-v0").quick_check_args;
+  args["action_repeat"] = "3";
+  CheckOptions options;
+  options.trajectory_steps = 20;
+  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
+    EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), ConfigError);
+}
+
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
   std::vector<std::uint8_t> rgb(8 * 8 * 3, 0);
   // Top-right 2x2 block white: cell 3.
