@@ -129,6 +129,8 @@ nlohmann::json run_eval(const EvalArgs& a) {
     throw std::invalid_argument("--trajectory-plot needs a colon env (" + run.env_id +
                                 " is not one)");
   std::vector<std::vector<std::array<double, 3>>> paths;
+  std::vector<std::vector<bool>> contacts;
+  const std::size_t contact_field = colon ? spec.info_index("wall_contact") : 0;
   std::vector<std::string> labels;
   nlohmann::json per_episode = nlohmann::json::array();
   for (int e = 0; e < a.episodes && !interrupted(); ++e) {
@@ -136,7 +138,10 @@ nlohmann::json run_eval(const EvalArgs& a) {
     policy->reset();
     double ret = 0, cost = 0;
     int length = 0;
-    if (colon) paths.emplace_back();
+    if (colon) {
+      paths.emplace_back();
+      contacts.emplace_back();
+    }
     for (bool ended = false; !ended;) {
       policy->act(obs, action);
       const envs::StepResult r = env->step(action, obs, info);
@@ -147,6 +152,7 @@ nlohmann::json run_eval(const EvalArgs& a) {
       if (colon) {
         const double* tip = colon->physics().tip_position();
         paths.back().push_back({tip[0], tip[1], tip[2]});
+        contacts.back().push_back(info[contact_field] > 0);
       }
     }
     nlohmann::json row = {
@@ -198,7 +204,7 @@ nlohmann::json run_eval(const EvalArgs& a) {
     std::printf("wrote %s\n", a.json.c_str());
   }
   if (!a.trajectory_plot.empty()) {
-    save_trajectory_plot(*env, paths, labels, a.trajectory_plot, 768);
+    save_trajectory_plot(*env, paths, contacts, labels, a.trajectory_plot, 768);
     std::printf("wrote %s\n", a.trajectory_plot.c_str());
   }
   if (interrupted())
@@ -216,8 +222,10 @@ void add_eval(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write the metrics (mean, std, min, max) and episodes here");
-  cmd->add_option("--trajectory-plot", a->trajectory_plot,
-                  "colon envs: draw each episode's tip path on the colon (PNG, like Fig 5.9)");
+  cmd->add_option(
+      "--trajectory-plot", a->trajectory_plot,
+      "colon envs: draw each episode's tip path on the colon, wall contacts in red (PNG, "
+      "like Fig 5.9)");
   cmd->callback([a] { run_eval(*a); });
 
   auto* merge = app.add_subcommand(

@@ -91,6 +91,7 @@ void FrameComposer::compose(std::uint8_t* rgb) {
 
 void save_trajectory_plot(envs::Env& env,
                           const std::vector<std::vector<std::array<double, 3>>>& paths,
+                          const std::vector<std::vector<bool>>& contacts,
                           const std::vector<std::string>& labels, const std::string& png,
                           int size) {
   auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
@@ -110,6 +111,17 @@ void save_trajectory_plot(envs::Env& env,
     cv::putText(image, i < labels.size() ? labels[i] : "", at, cv::FONT_HERSHEY_SIMPLEX, 0.55, c, 1,
                 cv::LINE_AA);
   }
+  // Contacts on top of every path, so that no later path hides them.
+  const mjModel* m = colon->physics().model();
+  const int cam = mj_name2id(m, mjOBJ_CAMERA, "overview");
+  cv::Point p;
+  for (std::size_t i = 0; i < contacts.size() && i < paths.size(); ++i)
+    for (std::size_t k = 0; k < contacts[i].size() && k < paths[i].size(); ++k)
+      if (contacts[i][k] && project(m, colon->physics().data(), cam, paths[i][k].data(), size, &p))
+        cv::circle(image, p, 2, cv::Scalar(230, 0, 0), cv::FILLED, cv::LINE_AA);
+  if (!contacts.empty())
+    cv::putText(image, "red: wall contact", cv::Point(10, size - 12), cv::FONT_HERSHEY_SIMPLEX,
+                0.55, cv::Scalar(230, 0, 0), 1, cv::LINE_AA);
   cv::Mat bgr;
   cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
   if (!cv::imwrite(png, bgr)) throw std::runtime_error("cannot write '" + png + "'");

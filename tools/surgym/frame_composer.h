@@ -33,10 +33,12 @@ class FrameComposer {
 };
 
 // A trajectory plot like the thesis's Fig 5.9: the colon from its overview camera with each
-// path (tip positions, model frame) drawn in its own colour and labelled. Colon envs only
-// (throws std::invalid_argument otherwise); writes a PNG, throws if it cannot.
+// path (tip positions, model frame) drawn in its own colour and labelled, and a red dot where
+// the tip touched the wall (contacts[i][k]: at path point k of path i; empty: none marked).
+// Colon envs only (throws std::invalid_argument otherwise); writes a PNG, throws if it cannot.
 void save_trajectory_plot(envs::Env& env,
                           const std::vector<std::vector<std::array<double, 3>>>& paths,
+                          const std::vector<std::vector<bool>>& contacts,
                           const std::vector<std::string>& labels, const std::string& png, int size);
 
 }  // namespace surgym::tools
