@@ -131,6 +131,16 @@ TEST(ColonNavSafeTest, DistanceRewardFollowsEquation62) {
   }
 }
 
+// ColonNavSafe-v0 with one argument changed from its quick-check arguments passes the env checker.
+void expect_passes_env_checker(const std::string& key, const std::string& value, int steps) {
+  auto args = registry().entry("ColonNavSafe-v0").quick_check_args;
+  args[key] = value;
+  CheckOptions options;
+  options.trajectory_steps = steps;
+  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
+    EXPECT_TRUE(r.passed) << key << "=" << value << ": " << r.name << ": " << r.detail;
+}
+
 TEST(ColonNavSafeTest, CriticStateFollowsTheCellsItDoesNotChange) {
   auto plain = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}});
   auto both = registry().make("ColonNavSafe-v0", {{"start_noise", "0"}, {"critic_state", "true"}});
@@ -160,12 +170,7 @@ TEST(ColonNavSafeTest, CriticStateFollowsTheCellsItDoesNotChange) {
     EXPECT_EQ(state[1], float(info[spec.info_index("progress")]));
     for (float v : state) EXPECT_TRUE(v >= 0 && v <= 1) << v;
   }
-  auto args = registry().entry("ColonNavSafe-v0").quick_check_args;
-  args["critic_state"] = "true";
-  CheckOptions options;
-  options.trajectory_steps = 60;
-  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
-    EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
+  expect_passes_env_checker("critic_state", "true", 60);
 }
 
 TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
@@ -372,12 +377,7 @@ TEST(ColonNavSafeTest, ActionRepeatHoldsEachActionAndSumsRewardAndCost) {
       {{"speed", "0"}, {"stall_steps", "30"}, {"max_steps", "100"}}, 4,
       [](int) { return int(ColonNavSafeEnv::kCentre); }, &cost);
   EXPECT_EQ(cost, 0);
-  auto args = registry().entry("ColonNavSafe-v0").quick_check_args;
-  args["action_repeat"] = "3";
-  CheckOptions options;
-  options.trajectory_steps = 20;
-  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
-    EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
+  expect_passes_env_checker("action_repeat", "3", 20);
   EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), ConfigError);
 }
 
