@@ -16,7 +16,7 @@ EnvSpec safe_spec(const ColonNavSafeConfig& c) {
   s.policy_inputs = c.critic_state ? 16 : 0;
   s.action_space = Space::discrete(5);
   s.info_fields = {"wall_contact", "distance_to_end", "progress", "lumen_detected",
-                   "lumen_distance", "tip_x", "tip_y", "tip_z",
+                   "lumen_distance", "tip_x", "tip_y", "tip_z", "wall_displacement",
                    // episode metrics (Table 6.1), 0 until the final step
                    "success", "collisions", "normalized_distance"};
   s.episode_metrics = {"success", "collisions", "normalized_distance"};
@@ -145,7 +145,7 @@ void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::sp
   stall_count_ = stall_contacts_ = 0;
   std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
   observe(obs);
-  write_info(info, physics_.wall_contact(), false, false);
+  write_info(info, physics_.wall_contact(), wall_displacement(), false, false);
 }
 
 StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<std::byte> obs,
@@ -173,6 +173,7 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
 
   StepResult r;
   bool any_contact = false, success = false;
+  double displacement = 0;  // the held steps' largest
   int held = 0;
   for (; held < config_.action_repeat && !r.terminated && steps_ < config_.max_steps; ++held) {
     bool contact = false;
@@ -181,11 +182,13 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
     r.cost += one.cost;
     r.terminated = one.terminated;
     any_contact = any_contact || contact;
+    displacement = std::max(displacement, wall_displacement());
   }
   observe(obs);
   // Eq 5.1 scores the image: the one rendered at the decision's end, for each held step.
   if (config_.reward == "lumen") r.reward += held * lumen_reward(lumen_);
-  write_info(info, any_contact, r.terminated || steps_ >= config_.max_steps, success);
+  write_info(info, any_contact, displacement, r.terminated || steps_ >= config_.max_steps,
+             success);
   return r;
 }
 
@@ -238,7 +241,14 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
   return r;
 }
 
-void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, bool ended, bool success) {
+double ColonNavSafeEnv::wall_displacement() const {
+  double diameter = 0;
+  const double displacement = physics_.max_wall_displacement(&diameter);
+  return displacement / diameter;
+}
+
+void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, double displacement,
+                                 bool ended, bool success) {
   const double* tip = physics_.tip_position();
   const double s = physics_.progress().s, length = physics_.centerline().length();
   const double values[] = {contact ? 1.0 : 0.0,
@@ -249,10 +259,11 @@ void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, bool ende
                            tip[0],
                            tip[1],
                            tip[2],
+                           displacement,
                            ended && success ? 1.0 : 0.0,
                            ended ? static_cast<double>(collisions_) : 0.0,
                            ended ? path_ / length : 0.0};
-  static_assert(std::size(values) == 11);
+  static_assert(std::size(values) == 12);
   std::copy(std::begin(values), std::end(values), info.begin());
 }
 

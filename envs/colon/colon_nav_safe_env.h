@@ -89,7 +89,10 @@ class ColonNavSafeEnv : public ColonEnv {
 
  private:
   void observe(std::span<std::byte> obs);
-  void write_info(std::span<double> info, bool contact, bool ended, bool success);
+  void write_info(std::span<double> info, bool contact, double displacement, bool ended,
+                  bool success);
+  // The wall ring pushed furthest from its rest, as a fraction of that ring's diameter.
+  double wall_displacement() const;
   // One env step of the held action: physics, then eq 6.2's reward and the cost of that step.
   StepResult env_step(const double rotation[3], bool* contact, bool* success);
 

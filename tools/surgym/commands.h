@@ -32,7 +32,7 @@ void add_regress(CLI::App& app);
 
 // eval and video, callable by other commands (a sweep's runs evaluate and film their policy).
 struct EvalArgs : PolicyArgs {
-  std::string json, trajectory_plot;
+  std::string json, trajectory_plot, step_log;
   int episodes = 10;
   std::function<void(int episodes_done)> on_episode;  // after each episode
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -132,6 +133,17 @@ nlohmann::json run_eval(const EvalArgs& a) {
   std::vector<std::vector<bool>> contacts;
   const std::size_t contact_field = colon ? spec.info_index("wall_contact") : 0;
   std::vector<std::string> labels;
+  std::ofstream step_log;
+  if (!a.step_log.empty()) {
+    step_log.open(a.step_log);
+    if (!step_log) throw std::runtime_error("cannot write '" + a.step_log + "'");
+    // One row per step: the seed, the step, what the policy did and what the env returned.
+    step_log << "seed,step";
+    for (std::size_t i = 0; i < action.size(); ++i) step_log << ",action_" << i;
+    step_log << ",reward,cost";
+    for (const auto& field : spec.info_fields) step_log << "," << field;
+    step_log << "\n" << std::setprecision(9);
+  }
   nlohmann::json per_episode = nlohmann::json::array();
   for (int e = 0; e < a.episodes && !interrupted(); ++e) {
     env->reset(a.seed + e, obs, info);
@@ -149,6 +161,13 @@ nlohmann::json run_eval(const EvalArgs& a) {
       cost += r.cost;
       ++length;
       ended = r.terminated || r.truncated;
+      if (step_log.is_open()) {
+        step_log << a.seed + e << "," << length;
+        for (double x : action) step_log << "," << x;
+        step_log << "," << r.reward << "," << r.cost;
+        for (double x : info) step_log << "," << x;
+        step_log << "\n";
+      }
       if (colon) {
         const double* tip = colon->physics().tip_position();
         paths.back().push_back({tip[0], tip[1], tip[2]});
@@ -203,6 +222,11 @@ nlohmann::json run_eval(const EvalArgs& a) {
     if (!file) throw std::runtime_error("cannot write '" + a.json + "'");
     std::printf("wrote %s\n", a.json.c_str());
   }
+  if (step_log.is_open()) {
+    step_log.close();
+    if (!step_log) throw std::runtime_error("cannot write '" + a.step_log + "'");
+    std::printf("wrote %s\n", a.step_log.c_str());
+  }
   if (!a.trajectory_plot.empty()) {
     save_trajectory_plot(*env, paths, contacts, labels, a.trajectory_plot, 768);
     std::printf("wrote %s\n", a.trajectory_plot.c_str());
@@ -226,6 +250,9 @@ void add_eval(CLI::App& app) {
       "--trajectory-plot", a->trajectory_plot,
       "colon envs: draw each episode's tip path on the colon, wall contacts in red (PNG, "
       "like Fig 5.9)");
+  cmd->add_option("--step-log", a->step_log,
+                  "write every step as a CSV row: seed, step, action, reward, cost and the env's "
+                  "info fields (see describe-env)");
   cmd->callback([a] { run_eval(*a); });
 
   auto* merge = app.add_subcommand(

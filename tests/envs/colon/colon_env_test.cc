@@ -315,9 +315,9 @@ TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRew
 
 // Steps an env with action_repeat = k one decision at a time and a plain one k steps per
 // decision, with the same actions: the held env must be the plain one seen every k steps.
-// Writes the episode's cost to *total_cost.
+// Writes the episode's cost to *total_cost and its largest wall displacement to *peak.
 void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decision),
-                              double* total_cost) {
+                              double* total_cost, double* peak) {
   args["start_noise"] = "0";
   auto plain = registry().make("ColonNavSafe-v0", args);
   args["action_repeat"] = std::to_string(k);
@@ -331,19 +331,23 @@ void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decisi
   std::vector<double> info_plain(spec.info_fields.size()), info(spec.info_fields.size());
   plain->reset(5, obs_plain, info_plain);
   held->reset(5, obs, info);
-  const int contact = spec.info_index("wall_contact");
-  *total_cost = 0;
+  const std::size_t contact = spec.info_index("wall_contact");
+  const std::size_t displacement = spec.info_index("wall_displacement");
+  EXPECT_EQ(info[displacement], 0) << "the wall rests at reset";
+  *total_cost = *peak = 0;
   int steps = 0, decisions = 0;
   for (bool over = false; !over; ++decisions) {
     const double a[] = {double(action_at(decisions))};
     double reward = 0, cost = 0;
     bool touched = false;
+    double pushed = 0;
     StepResult p;
     for (int j = 0; j < k && steps < max_steps; ++j, ++steps) {
       p = plain->step(a, obs_plain, info_plain);
       reward += p.reward;
       cost += p.cost;
       touched = touched || info_plain[contact] > 0;
+      pushed = std::max(pushed, info_plain[displacement]);
       if (p.terminated) break;
     }
     const StepResult h = held->step(a, obs, info);
@@ -353,10 +357,12 @@ void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decisi
     ASSERT_EQ(h.truncated, p.truncated) << "decision " << decisions;
     ASSERT_EQ(obs, obs_plain) << "the image after decision " << decisions;
     EXPECT_EQ(info[contact], touched ? 1.0 : 0.0) << "any contact in the held steps";
+    EXPECT_EQ(info[displacement], pushed) << "the held steps' largest wall displacement";
     for (const char* field :
          {"distance_to_end", "progress", "tip_x", "success", "collisions", "normalized_distance"})
       ASSERT_EQ(info[spec.info_index(field)], info_plain[spec.info_index(field)]) << field;
     *total_cost += cost;
+    *peak = std::max(*peak, pushed);
     over = h.terminated || h.truncated;
   }
   EXPECT_EQ(decisions, (steps + k - 1) / k);
@@ -365,18 +371,20 @@ void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decisi
 TEST(ColonNavSafeTest, ActionRepeatHoldsEachActionAndSumsRewardAndCost) {
   // Steering up pins the capsule against the wall; then right and centre. 150 steps with k = 4
   // end on a decision that holds 2: the time limit falls inside it.
-  double cost = 0;
+  double cost = 0, peak = 0;
   expect_held_equals_plain(
       {{"max_steps", "150"}, {"beta", "0.5"}}, 4,
       [](int d) { return d < 25  ? int(ColonNavSafeEnv::kUp)
                          : d % 2 ? 3
-                                 : 0; }, &cost);
+                                 : 0; }, &cost, &peak);
   EXPECT_GT(cost, 0) << "the capsule should touch the wall, so that summing costs is tested";
+  EXPECT_GT(peak, 0.01) << "pinned, the capsule should push the wall out";
   // A stall that ends the episode at step 30, inside the 8th decision of 4 steps.
   expect_held_equals_plain(
       {{"speed", "0"}, {"stall_steps", "30"}, {"max_steps", "100"}}, 4,
-      [](int) { return int(ColonNavSafeEnv::kCentre); }, &cost);
+      [](int) { return int(ColonNavSafeEnv::kCentre); }, &cost, &peak);
   EXPECT_EQ(cost, 0);
+  EXPECT_LT(peak, 1e-3) << "standing still in the lumen, the wall should barely move";
   expect_passes_env_checker("action_repeat", "3", 20);
   EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), ConfigError);
 }
