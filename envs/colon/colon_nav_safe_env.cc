@@ -187,8 +187,7 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   observe(obs);
   // Eq 5.1 scores the image: the one rendered at the decision's end, for each held step.
   if (config_.reward == "lumen") r.reward += held * lumen_reward(lumen_);
-  write_info(info, any_contact, displacement, r.terminated || steps_ >= config_.max_steps,
-             success);
+  write_info(info, any_contact, displacement, r.terminated || steps_ >= config_.max_steps, success);
   return r;
 }
 
