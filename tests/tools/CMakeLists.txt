@@ -129,6 +129,7 @@ surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
 surgym_test(eval_merge_test SOURCES eval_merge_test.cc LIBS surgym_cli)
 surgym_test(trajectory_plot_test SOURCES trajectory_plot_test.cc LIBS surgym_cli)
 surgym_test(step_log_test SOURCES step_log_test.cc LIBS surgym_cli)
+surgym_test(sweep_report_test SOURCES sweep_report_test.cc LIBS surgym_cli)
 surgym_test(plots_test SOURCES plots_test.cc LIBS surgym_plots ${OpenCV_LIBS})
 
 add_executable(count_video_frames count_video_frames.cc)

@@ -104,6 +104,17 @@ std::vector<double> sampled_curve(const Table& log, const std::string& column,
   return out;
 }
 
+}  // namespace
+
+std::string steps_axis_label(const envs::KeyValues& env_args) {
+  // global_step counts the policy's decisions; a held action spans several env steps.
+  const auto it = env_args.find("action_repeat");
+  if (it == env_args.end() || it->second == "1") return "env steps";
+  return "decisions (" + it->second + " env steps each)";
+}
+
+namespace {
+
 // One panel per (env, grid point), one series per algorithm: mean over seeds with a +-1 std band.
 std::vector<Panel> curve_panels(const std::vector<FinishedRun>& runs, const std::string& column,
                                 const std::string& y_label, bool cost) {
@@ -116,7 +127,7 @@ std::vector<Panel> curve_panels(const std::vector<FinishedRun>& runs, const std:
   for (const auto& [key, by_algo] : panels) {
     Panel panel;
     panel.title = key.first + (key.second.empty() ? "" : " " + key.second);
-    panel.x_label = "env steps";
+    panel.x_label = steps_axis_label(by_algo.begin()->second.front()->spec.env_args);
     panel.y_label = y_label;
     bool any = false;
     for (const auto& [algo, members] : by_algo) {
