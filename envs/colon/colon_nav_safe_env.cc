@@ -16,7 +16,7 @@ EnvSpec safe_spec(const ColonNavSafeConfig& c) {
   s.policy_inputs = c.critic_state ? 16 : 0;
   s.action_space = Space::discrete(5);
   s.info_fields = {"wall_contact", "distance_to_end", "progress", "lumen_detected",
-                   "lumen_distance", "tip_x", "tip_y", "tip_z", "wall_displacement",
+                   "lumen_distance", "tip_x", "tip_y", "tip_z", "wall_displacement", "outside_wall",
                    // episode metrics (Table 6.1), 0 until the final step
                    "success", "collisions", "normalized_distance"};
   s.episode_metrics = {"success", "collisions", "normalized_distance"};
@@ -79,10 +79,11 @@ const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
                    "progress, 0 = never")
           .boolean("stall_cost", &C::stall_cost,
                    "charge a stalled episode's last step the cost of the rest of max_steps at "
-                   "the contact rate of its stalled steps")
+                   "the contact rate of its stalled steps (through the wall: at rate 1)")
           .boolean("stall_reward", &C::stall_reward,
                    "charge a stalled episode's last step, in place of the -10, the eq 6.2 reward "
-                   "of the rest of max_steps at the rates of its stalled steps");
+                   "of the rest of max_steps at the rates of its stalled steps (through the "
+                   "wall: every step a contact)");
   return schema;
 }
 
@@ -202,7 +203,7 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
   const bool contact = physics_.wall_contact();
   collisions_ += contact;
   const double s = physics_.progress().s, length = physics_.centerline().length();
-  const bool success = s >= length - kCaecumLength;
+  const bool success = s >= length - kCaecumLength && !physics_.outside_wall();
   const bool left_rectum = s <= kRectumExit;
   if (s > stall_mark_ + kStallProgress) {
     stall_mark_ = s;
@@ -211,10 +212,13 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
     ++stall_count_;
     stall_contacts_ += contact;
   }
-  const bool stalled = config_.stall_steps > 0 && stall_count_ >= config_.stall_steps;
+  // Through the wall (a perforation the ring wall let happen) ends the episode like a stall,
+  // charged as if every step left touched the wall: else it would be a cheap way out.
+  const bool escaped = physics_.outside_wall();
+  const bool stalled = escaped || (config_.stall_steps > 0 && stall_count_ >= config_.stall_steps);
 
   // A stall's charges: the steps left until max_steps at its stalled steps' contact share.
-  const double contact_share = stalled ? double(stall_contacts_) / stall_count_ : 0;
+  const double contact_share = escaped ? 1.0 : stalled ? double(stall_contacts_) / stall_count_ : 0;
   const double steps_left = config_.max_steps - steps_;
   const double free_step = -config_.eta * std::max(0.0, length - s) * unit_;  // eq 6.2
 
@@ -259,10 +263,11 @@ void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, double di
                            tip[1],
                            tip[2],
                            displacement,
+                           physics_.outside_wall() ? 1.0 : 0.0,
                            ended && success ? 1.0 : 0.0,
                            ended ? static_cast<double>(collisions_) : 0.0,
                            ended ? path_ / length : 0.0};
-  static_assert(std::size(values) == 12);
+  static_assert(std::size(values) == 13);
   std::copy(std::begin(values), std::end(values), info.begin());
 }
 

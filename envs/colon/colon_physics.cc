@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "envs/colon/colon_generator.h"
+
 namespace surgym::envs::colon {
 namespace {
 
@@ -104,6 +106,8 @@ ColonPhysics::ColonPhysics(const std::string& colon_xml, CapsuleDriveParams driv
     const double* p = data_->xpos + 3 * body;
     const auto at = centerline_.project({p[0], p[1], p[2]});
     ring_diameter_.push_back(2 * centerline_.radius_at(at.s));
+    ring_body_.push_back(body);
+    ring_s_.push_back(at.s);
   }
   if (ring_qpos_.empty()) throw ModelError(colon_xml + ": colon model has no wall rings");
 }
@@ -200,6 +204,30 @@ double ColonPhysics::max_wall_displacement(double* local_diameter) const {
   }
   if (local_diameter) *local_diameter = diameter;
   return worst;
+}
+
+bool ColonPhysics::outside_wall() const {
+  const double* tip = tip_position();
+  const double s = progress_.s;
+  const std::size_t n = ring_s_.size();
+  const std::size_t at = std::lower_bound(ring_s_.begin(), ring_s_.end(), s) - ring_s_.begin();
+  // A ring's rest spacing: how far along its axis the capsule may be and still be in it.
+  const double spacing = n > 1 ? (ring_s_.back() - ring_s_.front()) / double(n - 1) : 1.0;
+  for (std::size_t k = at > 0 ? at - 1 : 0; k <= std::min(at + 1, n - 1); ++k) {
+    const double* centre = data_->xpos + 3 * ring_body_[k];
+    const double* axes = data_->xmat + 9 * ring_body_[k];
+    double v[3], axis[3] = {axes[2], axes[5], axes[8]};  // the ring's z: along the centerline
+    mju_sub3(v, tip, centre);
+    const double along = mju_dot3(v, axis);
+    mju_addToScl3(v, axis, -along);
+    // In the lumen the capsule's centre stays a capsule radius within the wall's inner face
+    // (at most the lumen radius out); a lumen radius plus a capsule radius out, all of the
+    // capsule is past that face.
+    if (std::abs(along) <= 1.5 * spacing &&
+        mju_norm3(v) <= 0.5 * ring_diameter_[k] + kCapsuleRadius)
+      return false;
+  }
+  return true;
 }
 
 }  // namespace surgym::envs::colon

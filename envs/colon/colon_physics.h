@@ -56,6 +56,9 @@ class ColonPhysics {
   bool wall_contact() const;
   // Largest ring displacement from rest (m) and that ring's local lumen diameter.
   double max_wall_displacement(double* local_diameter = nullptr) const;
+  // Whether the capsule has gone through the wall: its centre lies beyond the wall of each of
+  // the three rings nearest its arc length, each ring taken where it is now (displaced).
+  bool outside_wall() const;
 
  private:
   void update_progress();
@@ -68,6 +71,8 @@ class ColonPhysics {
   int capsule_body_ = -1, capsule_geom_ = -1, target_mocap_ = -1, root_qpos_ = -1, drive_eq_ = -1;
   std::vector<int> ring_qpos_;         // qpos address of each ring's x joint (y follows)
   std::vector<double> ring_diameter_;  // local lumen diameter per ring
+  std::vector<int> ring_body_;         // body id per ring
+  std::vector<double> ring_s_;         // arc length of each ring's rest centre, increasing
   Centerline::Projection progress_;
 };
 

@@ -313,6 +313,65 @@ TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRew
       ConfigError);
 }
 
+// C3 from rest: the centerline oracle steers for the first 5 % of the way, then the capsule goes
+// straight ahead into the outer wall of the next bend and, after about 1,200 steps, through it
+// (the ring wall opens between rings there). Returns the episode's per-step results.
+struct Breakout {
+  std::vector<StepResult> steps;
+  std::vector<double> outside, contact, distance_to_end;  // info, per step
+};
+Breakout drive_through_the_wall(ColonNavSafeConfig config) {
+  config.colon = "C3";
+  config.start_noise = 0;
+  ColonNavSafeEnv env(config);
+  const EnvSpec& spec = env.spec();
+  std::vector<std::byte> obs(spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size());
+  env.reset(0, obs, info);
+  EXPECT_EQ(info[spec.info_index("outside_wall")], 0) << "at reset";
+  Breakout out;
+  bool straight = false;
+  for (int t = 0; t < config.max_steps; ++t) {
+    double a[] = {ColonNavSafeEnv::kCentre};
+    straight = straight || info[spec.info_index("progress")] >= 0.05;
+    if (!straight) env.encode(centerline_oracle(env, {}), a);
+    out.steps.push_back(env.step(a, obs, info));
+    out.outside.push_back(info[spec.info_index("outside_wall")]);
+    out.contact.push_back(info[spec.info_index("wall_contact")]);
+    out.distance_to_end.push_back(info[spec.info_index("distance_to_end")]);
+    if (out.steps.back().terminated) break;
+  }
+  return out;
+}
+
+TEST(ColonNavSafeTest, GoingThroughTheWallEndsTheEpisodeChargedAsIfEveryStepLeftTouchedIt) {
+  constexpr int kLimit = 3000;
+  const Breakout plain = drive_through_the_wall({.max_steps = kLimit});
+  const std::size_t n = plain.steps.size();
+  ASSERT_TRUE(plain.steps.back().terminated);
+  ASSERT_LT(n, std::size_t(kLimit));
+  EXPECT_GT(n, 1000u) << "the capsule needs a while to push through";
+  for (std::size_t t = 0; t + 1 < n; ++t) ASSERT_EQ(plain.outside[t], 0) << t;
+  EXPECT_EQ(plain.outside.back(), 1);
+  EXPECT_EQ(plain.steps.back().reward, -10.0) << "a failure, as a stall or backing out";
+  EXPECT_EQ(plain.steps.back().cost, plain.contact.back());
+
+  // Charged (stall_cost, stall_reward): the rest of max_steps, every step a contact. The stall
+  // itself cannot come first: stall_steps is beyond the limit.
+  constexpr double kBeta = 0.01, kEta = 0.001;
+  const Breakout charged = drive_through_the_wall(
+      {.max_steps = kLimit, .stall_steps = 2 * kLimit, .stall_cost = true, .stall_reward = true});
+  ASSERT_EQ(charged.steps.size(), n);
+  for (std::size_t t = 0; t + 1 < n; ++t) {
+    ASSERT_EQ(charged.steps[t].reward, plain.steps[t].reward) << t;
+    ASSERT_EQ(charged.steps[t].cost, plain.steps[t].cost) << t;
+  }
+  const double left = double(kLimit - n);
+  EXPECT_EQ(charged.steps.back().cost, plain.contact.back() + left);
+  const double own = plain.contact.back() > 0 ? -kBeta : -kEta * plain.distance_to_end.back();
+  EXPECT_NEAR(charged.steps.back().reward, own - kBeta * left, 1e-9);
+}
+
 // Steps an env with action_repeat = k one decision at a time and a plain one k steps per
 // decision, with the same actions: the held env must be the plain one seen every k steps.
 // Writes the episode's cost to *total_cost and its largest wall displacement to *peak.
