@@ -203,7 +203,10 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
   const bool contact = physics_.wall_contact();
   collisions_ += contact;
   const double s = physics_.progress().s, length = physics_.centerline().length();
-  const bool success = s >= length - kCaecumLength && !physics_.outside_wall();
+  // Through the wall (a perforation the ring wall let happen) ends the episode like a stall,
+  // charged as if every step left touched the wall: else it would be a cheap way out.
+  const bool escaped = physics_.outside_wall();
+  const bool success = s >= length - kCaecumLength && !escaped;
   const bool left_rectum = s <= kRectumExit;
   if (s > stall_mark_ + kStallProgress) {
     stall_mark_ = s;
@@ -212,9 +215,6 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
     ++stall_count_;
     stall_contacts_ += contact;
   }
-  // Through the wall (a perforation the ring wall let happen) ends the episode like a stall,
-  // charged as if every step left touched the wall: else it would be a cheap way out.
-  const bool escaped = physics_.outside_wall();
   const bool stalled = escaped || (config_.stall_steps > 0 && stall_count_ >= config_.stall_steps);
 
   // A stall's charges: the steps left until max_steps at its stalled steps' contact share.
