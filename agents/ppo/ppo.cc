@@ -80,6 +80,10 @@ const envs::ConfigSchema<Params>& Params::schema() {
                    "the rollout (none ended: no step); N = on the mean cost of the last N "
                    "episodes, at every update once one has ended (OmniSafe's logger window), so "
                    "envs whose episodes end together still move it every update")
+          .text("lambda_cost_metric", &P::lambda_cost_metric, "an episode metric of the env",
+                "lppo: step the multiplier on this episode metric (e.g. ColonNavSafe-v0's "
+                "collisions, its contacts without the stall charges) instead of the episode's "
+                "summed cost; the cost critic still learns the cost (empty = the cost)")
           .boolean("split_adv_norm", &P::split_adv_norm,
                    "lppo: standardise the reward and cost advantages separately over the "
                    "rollout before combining them")
@@ -163,11 +167,18 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   lambda_param_[0] = float(params_.lambda_init);
   lambda_ = lambda_param_[0];
   lambda_adam_ = nn::Adam(1, {float(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});
+  std::string metric_names;
   for (const auto& name : spec.episode_metrics) {
     const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
     if (it == spec.info_fields.end() || metric_index_.size() == Episode::kMaxMetrics) continue;
+    if (name == params_.lambda_cost_metric) lambda_metric_slot_ = int(metric_index_.size());
     metric_index_.push_back(static_cast<int>(it - spec.info_fields.begin()));
+    metric_names += (metric_names.empty() ? "" : ", ") + name;
   }
+  if (lagrangian() && !params_.lambda_cost_metric.empty() && lambda_metric_slot_ < 0)
+    throw ConfigError("train: lambda_cost_metric '" + params_.lambda_cost_metric +
+                      "' is not an episode metric of " + spec.id +
+                      " (it has: " + (metric_names.empty() ? "none" : metric_names) + ")");
 
   const std::size_t N = static_cast<std::size_t>(E_) * T_;
   obs_bytes_ = net_->stored_obs_bytes();
@@ -321,9 +332,10 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   evaluate_values(envs, false, next_values_);
   recent_costs_.clear();
   for (const auto& e : finished_) {
-    recent_costs_.push_back(e.cost);
+    const double cost = lambda_metric_slot_ < 0 ? e.cost : e.metrics[lambda_metric_slot_];
+    recent_costs_.push_back(cost);
     if (cost_window_.empty()) continue;
-    cost_window_[window_next_] = e.cost;
+    cost_window_[window_next_] = cost;
     window_next_ = (window_next_ + 1) % cost_window_.size();
     window_count_ = std::min(window_count_ + 1, cost_window_.size());
   }

@@ -61,6 +61,7 @@ struct Params {
   double lambda_init = 0.001;
   std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d)
   int lambda_cost_window = 0;  // J_c over the last this many episodes, every update; 0 = rollout's
+  std::string lambda_cost_metric;  // J_c from this episode metric of the env; "" = summed cost
   bool split_adv_norm = true;
   // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
   long long bc_steps = 0;  // 0 = none
@@ -179,6 +180,7 @@ class Ppo {
   std::size_t obs_bytes_;
   envs::Space action_space_;
   std::vector<int> metric_index_;  // episode metric -> info field index
+  int lambda_metric_slot_ = -1;    // Episode::metrics slot of lambda_cost_metric; -1 = the cost
   std::unique_ptr<nn::ActorCritic> net_;
   std::unique_ptr<nn::Adam> adam_;
   envs::Rng rng_;

@@ -198,6 +198,52 @@ TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
   EXPECT_GT(costs.size(), 10u);  // the window slid
 }
 
+// lambda_cost_metric steps the multiplier on that episode metric, here Target-v0's success
+// (0 or 1), against d = 0.5: down once most episodes succeed, though every episode's summed
+// cost (1 a step, at least 2) is above d, so on the cost lambda could only rise.
+TEST(Lppo, CostMetricStepsLambdaOnThatMetricInsteadOfTheCost) {
+  Params p = toy_params("lppo");
+  p.lambda_optimizer = "sgd";
+  p.lambda_lr = 0.05;
+  p.lambda_init = 0.3;
+  p.cost_limit = 0.5;
+  p.lambda_cost_metric = "success";
+  envs::VectorEnv vector(
+      testing::toy_registry().factory("Target-v0", {{"action", "discrete"}, {"cost", "1"}}),
+      p.num_envs);
+  Ppo algo(p, vector.spec(), 1);
+  algo.start(vector);
+  double lambda = algo.lambda();
+  int up = 0, down = 0;
+  while (!algo.done()) {
+    const auto& episodes = algo.collect(vector);
+    double success = 0;
+    for (const auto& e : episodes) {
+      EXPECT_GT(e.cost, p.cost_limit);
+      success += e.metrics[0] / double(episodes.size());
+    }
+    const double expected =
+        episodes.empty() ? lambda : std::max(0.0, lambda + p.lambda_lr * (success - p.cost_limit));
+    algo.update();
+    EXPECT_NEAR(algo.lambda(), expected, 1e-5 * (1 + expected)) << "update " << algo.update_index();
+    up += algo.lambda() > lambda;
+    down += algo.lambda() < lambda;
+    lambda = algo.lambda();
+  }
+  EXPECT_GT(up, 0);
+  EXPECT_GT(down, 0);
+}
+
+TEST(Lppo, UnknownCostMetricIsNamedWithTheEnvsMetrics) {
+  Params p = toy_params("lppo");
+  p.lambda_cost_metric = "collisions";
+  envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"action", "discrete"}}),
+                         p.num_envs);
+  EXPECT_EQ(error_of([&] { Ppo(p, vector.spec(), 1); }),
+            "train: lambda_cost_metric 'collisions' is not an episode metric of Target-v0 (it "
+            "has: success)");
+}
+
 // With stagger_steps, env i's first episode is cut after i x stagger / E steps (here 4, 8 and
 // 12 of Target-v0's 20), and those partial episodes are not reported: every reported episode
 // either reached its target or ran the 20 steps to its time limit. The envs then run out of
