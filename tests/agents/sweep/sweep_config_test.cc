@@ -129,19 +129,27 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
 }
 
 // Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
-// lambda, the multiplier's optimizer and its cost window, staggered starts): at their defaults a
-// sweep keeps its hash, so its directory still resumes; set, they reach the runs.
+// lambda, the multiplier's optimizer, its cost window and metric, staggered starts): at their
+// defaults a sweep keeps its hash, so its directory still resumes; set, they reach the runs.
+// The pinned hash is kBase's since sweeps were first written: a new hyper-parameter that is not
+// kept out at its default changes it.
 TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
   const Sweep plain = parse(kBase),
               same =
                   parse(kBase +
                         "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\nlambda_cost_window = 0\n"
-                        "stagger_steps = 0\n"),
+                        "lambda_cost_metric = \"\"\nstagger_steps = 0\n"),
               window = parse(kBase + "lambda_cost_window = 64\n"),
+              metric = parse(kBase + "lambda_cost_metric = \"collisions\"\n"),
               stagger = parse(kBase + "stagger_steps = 4900\n"),
               set = parse(kBase + "cost_gamma = 0.999\ncost_gae_lambda = 0.9\n"),
               sgd = parse(kBase + "lambda_optimizer = \"sgd\"\n");
+  EXPECT_EQ(plain.hash, "a742a44765f742f1");
   EXPECT_EQ(same.hash, plain.hash);
+  EXPECT_NE(metric.hash, plain.hash);
+  EXPECT_EQ(RunSpec::from_json(metric.runs[0].to_json()).params.at("lambda_cost_metric"),
+            "collisions");
+  EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_cost_metric"));
   EXPECT_NE(set.hash, plain.hash);
   EXPECT_NE(sgd.hash, plain.hash);
   EXPECT_NE(window.hash, plain.hash);
