@@ -131,8 +131,8 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
 // Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
 // lambda, the multiplier's optimizer, its cost window and metric, staggered starts): at their
 // defaults a sweep keeps its hash, so its directory still resumes; set, they reach the runs.
-// The pinned hash is kBase's since sweeps were first written: a new hyper-parameter that is not
-// kept out at its default changes it.
+// The pinned hash is kBase's as it was before lambda_cost_metric (the sweep files kept theirs):
+// a new hyper-parameter that is not kept out at its default changes it.
 TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
   const Sweep plain = parse(kBase),
               same =
