@@ -62,7 +62,12 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   if (actor_inputs_ > input_size_)
     throw std::invalid_argument("the actor's " + std::to_string(actor_inputs_) +
                                 " inputs exceed the observation's " + std::to_string(input_size_));
-  if (actor_inputs_ < input_size_ && (encoder != "mlp" || config.lstm > 0))
+  reward_inputs_ = config.reward_critic_inputs > 0 ? config.reward_critic_inputs : input_size_;
+  if (reward_inputs_ > input_size_)
+    throw std::invalid_argument("the reward critic's " + std::to_string(reward_inputs_) +
+                                " inputs exceed the observation's " + std::to_string(input_size_));
+  if ((actor_inputs_ < input_size_ || reward_inputs_ < input_size_) &&
+      (encoder != "mlp" || config.lstm > 0))
     throw std::invalid_argument(
         "critic-only observation entries need separate MLP bodies (no CNN, no LSTM)");
   distribution_ = make_distribution(action);
@@ -94,14 +99,24 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
     lstm_ = std::make_unique<Lstm>(features, config.lstm);
     features = critic_features = config.lstm;
   } else if (encoder == "mlp") {
-    build_mlp(critic_body_, input_size_, config);
+    build_mlp(critic_body_, reward_inputs_, config);
   }
   policy_head_.add(std::make_unique<Linear>(features, distribution_->input_size(), 0.01f));
-  value_head_.add(std::make_unique<Linear>(critic_features, value_heads, 1.0f));
+  // A reward critic that reads fewer inputs than the cost critic cannot share its body: the
+  // cost heads then get one of their own on all the inputs.
+  const bool own_cost_critic = reward_inputs_ < input_size_ && value_heads > 1;
+  value_head_.add(
+      std::make_unique<Linear>(critic_features, own_cost_critic ? 1 : value_heads, 1.0f));
+  if (own_cost_critic) {
+    build_mlp(cost_body_, input_size_, config);
+    const int cost_features = cost_body_.empty() ? input_size_ : cost_body_.output_size();
+    cost_head_.add(std::make_unique<Linear>(cost_features, value_heads - 1, 1.0f));
+  }
 
   const std::size_t count = actor_body_.parameter_count() + critic_body_.parameter_count() +
                             (lstm_ ? lstm_->parameter_count() : 0) +
                             policy_head_.parameter_count() + value_head_.parameter_count() +
+                            cost_body_.parameter_count() + cost_head_.parameter_count() +
                             distribution_->parameter_count();
   params_.setZero(static_cast<Eigen::Index>(count));
   grads_.setZero(static_cast<Eigen::Index>(count));
@@ -120,19 +135,29 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   actor_count_ = static_cast<std::size_t>(p - params_.data());
   bind(critic_body_, critic_body_.parameter_count());
   bind(value_head_, value_head_.parameter_count());
+  bind(cost_body_, cost_body_.parameter_count());
+  bind(cost_head_, cost_head_.parameter_count());
 }
 
 std::string ActorCritic::architecture() const {
-  // actor_inputs only when it differs, so that older checkpoints keep their architecture text.
+  // actor_inputs and the reward critic's inputs only when they differ, so that older
+  // checkpoints keep their architecture text.
+  const auto fewer = [&](const char* name, int inputs) {
+    return inputs < input_size_ ? " " + std::string(name) + "=" + std::to_string(inputs)
+                                : std::string();
+  };
   std::string text = "obs=" + observation_text_ + " action=" + action_text_ +
                      " normalize=" + (normalizer_ ? "1" : "0") +
-                     (actor_inputs_ < input_size_ ? " actor_inputs=" + std::to_string(actor_inputs_)
-                                                  : std::string()) +
-                     " actor=[" + actor_body_.describe() + "]";
+                     fewer("actor_inputs", actor_inputs_) +
+                     fewer("reward_critic_inputs", reward_inputs_) + " actor=[" +
+                     actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
   if (lstm_) text += " " + lstm_->describe();
-  return text + " policy=[" + policy_head_.describe() + "] value=[" + value_head_.describe() +
-         "] dist=" + distribution_->describe();
+  text += " policy=[" + policy_head_.describe() + "] value=[" + value_head_.describe() + "]";
+  if (!cost_head_.empty())
+    text += " cost_critic=[" + cost_body_.describe() + "] cost_value=[" + cost_head_.describe() +
+            "]";
+  return text + " dist=" + distribution_->describe();
 }
 
 std::size_t ActorCritic::stored_obs_bytes() const {
@@ -159,6 +184,8 @@ void ActorCritic::initialize(std::uint64_t seed) {
   if (lstm_) lstm_->initialize(rng);
   policy_head_.initialize(rng);
   value_head_.initialize(rng);
+  cost_body_.initialize(rng);  // after the others: a network without it draws as before
+  cost_head_.initialize(rng);
   distribution_->initialize();
 }
 
@@ -202,21 +229,35 @@ void ActorCritic::forward(const ConstMatrixRef& x, int batch, std::span<const fl
     lstm_->forward(body, starts, *h0, *c0, batch, ws.features, ws.lstm);
     actor_features = &ws.features;
   }
-  const Matrix* critic_features =
-      critic_body_.empty() ? actor_features : &critic_body_.forward(x, ws.critic);
+  const Matrix* critic_features = critic_body_.empty()
+                                      ? actor_features
+                                      : &critic_body_.forward(x.topRows(reward_inputs_), ws.critic);
   ws.dist_out = &policy_head_.forward(*actor_features, ws.policy_head);
   ws.values = &value_head_.forward(*critic_features, ws.value_head);
+  if (cost_head_.empty()) return;
+  const Matrix& cost_values =
+      cost_head_.forward(cost_body_.forward(x, ws.cost_critic), ws.cost_head);
+  ws.split_values.resize(value_heads_, x.cols());
+  ws.split_values.topRows(1) = *ws.values;
+  ws.split_values.bottomRows(value_heads_ - 1) = cost_values;
+  ws.values = &ws.split_values;
 }
 
 void ActorCritic::backward(Workspace& ws) {
   policy_head_.backward(ws.d_dist, ws.policy_head, &ws.d_features);
-  if (critic_body_.empty()) {
-    value_head_.backward(ws.d_values, ws.value_head, &ws.d_value_features);
-    ws.d_features += ws.d_value_features;
-  } else {
-    value_head_.backward(ws.d_values, ws.value_head, &ws.d_value_features);
-    critic_body_.backward(ws.d_value_features, ws.critic, nullptr);
+  const Matrix* d_reward_values = &ws.d_values;
+  if (!cost_head_.empty()) {
+    ws.d_reward_values = ws.d_values.topRows(1);
+    ws.d_cost_values = ws.d_values.bottomRows(value_heads_ - 1);
+    d_reward_values = &ws.d_reward_values;
+    cost_head_.backward(ws.d_cost_values, ws.cost_head, &ws.d_cost_features);
+    cost_body_.backward(ws.d_cost_features, ws.cost_critic, nullptr);
   }
+  value_head_.backward(*d_reward_values, ws.value_head, &ws.d_value_features);
+  if (critic_body_.empty())
+    ws.d_features += ws.d_value_features;
+  else
+    critic_body_.backward(ws.d_value_features, ws.critic, nullptr);
   if (lstm_) {
     lstm_->backward(ws.d_features, ws.lstm, &ws.d_body);
     actor_body_.backward(ws.d_body, ws.actor, nullptr);

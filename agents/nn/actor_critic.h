@@ -31,6 +31,9 @@ struct NetworkConfig {
   // MLP only: the actor reads the first actor_inputs observation entries, the critics all of
   // them (EnvSpec::policy_inputs: privileged state for the critics); 0 = the actor reads all.
   int actor_inputs = 0;
+  // MLP only: the reward critic reads the first reward_critic_inputs entries; 0 = all. With a
+  // cost head as well (value_heads 2), the cost critic then has its own body reading them all.
+  int reward_critic_inputs = 0;
 };
 
 class ActorCritic {
@@ -51,6 +54,7 @@ class ActorCritic {
   // Network inputs per observation; the actor's are the first actor_input_size() of them.
   int input_size() const { return input_size_; }
   int actor_input_size() const { return actor_inputs_; }
+  int reward_critic_input_size() const { return reward_inputs_; }
   // Bytes of one stored (encoded-on-demand) observation in a rollout buffer: the raw image for
   // image inputs, the normalised float vector otherwise.
   std::size_t stored_obs_bytes() const;
@@ -79,11 +83,12 @@ class ActorCritic {
   void decode(const std::byte* stored, int batch, Matrix& x) const;
 
   struct Workspace {
-    Sequential::Workspace actor, critic, policy_head, value_head;
+    Sequential::Workspace actor, critic, policy_head, value_head, cost_critic, cost_head;
     Lstm::Workspace lstm;
     Matrix features;          // LSTM output
     Matrix d_dist, d_values;  // set by the caller before backward
     Matrix d_features, d_value_features, d_body;
+    Matrix split_values, d_reward_values, d_cost_values, d_cost_features;  // own cost critic
     const Matrix* dist_out = nullptr;  // distribution input x n, after forward
     const Matrix* values = nullptr;    // value_heads() x n, after forward
   };
@@ -106,12 +111,13 @@ class ActorCritic {
   NetworkConfig config_;
   int value_heads_;
   bool image_ = false;
-  int input_size_ = 0, actor_inputs_ = 0;
+  int input_size_ = 0, actor_inputs_ = 0, reward_inputs_ = 0;
   std::vector<int> image_shape_;  // H, W, C
   std::string observation_text_, action_text_;
   std::unique_ptr<ActionDistribution> distribution_;
   std::optional<RunningNormalizer> normalizer_;
   Sequential actor_body_, critic_body_, policy_head_, value_head_;
+  Sequential cost_body_, cost_head_;  // only when the reward critic reads fewer inputs
   std::unique_ptr<Lstm> lstm_;
   Vector params_, grads_;
   std::size_t actor_count_ = 0;

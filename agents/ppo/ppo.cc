@@ -108,7 +108,10 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .integer("cnn_dense", &P::cnn_dense, 1, 4096, "CNN: dense layer after the convolutions")
           .integer("lstm", &P::lstm, 0, 4096, "LSTM hidden size after the encoder (0 = none)")
           .boolean("normalize_obs", &P::normalize_obs,
-                   "running mean/std normalisation of vector observations");
+                   "running mean/std normalisation of vector observations")
+          .boolean("reward_critic_state", &P::reward_critic_state,
+                   "the reward critic sees the env's critic-only state too (false: only the "
+                   "policy's inputs; lppo's cost critic then gets its own body that sees it)");
   return schema;
 }
 
@@ -121,6 +124,7 @@ nn::NetworkConfig Params::network(const envs::EnvSpec& spec) const {
   config.lstm = lstm;
   config.normalize = normalize_obs;
   config.actor_inputs = spec.policy_inputs;
+  if (!reward_critic_state) config.reward_critic_inputs = spec.policy_inputs;
   return config;
 }
 
