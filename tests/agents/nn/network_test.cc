@@ -198,6 +198,47 @@ TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
   EXPECT_NE(error_for(recurrent).find("separate MLP bodies"), std::string::npos);
 }
 
+TEST(ActorCritic, RewardCriticOnThePolicysInputsLeavesTheStateToTheCostCritic) {
+  NetworkConfig config;
+  config.hidden = {8, 6};
+  config.activation = "tanh";
+  config.actor_inputs = config.reward_critic_inputs = 3;  // of 5
+  ActorCritic net(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 2);
+  EXPECT_EQ(net.reward_critic_input_size(), 3);
+  const std::string arch = net.architecture();
+  EXPECT_NE(arch.find("reward_critic_inputs=3"), std::string::npos) << arch;
+  EXPECT_NE(arch.find("critic=[linear(3,8)"), std::string::npos) << arch;
+  EXPECT_NE(arch.find("cost_critic=[linear(5,8)"), std::string::npos) << arch;
+  check_network(net, random_matrix(5, 4, 1), 4, {});
+
+  net.initialize(3);
+  Matrix x = random_matrix(5, 2, 7), moved = x;
+  moved.bottomRows(2) += random_matrix(2, 2, 8);
+  ActorCritic::Workspace a, b;
+  net.forward(x, 2, {}, nullptr, nullptr, a);
+  net.forward(moved, 2, {}, nullptr, nullptr, b);
+  ASSERT_EQ(a.values->rows(), 2);
+  EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
+  EXPECT_EQ(a.values->row(0), b.values->row(0)) << "the reward critic read a critic-only input";
+  EXPECT_GT((a.values->row(1) - b.values->row(1)).cwiseAbs().maxCoeff(), 1e-4)
+      << "the cost critic ignores them";
+
+  // Without a cost head there is no second body: the one critic reads the policy's inputs.
+  ActorCritic single(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 1);
+  EXPECT_EQ(single.architecture().find("cost_critic"), std::string::npos);
+  NetworkConfig plain = config;
+  plain.reward_critic_inputs = 0;
+  ActorCritic shared(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), plain, 1);
+  EXPECT_LT(single.params().size(), shared.params().size());
+
+  NetworkConfig wide = config;
+  wide.reward_critic_inputs = 6;
+  EXPECT_NE(error_of([&] {
+              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), wide, 2);
+            }).find("reward critic's 6 inputs exceed the observation's 5"),
+            std::string::npos);
+}
+
 TEST(ActorCritic, UnsupportedSpacesAreNamed) {
   const std::string error =
       error_of([] { ActorCritic(envs::Space::discrete(4), envs::Space::discrete(2), {}, 1); });
