@@ -146,17 +146,16 @@ std::string ActorCritic::architecture() const {
     return inputs < input_size_ ? " " + std::string(name) + "=" + std::to_string(inputs)
                                 : std::string();
   };
-  std::string text = "obs=" + observation_text_ + " action=" + action_text_ +
-                     " normalize=" + (normalizer_ ? "1" : "0") +
-                     fewer("actor_inputs", actor_inputs_) +
-                     fewer("reward_critic_inputs", reward_inputs_) + " actor=[" +
-                     actor_body_.describe() + "]";
+  std::string text =
+      "obs=" + observation_text_ + " action=" + action_text_ +
+      " normalize=" + (normalizer_ ? "1" : "0") + fewer("actor_inputs", actor_inputs_) +
+      fewer("reward_critic_inputs", reward_inputs_) + " actor=[" + actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
   if (lstm_) text += " " + lstm_->describe();
   text += " policy=[" + policy_head_.describe() + "] value=[" + value_head_.describe() + "]";
   if (!cost_head_.empty())
-    text += " cost_critic=[" + cost_body_.describe() + "] cost_value=[" + cost_head_.describe() +
-            "]";
+    text +=
+        " cost_critic=[" + cost_body_.describe() + "] cost_value=[" + cost_head_.describe() + "]";
   return text + " dist=" + distribution_->describe();
 }
 

@@ -303,9 +303,9 @@ nlohmann::json RunSpec::to_json() const {
   // those sweeps keep their hashes and their directories resume.
   static const envs::KeyValues defaults = ppo::Params::schema().to_key_values(ppo::Params{});
   envs::KeyValues described = params;
-  for (const char* later : {"cost_gamma", "cost_gae_lambda", "lambda_optimizer",
-                            "lambda_cost_window", "lambda_cost_metric", "stagger_steps",
-                            "reward_critic_state"}) {
+  for (const char* later :
+       {"cost_gamma", "cost_gae_lambda", "lambda_optimizer", "lambda_cost_window",
+        "lambda_cost_metric", "stagger_steps", "reward_critic_state"}) {
     const auto it = described.find(later);
     if (it != described.end() && it->second == defaults.at(later)) described.erase(it);
   }
