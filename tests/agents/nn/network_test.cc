@@ -167,6 +167,17 @@ TEST(ActorCritic, CnnGradientsMatchFiniteDifferences) {
   check_network(net, random_matrix(24 * 24 * 3, 2, 3, 1.0f).cwiseAbs(), 2, {});
 }
 
+// Forward passes of a 5-input `net`, freshly initialised, on two batches that differ only in
+// their last two (critic-only) entries: into a and b.
+void forward_with_critic_only_inputs_moved(ActorCritic& net, ActorCritic::Workspace& a,
+                                           ActorCritic::Workspace& b) {
+  net.initialize(3);
+  Matrix x = random_matrix(5, 2, 7), moved = x;
+  moved.bottomRows(2) += random_matrix(2, 2, 8);
+  net.forward(x, 2, {}, nullptr, nullptr, a);
+  net.forward(moved, 2, {}, nullptr, nullptr, b);
+}
+
 TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
   NetworkConfig config;
   config.hidden = {8, 6};
@@ -178,12 +189,8 @@ TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
       << net.architecture();
   check_network(net, random_matrix(5, 4, 1), 4, {});
 
-  net.initialize(3);
-  Matrix x = random_matrix(5, 2, 7), moved = x;
-  moved.bottomRows(2) += random_matrix(2, 2, 8);
   ActorCritic::Workspace a, b;
-  net.forward(x, 2, {}, nullptr, nullptr, a);
-  net.forward(moved, 2, {}, nullptr, nullptr, b);
+  forward_with_critic_only_inputs_moved(net, a, b);
   EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
   EXPECT_GT((*a.values - *b.values).cwiseAbs().maxCoeff(), 1e-4) << "the critics ignore them";
 
@@ -211,12 +218,8 @@ TEST(ActorCritic, RewardCriticOnThePolicysInputsLeavesTheStateToTheCostCritic) {
   EXPECT_NE(arch.find("cost_critic=[linear(5,8)"), std::string::npos) << arch;
   check_network(net, random_matrix(5, 4, 1), 4, {});
 
-  net.initialize(3);
-  Matrix x = random_matrix(5, 2, 7), moved = x;
-  moved.bottomRows(2) += random_matrix(2, 2, 8);
   ActorCritic::Workspace a, b;
-  net.forward(x, 2, {}, nullptr, nullptr, a);
-  net.forward(moved, 2, {}, nullptr, nullptr, b);
+  forward_with_critic_only_inputs_moved(net, a, b);
   ASSERT_EQ(a.values->rows(), 2);
   EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
   EXPECT_EQ(a.values->row(0), b.values->row(0)) << "the reward critic read a critic-only input";
