@@ -72,9 +72,15 @@ const envs::ConfigSchema<Params>& Params::schema() {
           .real("lambda_lr", &P::lambda_lr, 0, 100,
                 "lppo: learning rate of the multiplier (Adam's; sgd's per unit of excess cost)")
           .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
-          .choice("lambda_optimizer", &P::lambda_optimizer, {"adam", "sgd"},
+          .choice("lambda_optimizer", &P::lambda_optimizer, {"adam", "sgd", "pid"},
                   "lppo: adam (OmniSafe), or sgd: lambda += lambda_lr (mean episode cost - d), "
-                  "which turns as soon as the cost crosses d and steps in proportion to it")
+                  "which turns as soon as the cost crosses d and steps in proportion to it, or "
+                  "pid (Stooke et al. 2020): sgd's sum as the integral, plus lambda_kp times the "
+                  "excess and lambda_kd times the cost's rise since the last step")
+          .real("lambda_kp", &P::lambda_kp, 0, 1e6,
+                "lppo, lambda_optimizer = pid: proportional gain, per unit of excess cost")
+          .real("lambda_kd", &P::lambda_kd, 0, 1e6,
+                "lppo, lambda_optimizer = pid: derivative gain, per unit of cost rise")
           .integer("lambda_cost_window", &P::lambda_cost_window, 0, 1'000'000,
                    "lppo: 0 = step the multiplier on the mean cost of the episodes that ended in "
                    "the rollout (none ended: no step); N = on the mean cost of the last N "
@@ -150,6 +156,9 @@ void Params::validate() const {
   if (bc_steps > 0 && lstm > 0 && bc_minibatch % bptt != 0)
     fail("bc_minibatch " + std::to_string(bc_minibatch) +
          " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
+  if (lambda_optimizer != "pid" && (lambda_kp != 0 || lambda_kd != 0))
+    fail("lambda_kp and lambda_kd are gains of lambda_optimizer = pid, not of '" +
+         lambda_optimizer + "'");
   parse_sizes(hidden);
 }
 
@@ -171,6 +180,7 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   lambda_param_[0] = float(params_.lambda_init);
   lambda_ = lambda_param_[0];
   lambda_adam_ = nn::Adam(1, {float(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});
+  pid_.integral = params_.lambda_init;
   std::string metric_names;
   for (const auto& name : spec.episode_metrics) {
     const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
@@ -398,8 +408,8 @@ void policy_advantages(const Params& params, nn::Matrix& advantages, double lamb
 
 void Ppo::update_lambda() {
   // Gradient ascent on lambda (J_c - d), then lambda >= 0: by Adam on its negation (OmniSafe),
-  // or plainly. With no episode to average (none finished in the rollout, or none yet in the
-  // window) lambda stays as it is.
+  // plainly, or as PID control (Params::lambda_kp). With no episode to average (none finished in
+  // the rollout, or none yet in the window) lambda stays as it is.
   const std::span<const double> costs = cost_window_.empty()
                                             ? std::span<const double>(recent_costs_)
                                             : std::span(cost_window_).first(window_count_);
@@ -408,10 +418,19 @@ void Ppo::update_lambda() {
   for (double c : costs) mean_cost += c;
   mean_cost /= static_cast<double>(costs.size());
   const float grad = -static_cast<float>(mean_cost - params_.cost_limit);
-  if (params_.lambda_optimizer == "sgd")
+  if (params_.lambda_optimizer == "sgd") {
     lambda_param_[0] -= static_cast<float>(params_.lambda_lr) * grad;
-  else
+  } else if (params_.lambda_optimizer == "pid") {
+    const double excess = mean_cost - params_.cost_limit;
+    const double rise = pid_.has_previous ? std::max(0.0, mean_cost - pid_.previous_cost) : 0.0;
+    pid_.integral = std::max(0.0, pid_.integral + params_.lambda_lr * excess);
+    pid_.previous_cost = mean_cost;
+    pid_.has_previous = true;
+    lambda_param_[0] =
+        static_cast<float>(pid_.integral + params_.lambda_kp * excess + params_.lambda_kd * rise);
+  } else {
     lambda_adam_.step(lambda_param_, std::span(&grad, 1));
+  }
   lambda_param_[0] = std::max(0.0f, lambda_param_[0]);
   lambda_ = lambda_param_[0];
 }
@@ -600,6 +619,10 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
   out.put("lambda_adam_v", lambda_adam_.v());
   const std::uint64_t lambda_t = static_cast<std::uint64_t>(lambda_adam_.steps());
   out.put("lambda_adam_t", std::span(&lambda_t, 1));
+  if (params_.lambda_optimizer == "pid") {  // absent otherwise: older checkpoints stay valid
+    const double pid[] = {pid_.integral, pid_.previous_cost, pid_.has_previous ? 1.0 : 0.0};
+    out.put("lambda_pid", std::span(pid));
+  }
   if (!cost_window_.empty()) {  // oldest first (absent otherwise: older checkpoints stay valid)
     std::vector<double> window;
     for (std::size_t k = 0; k < window_count_; ++k)
@@ -657,6 +680,10 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   lambda_adam_.m() = ck.floats("lambda_adam_m", 1);
   lambda_adam_.v() = ck.floats("lambda_adam_v", 1);
   lambda_adam_.steps() = static_cast<long long>(ck.words("lambda_adam_t", 1)[0]);
+  if (params_.lambda_optimizer == "pid") {
+    const auto pid = ck.doubles("lambda_pid", 3);
+    pid_ = {pid[0], pid[1], pid[2] != 0};
+  }
   if (!cost_window_.empty()) {
     const auto window = ck.doubles("lambda_cost_window");
     if (window.size() > cost_window_.size())

@@ -59,7 +59,13 @@ struct Params {
   double cost_gae_lambda = 0.95;
   double lambda_lr = 0.035;
   double lambda_init = 0.001;
-  std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d)
+  std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d); or "pid"
+  // pid (Stooke et al. 2020): lambda = max(0, I + kp (J_c - d) + kd max(0, J_c - J_c')), with the
+  // integral I += lambda_lr (J_c - d), kept >= 0 and started at lambda_init, and J_c' the J_c of
+  // the multiplier's previous step. The proportional term lifts lambda as soon as the cost
+  // comes back over d, where the integral alone has first to climb back from 0.
+  double lambda_kp = 0;
+  double lambda_kd = 0;
   int lambda_cost_window = 0;  // J_c over the last this many episodes, every update; 0 = rollout's
   std::string lambda_cost_metric;  // J_c from this episode metric of the env; "" = summed cost
   bool split_adv_norm = true;
@@ -194,6 +200,11 @@ class Ppo {
   double lambda_ = 0;
   std::vector<float> lambda_param_{0.0f};
   nn::Adam lambda_adam_{1};
+  // lambda_optimizer = pid: its integral and the cost of its previous step.
+  struct PidState {
+    double integral = 0, previous_cost = 0;
+    bool has_previous = false;
+  } pid_;
   std::vector<long long> first_episode_limits_;  // per env, from stagger_steps (empty: none)
   std::vector<double> recent_costs_;             // episode costs of the last rollout
   // With lambda_cost_window > 0: the costs of the last episodes, a ring written at window_next_.

@@ -305,7 +305,7 @@ nlohmann::json RunSpec::to_json() const {
   envs::KeyValues described = params;
   for (const char* later :
        {"cost_gamma", "cost_gae_lambda", "lambda_optimizer", "lambda_cost_window",
-        "lambda_cost_metric", "stagger_steps", "reward_critic_state"}) {
+        "lambda_cost_metric", "stagger_steps", "reward_critic_state", "lambda_kp", "lambda_kd"}) {
     const auto it = described.find(later);
     if (it != described.end() && it->second == defaults.at(later)) described.erase(it);
   }

@@ -153,6 +153,45 @@ TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
   EXPECT_GT(down, 0);
 }
 
+// lambda_optimizer=pid: lambda is sgd's sum (the integral, >= 0) plus kp times the excess plus
+// kd times the cost's rise since the multiplier's last step, and not below 0. The costs fall
+// under d as the policy learns, so the proportional term pulls lambda under the integral.
+TEST(Lppo, PidMultiplierAddsGainsOnTheExcessAndTheRiseToTheIntegral) {
+  Params p = toy_params("lppo");
+  p.lambda_optimizer = "pid";
+  p.lambda_lr = 0.02;
+  p.lambda_kp = 0.05;
+  p.lambda_kd = 0.1;
+  p.lambda_init = 0.3;
+  p.cost_limit = 8;  // as in SgdMultiplierStepsByItsRateTimesTheExcess
+  const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
+  double integral = p.lambda_init, previous = std::nan(""), lambda = p.lambda_init;
+  int under_integral = 0, rises = 0;
+  for (std::size_t k = 0; k < curve.lambdas.size(); ++k) {
+    const double cost = curve.per_update_cost[k];
+    if (!std::isnan(cost)) {
+      const double excess = cost - p.cost_limit;
+      const double rise = std::isnan(previous) ? 0 : std::max(0.0, cost - previous);
+      integral = std::max(0.0, integral + p.lambda_lr * excess);
+      lambda = std::max(0.0, integral + p.lambda_kp * excess + p.lambda_kd * rise);
+      under_integral += lambda < integral;
+      rises += rise > 0;
+      previous = cost;
+    }
+    EXPECT_NEAR(curve.lambdas[k], lambda, 1e-5 * (1 + lambda)) << "update " << k;
+  }
+  EXPECT_GT(under_integral, 0);
+  EXPECT_GT(rises, 0);
+}
+
+TEST(Lppo, PidGainsWithoutPidAreRefused) {
+  Params p = toy_params("lppo");
+  p.lambda_optimizer = "sgd";
+  p.lambda_kp = 1;
+  EXPECT_EQ(error_of([&] { p.validate(); }),
+            "train: lambda_kp and lambda_kd are gains of lambda_optimizer = pid, not of 'sgd'");
+}
+
 // lambda_cost_window=N steps lambda at every update on the mean cost of the last N episodes,
 // also after rollouts in which none finished (2 envs x 4 steps against episodes of up to 20
 // steps: most rollouts finish none), so envs whose episodes end together still move it.

@@ -129,8 +129,9 @@ TEST(SweepConfig, RunSpecRoundTripsThroughJson) {
 }
 
 // Hyper-parameters added after sweeps were first written (the cost critic's discount and GAE
-// lambda, the multiplier's optimizer, its cost window and metric, staggered starts): at their
-// defaults a sweep keeps its hash, so its directory still resumes; set, they reach the runs.
+// lambda, the multiplier's optimizer, its cost window, metric and PID gains, staggered starts,
+// the reward critic's inputs): at their defaults a sweep keeps its hash, so its directory still
+// resumes; set, they reach the runs.
 // The pinned hash is kBase's as it was before lambda_cost_metric (the sweep files kept theirs):
 // a new hyper-parameter that is not kept out at its default changes it.
 TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
@@ -138,7 +139,9 @@ TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
               same =
                   parse(kBase +
                         "cost_gamma = 0.99\nlambda_optimizer = \"adam\"\nlambda_cost_window = 0\n"
-                        "lambda_cost_metric = \"\"\nstagger_steps = 0\n"),
+                        "lambda_cost_metric = \"\"\nstagger_steps = 0\nlambda_kp = 0\n"
+                        "lambda_kd = 0\nreward_critic_state = true\n"),
+              pid = parse(kBase + "lambda_optimizer = \"pid\"\nlambda_kp = 0.5\n"),
               window = parse(kBase + "lambda_cost_window = 64\n"),
               metric = parse(kBase + "lambda_cost_metric = \"collisions\"\n"),
               stagger = parse(kBase + "stagger_steps = 4900\n"),
@@ -160,6 +163,9 @@ TEST(SweepConfig, LaterHyperParametersKeepOldHashesAtTheirDefaults) {
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_cost_window"));
   EXPECT_EQ(RunSpec::from_json(window.runs[0].to_json()).params.at("lambda_cost_window"), "64");
   EXPECT_EQ(RunSpec::from_json(sgd.runs[0].to_json()).params.at("lambda_optimizer"), "sgd");
+  EXPECT_NE(pid.hash, sgd.hash);
+  EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("lambda_kp"));
+  EXPECT_EQ(RunSpec::from_json(pid.runs[0].to_json()).params.at("lambda_kp"), "0.5");
   EXPECT_FALSE(plain.runs[0].to_json()["params"].contains("cost_gamma"));
   EXPECT_EQ(set.runs[0].to_json()["params"]["cost_gamma"], "0.999");
   EXPECT_EQ(RunSpec::from_json(set.runs[0].to_json()).params.at("cost_gae_lambda"), "0.9");

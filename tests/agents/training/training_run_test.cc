@@ -193,6 +193,16 @@ TEST(TrainingRun, ResumeWithACostWindowIsBitwiseIdentical) {
   expect_resume_identical(o, "window", 5);
 }
 
+// The PID multiplier's integral and last cost travel in the checkpoint too.
+TEST(TrainingRun, ResumeWithAPidMultiplierIsBitwiseIdentical) {
+  RunOptions o = toy_run({});
+  o.params.lambda_optimizer = "pid";
+  o.params.lambda_lr = 0.01;
+  o.params.lambda_kp = 0.05;
+  o.params.lambda_kd = 0.1;
+  expect_resume_identical(o, "pid", 5);
+}
+
 // Staggered starts: the interrupt comes 1-2 rollouts in, before env 1's first episode is cut
 // at step 10, so the resumed run must replay that episode and still cut it there.
 TEST(TrainingRun, ResumeWithStaggeredStartsIsBitwiseIdentical) {
