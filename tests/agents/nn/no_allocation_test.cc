@@ -222,5 +222,28 @@ TEST(NoAllocation, PpoCollectAndUpdate) {
   }
 }
 
+// The same with the reward critic on the policy's inputs and the cost critic in a body of its
+// own (reward_critic_state = false): Target-v0's target taken as critic-only state.
+TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
+  ppo::Params p;
+  p.algo = "lppo";
+  p.num_envs = 4;
+  p.num_steps = 32;
+  p.minibatch_size = 32;
+  p.total_steps = 4 * 32 * 10;
+  p.reward_critic_state = false;
+  envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"cost", "1"}}), 4);
+  envs::EnvSpec spec = vector.spec();
+  spec.policy_inputs = 1;
+  ppo::Ppo algo(p, spec, 1);
+  ASSERT_NE(algo.network().architecture().find("cost_critic="), std::string::npos);
+  algo.start(vector);
+  EXPECT_EQ(allocations_after_warm_up([&] {
+              algo.collect(vector);
+              algo.update();
+            }),
+            0u);
+}
+
 }  // namespace
 }  // namespace surgym::agents::nn
