@@ -129,14 +129,21 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
   for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
 }
 
+// An L-PPO run whose episode costs cross d: the first rollouts' episodes cost 15-17, a trained
+// policy's 5-6, against d = 8; the multiplier starts at 0.3.
+Params crossing_params(const std::string& optimizer, double lambda_lr) {
+  Params p = toy_params("lppo");
+  p.lambda_optimizer = optimizer;
+  p.lambda_lr = lambda_lr;
+  p.lambda_init = 0.3;
+  p.cost_limit = 8;
+  return p;
+}
+
 // lambda_optimizer=sgd steps lambda by lambda_lr times the rollout's mean episode cost minus d,
 // down as well as up, and not below 0.
 TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
-  Params p = toy_params("lppo");
-  p.lambda_optimizer = "sgd";
-  p.lambda_lr = 0.05;
-  p.lambda_init = 0.3;
-  p.cost_limit = 8;  // the first rollouts' episodes cost 15-17, a trained policy's 5-6
+  const Params p = crossing_params("sgd", 0.05);
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   double lambda = p.lambda_init;
   int up = 0, down = 0;
@@ -157,13 +164,9 @@ TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
 // kd times the cost's rise since the multiplier's last step, and not below 0. The costs fall
 // under d as the policy learns, so the proportional term pulls lambda under the integral.
 TEST(Lppo, PidMultiplierAddsGainsOnTheExcessAndTheRiseToTheIntegral) {
-  Params p = toy_params("lppo");
-  p.lambda_optimizer = "pid";
-  p.lambda_lr = 0.02;
+  Params p = crossing_params("pid", 0.02);
   p.lambda_kp = 0.05;
   p.lambda_kd = 0.1;
-  p.lambda_init = 0.3;
-  p.cost_limit = 8;  // as in SgdMultiplierStepsByItsRateTimesTheExcess
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   double integral = p.lambda_init, previous = std::nan(""), lambda = p.lambda_init;
   int under_integral = 0, rises = 0;
