@@ -1,4 +1,5 @@
 add_subdirectory(nn)
+add_subdirectory(core)
 add_subdirectory(ppo)
 add_subdirectory(bc)
 add_subdirectory(training)

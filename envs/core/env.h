@@ -83,6 +83,10 @@ class Env {
   // Renders camera `camera` (one of spec().cameras) into `rgb` (height x width x 3).
   virtual void render(const std::string& camera, int width, int height, std::uint8_t* rgb);
 
+  // The env under any wrappers (envs/core/wrappers.h); an env that wraps none is itself.
+  virtual Env& unwrapped() { return *this; }
+  const Env& unwrapped() const { return const_cast<Env*>(this)->unwrapped(); }
+
   int elapsed_steps() const { return elapsed_steps_; }
   bool episode_over() const { return episode_over_; }
 
