@@ -1,5 +1,6 @@
 add_subdirectory(nn)
 add_subdirectory(core)
+add_subdirectory(lagrangian)
 add_subdirectory(ppo)
 add_subdirectory(bc)
 add_subdirectory(training)

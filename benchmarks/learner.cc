@@ -192,7 +192,7 @@ bool torch_importable() {
 class MlpOurs {
  public:
   MlpOurs() : envs_([] { return std::make_unique<NullEnv>(); }, 8, 1) {
-    agents::ppo::Params p;
+    agents::ppo::Config p;
     p.num_envs = 8;
     p.num_steps = 256;  // batch 2048
     p.minibatch_size = 64;

@@ -66,12 +66,13 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
 }
 
 // The grid controller as a warm start's expert.
-class GridExpert : public agents::bc::Expert {
+class GridExpert : public agents::Policy {
  public:
   explicit GridExpert(envs::colon::ColonNavSafeEnv& env) : env_(env) {}
-  void act(std::span<const std::byte> obs, std::span<double> action) override {
-    env_.encode(envs::colon::grid_controller(obs, {}), action);
+  void act(const agents::ObservationBatch& obs, std::span<double> action) override {
+    env_.encode(envs::colon::grid_controller(obs.slot(0), {}), action);
   }
+  std::string in_control() const override { return "grid"; }
 
  private:
   envs::colon::ColonNavSafeEnv& env_;
@@ -122,8 +123,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
       if (training == 1) {
         run.params.bc_steps = run.params.total_steps;
         run.params.bc_expert = "grid";
-        run.experts = [](const std::string&,
-                         envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
+        run.experts = [](const std::string&, envs::Env& env,
+                         std::uint64_t) -> std::unique_ptr<agents::Policy> {
           return std::make_unique<GridExpert>(dynamic_cast<envs::colon::ColonNavSafeEnv&>(env));
         };
       }

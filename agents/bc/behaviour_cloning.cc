@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "agents/core/network_policy.h"
+#include "agents/core/rollout.h"
 #include "agents/nn/optimizer.h"
 #include "envs/core/vector_env.h"
 
@@ -33,52 +35,10 @@ struct Track {
   bool stopped = false;
 };
 
-// The network acting in one env (DAgger): its actions sampled, an LSTM's state carried.
-class Driver {
- public:
-  Driver(const nn::ActorCritic& net, const envs::Space& action_space, std::uint64_t seed)
-      : net_(net),
-        space_(action_space),
-        rng_(seed),
-        stored_(net.stored_obs_bytes()),
-        sample_(net.distribution().action_size()),
-        h_(nn::Matrix::Zero(net.lstm_size(), 1)),
-        c_(h_) {}
-  void reset() {
-    h_.setZero();
-    c_.setZero();
-    start_[0] = 1.0f;
-  }
-  void act(std::span<const std::byte> obs, std::span<double> action) {
-    net_.store(obs.data(), obs.size(), 1, stored_.data());
-    net_.decode(stored_.data(), 1, x_);
-    net_.forward(x_, 1, start_, &h_, &c_, ws_);
-    net_.distribution().sample(*ws_.dist_out, rng_, sample_);
-    if (net_.recurrent()) {
-      h_ = net_.last_h(ws_);
-      c_ = net_.last_c(ws_);
-    }
-    start_[0] = 0.0f;
-    const bool box = space_.kind() == envs::Space::Kind::kBox;
-    for (std::size_t k = 0; k < action.size(); ++k)
-      action[k] = box ? std::clamp(double(sample_[k]), space_.low()[k], space_.high()[k])
-                      : double(sample_[k]);
-  }
-
- private:
-  const nn::ActorCritic& net_;
-  const envs::Space& space_;
-  envs::Rng rng_;
-  nn::ActorCritic::Workspace ws_;
-  std::vector<std::byte> stored_;
-  std::vector<float> sample_, start_{1.0f};
-  nn::Matrix x_, h_, c_;
-};
-
-std::unique_ptr<Expert> make_expert(const ExpertFactory& experts, const std::string& name,
-                                    envs::Env& env) {
+std::unique_ptr<Policy> make_expert(const PolicyMaker& experts, const std::string& name,
+                                    envs::Env& env, std::uint64_t seed) {
   try {
-    return experts(name, env);
+    return experts(name, env, seed);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("bc_expert: ") + e.what());
   }
@@ -90,17 +50,18 @@ struct Progress {
   const std::function<void(long long)>* report = nullptr;  // called by worker 0 only
 };
 
-void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
-                const RecordOptions& o, int env_index, long long steps,
-                const std::function<bool()>& stop, Progress& progress, bool reporter,
-                Track& track) {
+void record_env(const envs::EnvFactory& factory, const PolicyMaker& experts, const RecordOptions& o,
+                int env_index, long long steps, const std::function<bool()>& stop,
+                Progress& progress, bool reporter, Track& track) {
   const auto env = factory();
   const envs::EnvSpec& spec = env->spec();
-  const auto expert = make_expert(experts, o.expert, *env);
-  std::optional<Driver> driver;
+  const auto expert = make_expert(experts, o.expert, *env, o.seed);
+  // DAgger: the clone drives, sampling its actions.
+  std::unique_ptr<NetworkPolicy> driver;
   if (o.driver)
-    driver.emplace(*o.driver, spec.action_space,
-                   envs::VectorEnv::episode_seed(o.seed ^ kDriveStream, env_index, o.round));
+    driver =
+        NetworkPolicy::borrowing(*o.driver, spec.action_space, true,
+                                 agents::episode_seed(o.seed ^ kDriveStream, env_index, o.round));
   const std::size_t obs_bytes = spec.observation_space.byte_size();
   const std::size_t action_size = spec.action_space.size();
   std::vector<std::byte> obs(obs_bytes);
@@ -120,10 +81,9 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
   // Round r's episodes: env_index's episodes r * 2^32, r * 2^32 + 1, ... of the stream.
   std::uint64_t episode = static_cast<std::uint64_t>(o.round) << 32;
   auto reset = [&] {
-    env->reset(envs::VectorEnv::episode_seed(o.seed ^ kDemoStream, env_index, episode++), obs,
-               info);
-    expert->reset();
-    if (driver) driver->reset();
+    env->reset(agents::episode_seed(o.seed ^ kDemoStream, env_index, episode++), obs, info);
+    expert->reset(0);
+    if (driver) driver->reset(0);
   };
   reset();
   std::size_t start = 0;  // first step of the current episode
@@ -139,10 +99,10 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
       if (reporter && *progress.report) (*progress.report)(done);
     }
     std::memcpy(track.obs.data() + t * obs_bytes, obs.data(), obs_bytes);
-    expert->act(obs, label);
+    expert->act_one(obs, label);
     std::copy(label.begin(), label.end(), track.actions.begin() + t * action_size);
     if (driver)
-      driver->act(obs, action);
+      driver->act_one(obs, action);
     else
       std::copy(label.begin(), label.end(), action.begin());
     const envs::StepResult r = env->step(action, obs, info);
@@ -181,7 +141,7 @@ void record_env(const envs::EnvFactory& factory, const ExpertFactory& experts,
 
 }  // namespace
 
-Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
+Demonstrations record(const envs::EnvFactory& env_factory, const PolicyMaker& experts,
                       const RecordOptions& o, const std::function<bool()>& stop,
                       const std::function<void(long long steps)>& progress) {
   if (o.steps < 1) throw std::invalid_argument("behaviour cloning: no steps to record");
@@ -195,7 +155,7 @@ Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& 
     const auto probe = env_factory();
     demos.obs_bytes = probe->spec().observation_space.byte_size();
     demos.action_size = static_cast<int>(probe->spec().action_space.size());
-    make_expert(experts, o.expert, *probe);  // a bad name fails before any work
+    make_expert(experts, o.expert, *probe, o.seed);  // a bad name fails before any work
     demos.metric_names = probe->spec().episode_metrics;
     if (o.driver && o.driver->distribution().action_size() != demos.action_size)
       throw std::invalid_argument("behaviour cloning: the driving network's actions do not fit " +

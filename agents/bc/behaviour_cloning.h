@@ -10,7 +10,7 @@
 // states the clone reaches, and the clone is refitted on everything recorded so far, so that
 // it learns to recover from its own mistakes, which the expert never makes.
 //
-// Deterministic: env i's k-th episode is seeded with VectorEnv::episode_seed on a stream of its
+// Deterministic: env i's k-th episode is seeded with agents::episode_seed on a stream of its
 // own, each env's trajectory is recorded on one worker, and the minibatches are drawn from a
 // seeded RNG; the thread count changes nothing.
 #pragma once
@@ -23,25 +23,13 @@
 #include <string>
 #include <vector>
 
+#include "agents/core/policy.h"
 #include "agents/nn/actor_critic.h"
 #include "envs/core/env.h"
 #include "envs/core/registry.h"
 #include "envs/core/rng.h"
 
 namespace surgym::agents::bc {
-
-// What the clone imitates: called once per step with the env's observation; it may read the
-// env's simulator state (it is made for one env).
-class Expert {
- public:
-  virtual ~Expert() = default;
-  virtual void reset() {}  // after each env reset
-  virtual void act(std::span<const std::byte> obs, std::span<double> action) = 0;
-};
-// Makes the expert called `name` for `env`; throws std::invalid_argument listing the experts
-// when there is none of that name for that env.
-using ExpertFactory =
-    std::function<std::unique_ptr<Expert>(const std::string& name, envs::Env& env)>;
 
 struct RecordOptions {
   std::string expert = "oracle";
@@ -83,12 +71,13 @@ struct Demonstrations {
   void append(const Demonstrations& more);
 };
 
-// Runs the expert. `stop` (may be empty) is polled every few hundred steps; when it returns
-// true recording ends early and the result is empty. `progress` (may be empty) gets the steps
-// recorded so far, now and then, from one thread (0 once all is checked and recording starts).
-// Throws std::invalid_argument when the observations would not fit in max_bytes, and what the
-// factory or the envs throw.
-Demonstrations record(const envs::EnvFactory& env_factory, const ExpertFactory& experts,
+// Runs the expert, made by `experts` (options.expert, each env, options.seed) for each env: it
+// is called once per step with its env's observation and may read the env's simulator state. `stop`
+// (may be empty) is polled every few hundred steps; when it returns true recording ends early and
+// the result is empty. `progress` (may be empty) gets the steps recorded so far, now and then, from
+// one thread (0 once all is checked and recording starts). Throws std::invalid_argument when the
+// observations would not fit in max_bytes, and what the factory or the envs throw.
+Demonstrations record(const envs::EnvFactory& env_factory, const PolicyMaker& experts,
                       const RecordOptions& options, const std::function<bool()>& stop,
                       const std::function<void(long long steps)>& progress = {});
 

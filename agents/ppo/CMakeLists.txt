@@ -1,3 +1,3 @@
-add_library(surgym_ppo ppo.cc)
+add_library(surgym_ppo ppo.cc ppo_checkpoint.cc)
 surgym_target(surgym_ppo)
-target_link_libraries(surgym_ppo PUBLIC surgym_nn surgym_envs_core)
+target_link_libraries(surgym_ppo PUBLIC surgym_agents_core surgym_lagrangian surgym_bc surgym_nn surgym_envs_core)

@@ -7,32 +7,8 @@
 #include <stdexcept>
 
 namespace surgym::agents::ppo {
-namespace {
 
 using envs::ConfigError;
-
-std::vector<int> parse_sizes(const std::string& text) {
-  std::vector<int> sizes;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) continue;
-    std::size_t used = 0;
-    int value = 0;
-    try {
-      value = std::stoi(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || value < 1 || value > 4096)
-      throw ConfigError("train: bad value '" + text +
-                        "' for 'hidden': expected layer sizes in [1, 4096] separated by commas");
-    sizes.push_back(value);
-  }
-  return sizes;
-}
-
-}  // namespace
 
 const envs::ConfigSchema<Params>& Params::schema() {
   using P = Params;
@@ -66,77 +42,26 @@ const envs::ConfigSchema<Params>& Params::schema() {
                 "stop an update's epochs when the approximate KL exceeds it (0 = never)")
           .integer("bptt", &P::bptt, 1, 100000,
                    "LSTM: truncated back-propagation length (divides num_steps)")
-          .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
           .real("cost_gamma", &P::cost_gamma, 0, 1, "lppo: discount factor of the cost critic")
           .real("cost_gae_lambda", &P::cost_gae_lambda, 0, 1, "lppo: GAE lambda of the cost")
-          .real("lambda_lr", &P::lambda_lr, 0, 100,
-                "lppo: learning rate of the multiplier (Adam's; sgd's per unit of excess cost)")
-          .real("lambda_init", &P::lambda_init, 0, 1e6, "lppo: initial multiplier")
-          .choice("lambda_optimizer", &P::lambda_optimizer, {"adam", "sgd", "pid"},
-                  "lppo: adam (OmniSafe), or sgd: lambda += lambda_lr (mean episode cost - d), "
-                  "which turns as soon as the cost crosses d and steps in proportion to it, or "
-                  "pid (Stooke et al. 2020): sgd's sum as the integral, plus lambda_kp times the "
-                  "excess and lambda_kd times the cost's rise since the last step")
-          .real("lambda_kp", &P::lambda_kp, 0, 1e6,
-                "lppo, lambda_optimizer = pid: proportional gain, per unit of excess cost")
-          .real("lambda_kd", &P::lambda_kd, 0, 1e6,
-                "lppo, lambda_optimizer = pid: derivative gain, per unit of cost rise")
-          .integer("lambda_cost_window", &P::lambda_cost_window, 0, 1'000'000,
-                   "lppo: 0 = step the multiplier on the mean cost of the episodes that ended in "
-                   "the rollout (none ended: no step); N = on the mean cost of the last N "
-                   "episodes, at every update once one has ended (OmniSafe's logger window), so "
-                   "envs whose episodes end together still move it every update")
-          .text("lambda_cost_metric", &P::lambda_cost_metric, "an episode metric of the env",
-                "lppo: step the multiplier on this episode metric (e.g. ColonNavSafe-v0's "
-                "collisions, its contacts without the stall charges) instead of the episode's "
-                "summed cost; the cost critic still learns the cost (empty = the cost)")
           .boolean("split_adv_norm", &P::split_adv_norm,
                    "lppo: standardise the reward and cost advantages separately over the "
-                   "rollout before combining them")
-          .integer("bc_steps", &P::bc_steps, 0, 1'000'000'000LL,
-                   "warm start: steps of the expert's demonstrations to clone before the first "
-                   "update, actor and critics (0 = none)")
-          .text("bc_expert", &P::bc_expert, "a policy name (see eval --policy)",
-                "warm start: the expert to clone")
-          .integer("bc_rounds", &P::bc_rounds, 1, 100,
-                   "warm start: recording rounds of bc_steps each; after the first (the expert "
-                   "drives) the clone drives with sampled actions and the expert labels its "
-                   "states (DAgger), and the clone is refitted on all of them")
-          .integer("bc_epochs", &P::bc_epochs, 1, 10000,
-                   "warm start: passes over the demonstrations")
-          .integer("bc_minibatch", &P::bc_minibatch, 1, 1'000'000,
-                   "warm start: samples per minibatch")
-          .real("bc_lr", &P::bc_lr, 1e-9, 1, "warm start: Adam learning rate")
-          .choice("encoder", &P::encoder, {"auto", "mlp", "cnn"},
-                  "auto: cnn for image observations, mlp otherwise")
-          .text("hidden", &P::hidden, "sizes separated by commas", "MLP hidden layers")
-          .choice("activation", &P::activation, {"relu", "tanh"}, "MLP activation")
-          .integer("cnn_dense", &P::cnn_dense, 1, 4096, "CNN: dense layer after the convolutions")
-          .integer("lstm", &P::lstm, 0, 4096, "LSTM hidden size after the encoder (0 = none)")
-          .boolean("normalize_obs", &P::normalize_obs,
-                   "running mean/std normalisation of vector observations")
-          .boolean("reward_critic_state", &P::reward_critic_state,
-                   "the reward critic sees the env's critic-only state too (false: only the "
-                   "policy's inputs; lppo's cost critic then gets its own body that sees it)");
+                   "rollout before combining them");
   return schema;
 }
 
-nn::NetworkConfig Params::network(const envs::EnvSpec& spec) const {
-  nn::NetworkConfig config;
-  config.encoder = encoder;
-  config.hidden = parse_sizes(hidden);
-  config.activation = activation;
-  config.cnn_dense = cnn_dense;
-  config.lstm = lstm;
-  config.normalize = normalize_obs;
-  config.actor_inputs = spec.policy_inputs;
-  if (!reward_critic_state) config.reward_critic_inputs = spec.policy_inputs;
-  return config;
+const envs::ConfigSchema<Config>& Config::schema() {
+  static const auto schema = envs::ConfigSchema<Config>("train")
+                                 .include(ppo::Params::schema())
+                                 .include(lagrangian::Params::schema())
+                                 .include(bc::WarmStartParams::schema())
+                                 .include(nn::NetworkParams::schema());
+  return schema;
 }
 
 long long Params::num_updates() const { return std::max<long long>(1, total_steps / batch_size()); }
 
-void Params::validate() const {
+void Config::validate() const {
   const auto fail = [](const std::string& text) { throw ConfigError("train: " + text); };
   if (minibatch_size > batch_size())
     fail("minibatch_size " + std::to_string(minibatch_size) + " is larger than the batch (" +
@@ -156,19 +81,41 @@ void Params::validate() const {
   if (bc_steps > 0 && lstm > 0 && bc_minibatch % bptt != 0)
     fail("bc_minibatch " + std::to_string(bc_minibatch) +
          " is not a whole number of bptt chunks (" + std::to_string(bptt) + ")");
-  if (lambda_optimizer != "pid" && (lambda_kp != 0 || lambda_kd != 0))
-    fail("lambda_kp and lambda_kd are gains of lambda_optimizer = pid, not of '" +
-         lambda_optimizer + "'");
-  parse_sizes(hidden);
+  lagrangian::Params::validate();
+  hidden_sizes();
 }
 
-Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
+namespace {
+
+// The names of the env's episode metrics that Episode::metrics holds, in its order.
+std::vector<std::string> recorded_metrics(const envs::EnvSpec& spec) {
+  std::vector<std::string> names;
+  for (const auto& name : spec.episode_metrics) {
+    const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
+    if (it != spec.info_fields.end() && names.size() < Episode::kMaxMetrics) names.push_back(name);
+  }
+  return names;
+}
+
+// Only L-PPO steps on an episode metric: a PPO run's lambda_cost_metric is no error.
+lagrangian::Params multiplier_params(const Config& config) {
+  lagrangian::Params p = config;
+  if (!config.lagrangian()) p.lambda_cost_metric.clear();
+  return p;
+}
+
+}  // namespace
+
+Ppo::Ppo(const Config& params, const envs::EnvSpec& spec, std::uint64_t seed)
     : params_(params),
       seed_(seed),
       E_(params.num_envs),
       T_(params.num_steps),
       action_space_(spec.action_space),
-      rng_(seed ^ 0x5DEECE66Dull) {
+      rng_(seed ^ 0x5DEECE66Dull),
+      multiplier_(multiplier_params(params), recorded_metrics(spec), spec.id),
+      journal_(params.num_envs, spec.action_space.size(),
+               spec.max_episode_steps > 0 ? spec.max_episode_steps : 10000) {
   params_.validate();
   K_ = lagrangian() ? 2 : 1;
   net_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
@@ -177,22 +124,8 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   A_ = net_->distribution().action_size();
   adam_ = std::make_unique<nn::Adam>(net_->params().size(),
                                      nn::Adam::Params{float(params_.learning_rate)});
-  lambda_param_[0] = float(params_.lambda_init);
-  lambda_ = lambda_param_[0];
-  lambda_adam_ = nn::Adam(1, {float(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});
-  pid_.integral = params_.lambda_init;
-  std::string metric_names;
-  for (const auto& name : spec.episode_metrics) {
-    const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
-    if (it == spec.info_fields.end() || metric_index_.size() == Episode::kMaxMetrics) continue;
-    if (name == params_.lambda_cost_metric) lambda_metric_slot_ = int(metric_index_.size());
-    metric_index_.push_back(static_cast<int>(it - spec.info_fields.begin()));
-    metric_names += (metric_names.empty() ? "" : ", ") + name;
-  }
-  if (lagrangian() && !params_.lambda_cost_metric.empty() && lambda_metric_slot_ < 0)
-    throw ConfigError("train: lambda_cost_metric '" + params_.lambda_cost_metric +
-                      "' is not an episode metric of " + spec.id +
-                      " (it has: " + (metric_names.empty() ? "none" : metric_names) + ")");
+  for (const auto& name : recorded_metrics(spec))
+    metric_index_.push_back(static_cast<int>(spec.info_index(name)));
 
   const std::size_t N = static_cast<std::size_t>(E_) * T_;
   obs_bytes_ = net_->stored_obs_bytes();
@@ -218,9 +151,6 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   episode_return_.assign(E_, 0);
   episode_cost_.assign(E_, 0);
   episode_length_.assign(E_, 0);
-  journal_.resize(E_);
-  const long long steps = spec.max_episode_steps > 0 ? spec.max_episode_steps : 10000;
-  for (auto& j : journal_) j.reserve(static_cast<std::size_t>(steps) * A_);
   stage_.resize(std::max<std::size_t>(N, E_) * obs_bytes_);
   env_actions_.resize(static_cast<std::size_t>(E_) * A_);
   zeros_.assign(std::max<std::size_t>(N, E_), 0.0f);
@@ -236,8 +166,6 @@ Ppo::Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed)
   dentropy_.resize(M);
   // At most one episode per env step.
   finished_.reserve(N);
-  recent_costs_.reserve(N);
-  cost_window_.resize(static_cast<std::size_t>(params_.lambda_cost_window));
   if (params_.stagger_steps > 0)
     for (int i = 0; i < E_; ++i) first_episode_limits_.push_back(params_.stagger_steps * i / E_);
 }
@@ -246,7 +174,7 @@ void Ppo::start(envs::VectorEnv& envs) {
   if (envs.num_envs() != E_)
     throw std::invalid_argument("Ppo: VectorEnv has " + std::to_string(envs.num_envs()) +
                                 " envs, params say " + std::to_string(E_));
-  envs.reset_episodic(seed_, first_episode_limits_);
+  journal_.start(envs, seed_, first_episode_limits_);
 }
 
 void Ppo::evaluate_values(envs::VectorEnv& envs, bool finals, Matrix& out) {
@@ -302,6 +230,7 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
       env_actions_[k] = a;
     }
     envs.step(env_actions_);
+    journal_.record(envs, env_actions_);
 
     bool truncation = false;
     for (int i = 0; i < E_; ++i) {
@@ -313,8 +242,6 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
       episode_return_[i] += envs.rewards()[i];
       episode_cost_[i] += envs.costs()[i];
       ++episode_length_[i];
-      journal_[i].insert(journal_[i].end(), env_actions_.begin() + i * A_,
-                         env_actions_.begin() + (i + 1) * A_);
     }
     // A time limit is not a terminal state: bootstrap from the value of the final observation.
     if (truncation) {
@@ -339,20 +266,11 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
       }
       episode_return_[i] = episode_cost_[i] = 0;
       episode_length_[i] = 0;
-      journal_[i].clear();
     }
   }
   global_step_ += static_cast<long long>(E_) * T_;
   evaluate_values(envs, false, next_values_);
-  recent_costs_.clear();
-  for (const auto& e : finished_) {
-    const double cost = lambda_metric_slot_ < 0 ? e.cost : e.metrics[lambda_metric_slot_];
-    recent_costs_.push_back(cost);
-    if (cost_window_.empty()) continue;
-    cost_window_[window_next_] = cost;
-    window_next_ = (window_next_ + 1) % cost_window_.size();
-    window_count_ = std::min(window_count_ + 1, cost_window_.size());
-  }
+  multiplier_.observe(finished_);
   return finished_;
 }
 
@@ -382,7 +300,7 @@ void Ppo::compute_advantages() {
   generalized_advantages(rewards_, values_, dones_, next_values_, gammas, lambdas, advantages_,
                          last_gae_);
   returns_ = advantages_ + values_;
-  policy_advantages(params_, advantages_, lambda_, policy_adv_);
+  policy_advantages(params_, advantages_, multiplier_.lambda(), policy_adv_);
 }
 
 void policy_advantages(const Params& params, nn::Matrix& advantages, double lambda_d,
@@ -406,37 +324,8 @@ void policy_advantages(const Params& params, nn::Matrix& advantages, double lamb
   out = ((advantages.row(0) - lambda * advantages.row(1)) / (1 + lambda)).transpose();
 }
 
-void Ppo::update_lambda() {
-  // Gradient ascent on lambda (J_c - d), then lambda >= 0: by Adam on its negation (OmniSafe),
-  // plainly, or as PID control (Params::lambda_kp). With no episode to average (none finished in
-  // the rollout, or none yet in the window) lambda stays as it is.
-  const std::span<const double> costs = cost_window_.empty()
-                                            ? std::span<const double>(recent_costs_)
-                                            : std::span(cost_window_).first(window_count_);
-  if (costs.empty()) return;
-  double mean_cost = 0;
-  for (double c : costs) mean_cost += c;
-  mean_cost /= static_cast<double>(costs.size());
-  const float grad = -static_cast<float>(mean_cost - params_.cost_limit);
-  if (params_.lambda_optimizer == "sgd") {
-    lambda_param_[0] -= static_cast<float>(params_.lambda_lr) * grad;
-  } else if (params_.lambda_optimizer == "pid") {
-    const double excess = mean_cost - params_.cost_limit;
-    const double rise = pid_.has_previous ? std::max(0.0, mean_cost - pid_.previous_cost) : 0.0;
-    pid_.integral = std::max(0.0, pid_.integral + params_.lambda_lr * excess);
-    pid_.previous_cost = mean_cost;
-    pid_.has_previous = true;
-    lambda_param_[0] =
-        static_cast<float>(pid_.integral + params_.lambda_kp * excess + params_.lambda_kd * rise);
-  } else {
-    lambda_adam_.step(lambda_param_, std::span(&grad, 1));
-  }
-  lambda_param_[0] = std::max(0.0f, lambda_param_[0]);
-  lambda_ = lambda_param_[0];
-}
-
 UpdateStats Ppo::update() {
-  if (lagrangian()) update_lambda();
+  if (lagrangian()) multiplier_.step();
   const double frac =
       params_.anneal_lr ? 1.0 - double(update_) / double(params_.num_updates()) : 1.0;
   adam_->set_lr(static_cast<float>(frac * params_.learning_rate));
@@ -473,7 +362,7 @@ UpdateStats Ppo::update() {
   out.clipfrac = sums.clipfrac / m;
   out.grad_norm = sums.grad_norm / m;
   out.learning_rate = adam_->lr();
-  out.lambda = lambda_;
+  out.lambda = multiplier_.lambda();
   // Explained variance of each critic over the rollout (before this update's steps): the cost
   // critic's says whether the cost advantage L-PPO weighs by lambda carries information.
   const auto explained_variance = [&](int k) {
@@ -589,138 +478,6 @@ LossTerms ppo_loss(const Params& params, const nn::Vector& logp, const nn::Vecto
   out.total =
       out.policy - params.ent_coef * out.entropy + params.vf_coef * (out.value[0] + out.value[1]);
   return out;
-}
-
-nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const {
-  nn::Checkpoint out;
-  header["algo"] = params_.algo;
-  header["architecture"] = net_->architecture();
-  header["params"] = Params::schema().to_key_values(params_);
-  header["seed"] = seed_;
-  header["global_step"] = global_step_;
-  header["update"] = update_;
-  header["lambda"] = lambda_;
-  out.header = std::move(header);
-  out.put("params", net_->params());
-  out.put("adam_m", adam_->m());
-  out.put("adam_v", adam_->v());
-  const std::uint64_t adam_t = static_cast<std::uint64_t>(adam_->steps());
-  out.put("adam_t", std::span(&adam_t, 1));
-  if (const auto* norm = net_->normalizer()) {
-    out.put("obs_mean", norm->mean());
-    out.put("obs_var", norm->var());
-    const double count = norm->count();
-    out.put("obs_count", std::span(&count, 1));
-  }
-  const auto rng = rng_.state();
-  out.put("rng", std::span(rng));
-  out.put("lambda", lambda_param_);
-  out.put("lambda_adam_m", lambda_adam_.m());
-  out.put("lambda_adam_v", lambda_adam_.v());
-  const std::uint64_t lambda_t = static_cast<std::uint64_t>(lambda_adam_.steps());
-  out.put("lambda_adam_t", std::span(&lambda_t, 1));
-  if (params_.lambda_optimizer == "pid") {  // absent otherwise: older checkpoints stay valid
-    const double pid[] = {pid_.integral, pid_.previous_cost, pid_.has_previous ? 1.0 : 0.0};
-    out.put("lambda_pid", std::span(pid));
-  }
-  if (!cost_window_.empty()) {  // oldest first (absent otherwise: older checkpoints stay valid)
-    std::vector<double> window;
-    for (std::size_t k = 0; k < window_count_; ++k)
-      window.push_back(cost_window_[(window_next_ + cost_window_.size() - window_count_ + k) %
-                                    cost_window_.size()]);
-    out.put("lambda_cost_window", window);
-  }
-  // The envs' journal.
-  std::vector<std::uint64_t> episodes, lengths;
-  std::vector<double> actions;
-  for (int i = 0; i < E_; ++i) {
-    episodes.push_back(envs.episode_index(i));
-    lengths.push_back(journal_[i].size());
-    actions.insert(actions.end(), journal_[i].begin(), journal_[i].end());
-  }
-  out.put("journal_episodes", episodes);
-  out.put("journal_lengths", lengths);
-  out.put("journal_actions", actions);
-  out.put("next_starts", next_starts_);
-  out.put("lstm_h", std::span<const float>(h_.data(), h_.size()));
-  out.put("lstm_c", std::span<const float>(c_.data(), c_.size()));
-  return out;
-}
-
-void Ppo::initialize_from(const nn::Checkpoint& ck) {
-  if (ck.header.value("architecture", "") != net_->architecture())
-    throw nn::CheckpointError("the checkpoint to start from has network '" +
-                              ck.header.value("architecture", "?") + "', this run needs '" +
-                              net_->architecture() + "'");
-  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
-}
-
-void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
-  const auto& h = ck.header;
-  if (h.value("algo", "") != params_.algo)
-    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
-                              "', this run is '" + params_.algo + "'");
-  if (h.value("architecture", "") != net_->architecture())
-    throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
-                              "' does not match this run's '" + net_->architecture() + "'");
-  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  adam_->m() = ck.floats("adam_m", static_cast<long long>(net_->params().size()));
-  adam_->v() = ck.floats("adam_v", static_cast<long long>(net_->params().size()));
-  adam_->steps() = static_cast<long long>(ck.words("adam_t", 1)[0]);
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
-  const auto rng = ck.words("rng", 4);
-  rng_.set_state({rng[0], rng[1], rng[2], rng[3]});
-  lambda_param_ = ck.floats("lambda", 1);
-  lambda_ = lambda_param_[0];
-  lambda_adam_.m() = ck.floats("lambda_adam_m", 1);
-  lambda_adam_.v() = ck.floats("lambda_adam_v", 1);
-  lambda_adam_.steps() = static_cast<long long>(ck.words("lambda_adam_t", 1)[0]);
-  if (params_.lambda_optimizer == "pid") {
-    const auto pid = ck.doubles("lambda_pid", 3);
-    pid_ = {pid[0], pid[1], pid[2] != 0};
-  }
-  if (!cost_window_.empty()) {
-    const auto window = ck.doubles("lambda_cost_window");
-    if (window.size() > cost_window_.size())
-      throw nn::CheckpointError("checkpoint holds " + std::to_string(window.size()) +
-                                " episode costs for a lambda_cost_window of " +
-                                std::to_string(cost_window_.size()));
-    std::copy(window.begin(), window.end(), cost_window_.begin());
-    window_count_ = window.size();
-    window_next_ = window_count_ % cost_window_.size();
-  }
-  global_step_ = h.at("global_step").get<long long>();
-  update_ = h.at("update").get<long long>();
-  next_starts_ = ck.floats("next_starts", E_);
-  const auto lstm_h = ck.floats("lstm_h", h_.size()), lstm_c = ck.floats("lstm_c", c_.size());
-  std::copy(lstm_h.begin(), lstm_h.end(), h_.data());
-  std::copy(lstm_c.begin(), lstm_c.end(), c_.data());
-
-  const auto lengths = ck.words("journal_lengths", E_);
-  const auto episodes = ck.words("journal_episodes", E_);
-  const auto actions = ck.doubles("journal_actions");
-  std::vector<envs::VectorEnv::Replay> replays(E_);
-  std::size_t offset = 0;
-  for (int i = 0; i < E_; ++i) {
-    if (offset + lengths[i] > actions.size())
-      throw nn::CheckpointError("checkpoint journal is shorter than its lengths say");
-    replays[i].episode = episodes[i];
-    replays[i].actions = std::span(actions).subspan(offset, lengths[i]);
-    offset += lengths[i];
-  }
-  envs.reset_episodic(seed_, first_episode_limits_);
-  envs.replay(replays);
-  for (int i = 0; i < E_; ++i) {
-    journal_[i].assign(replays[i].actions.begin(), replays[i].actions.end());
-    episode_return_[i] = replays[i].reward_sum;
-    episode_cost_[i] = replays[i].cost_sum;
-    episode_length_[i] = static_cast<long long>(lengths[i] / A_);
-  }
 }
 
 }  // namespace surgym::agents::ppo

@@ -8,19 +8,23 @@
 // from the hidden state recorded during the rollout.
 //
 // A run is resumable bitwise: every episode is seeded from (seed, env, episode index)
-// (VectorEnv::reset_episodic) and the actions of each env's current episode are journalled, so a
+// (agents/core/rollout.h) and the actions of each env's current episode are journalled, so a
 // checkpoint restores the envs by replaying them.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "agents/bc/warm_start.h"
+#include "agents/core/episode.h"
+#include "agents/core/rollout.h"
+#include "agents/lagrangian/multiplier.h"
 #include "agents/nn/actor_critic.h"
 #include "agents/nn/checkpoint.h"
+#include "agents/nn/network_params.h"
 #include "agents/nn/optimizer.h"
 #include "envs/core/config.h"
 #include "envs/core/rng.h"
@@ -28,9 +32,9 @@
 
 namespace surgym::agents::ppo {
 
-// Hyper-parameters; defaults are the thesis's Ch 5.4 values where it gives them (gamma 0.99,
-// minibatch 64 = 256 samples in 4 minibatches, lr 3e-4, clip 0.2, 4 epochs, entropy 0.01), else
-// CleanRL's. `surgym train --help` prints this table.
+// PPO's hyper-parameters; defaults are the thesis's Ch 5.4 values where it gives them (gamma
+// 0.99, minibatch 64 = 256 samples in 4 minibatches, lr 3e-4, clip 0.2, 4 epochs, entropy 0.01),
+// else CleanRL's.
 struct Params {
   std::string algo = "ppo";  // ppo | lppo
   long long total_steps = 1'000'000;
@@ -53,60 +57,29 @@ struct Params {
   double max_grad_norm = 0.5;
   double target_kl = 0;  // 0 = no early stop
   int bptt = 16;
-  // L-PPO
-  double cost_limit = 500;
-  double cost_gamma = 0.99;  // the cost critic's own discount and GAE lambda (OmniSafe's)
+  // L-PPO's cost critic: its own discount and GAE lambda (OmniSafe's), and how its advantage
+  // joins the reward's.
+  double cost_gamma = 0.99;
   double cost_gae_lambda = 0.95;
-  double lambda_lr = 0.035;
-  double lambda_init = 0.001;
-  std::string lambda_optimizer = "adam";  // or "sgd": lambda += lambda_lr (J_c - d); or "pid"
-  // pid (Stooke et al. 2020): lambda = max(0, I + kp (J_c - d) + kd max(0, J_c - J_c')), with the
-  // integral I += lambda_lr (J_c - d), kept >= 0 and started at lambda_init, and J_c' the J_c of
-  // the multiplier's previous step. The proportional term lifts lambda as soon as the cost
-  // comes back over d, where the integral alone has first to climb back from 0.
-  double lambda_kp = 0;
-  double lambda_kd = 0;
-  int lambda_cost_window = 0;  // J_c over the last this many episodes, every update; 0 = rollout's
-  std::string lambda_cost_metric;  // J_c from this episode metric of the env; "" = summed cost
   bool split_adv_norm = true;
-  // Warm start by behavioural cloning of the env's expert (agents/bc), before the first update
-  long long bc_steps = 0;  // 0 = none
-  std::string bc_expert = "oracle";
-  int bc_rounds = 1;  // > 1: DAgger, the clone drives the later rounds
-  int bc_epochs = 10;
-  int bc_minibatch = 256;
-  double bc_lr = 1e-3;
-  // network
-  std::string encoder = "auto";
-  std::string hidden = "64,64";
-  std::string activation = "relu";
-  int cnn_dense = 128;
-  int lstm = 0;
-  bool normalize_obs = true;
-  // false: the reward critic reads only the policy's inputs, not the env's critic-only state
-  // (EnvSpec::policy_inputs); L-PPO's cost critic then has its own body that reads it all.
-  bool reward_critic_state = true;
 
   static const envs::ConfigSchema<Params>& schema();
-  // The network for `spec`: its policy_inputs become the actor's inputs (and the reward
-  // critic's, without reward_critic_state).
-  nn::NetworkConfig network(const envs::EnvSpec& spec) const;
   int batch_size() const { return num_envs * num_steps; }
   int num_minibatches() const { return batch_size() / minibatch_size; }
   long long num_updates() const;
+};
+
+// What one PPO / L-PPO run is configured by, flat as config.json stores it and `surgym train
+// --help` prints it: the algorithm, L-PPO's multiplier, the network and an optional
+// behaviour-cloning warm start (which the PPO learner runs before the first update).
+struct Config : Params, lagrangian::Params, nn::NetworkParams, bc::WarmStartParams {
+  static const envs::ConfigSchema<Config>& schema();
+  bool lagrangian() const { return algo == "lppo"; }
   // Cross-field checks (minibatch vs batch, bptt vs num_steps, ...); throws envs::ConfigError.
   void validate() const;
 };
 
-// One finished episode.
-struct Episode {
-  static constexpr int kMaxMetrics = 16;
-  double ret = 0, cost = 0;
-  long long length = 0;
-  // The env's episode_metrics from its final info (fixed storage: collect() does not allocate).
-  std::array<double, kMaxMetrics> metrics{};
-  int metric_count = 0;
-};
+using agents::Episode;
 
 struct UpdateStats {
   double policy_loss = 0, value_loss = 0, cost_value_loss = 0, entropy = 0, approx_kl = 0,
@@ -149,15 +122,15 @@ class Ppo {
 
  public:
   // Throws std::invalid_argument naming what the network cannot handle (spaces).
-  Ppo(const Params& params, const envs::EnvSpec& spec, std::uint64_t seed);
+  Ppo(const Config& config, const envs::EnvSpec& spec, std::uint64_t seed);
 
-  const Params& params() const { return params_; }
+  const Config& params() const { return params_; }
   nn::ActorCritic& network() { return *net_; }
   bool lagrangian() const { return params_.algo == "lppo"; }
   long long global_step() const { return global_step_; }
   long long update_index() const { return update_; }
   bool done() const { return update_ >= params_.num_updates(); }
-  double lambda() const { return lambda_; }
+  double lambda() const { return multiplier_.lambda(); }
 
   // Starts a fresh run on `envs` (num_envs of them).
   void start(envs::VectorEnv& envs);
@@ -177,39 +150,25 @@ class Ppo {
 
  private:
   void compute_advantages();
-  void update_lambda();
   // Sample index of step t of sequence s (recurrent: sequence = chunk of bptt steps of one env).
   int sample_of(int s, int t, int steps) const { return ((s / E_) * steps + t) * E_ + s % E_; }
   void minibatch_step(std::span<const int> sequences, int steps, UpdateStats& sums);
   // Values of the raw observations obs(i) into out (K x E), from LSTM state h/c.
   void evaluate_values(envs::VectorEnv& envs, bool finals, Matrix& out);
 
-  Params params_;
+  Config params_;
   std::uint64_t seed_;
   int E_, T_, A_, K_;  // envs, steps, action size, critics
   std::size_t obs_bytes_;
   envs::Space action_space_;
   std::vector<int> metric_index_;  // episode metric -> info field index
-  int lambda_metric_slot_ = -1;    // Episode::metrics slot of lambda_cost_metric; -1 = the cost
   std::unique_ptr<nn::ActorCritic> net_;
   std::unique_ptr<nn::Adam> adam_;
   envs::Rng rng_;
   long long global_step_ = 0, update_ = 0;
 
-  // Lagrange multiplier and its one-parameter Adam (OmniSafe).
-  double lambda_ = 0;
-  std::vector<float> lambda_param_{0.0f};
-  nn::Adam lambda_adam_{1};
-  // lambda_optimizer = pid: its integral and the cost of its previous step.
-  struct PidState {
-    double integral = 0, previous_cost = 0;
-    bool has_previous = false;
-  } pid_;
+  lagrangian::Multiplier multiplier_;            // L-PPO's lambda
   std::vector<long long> first_episode_limits_;  // per env, from stagger_steps (empty: none)
-  std::vector<double> recent_costs_;             // episode costs of the last rollout
-  // With lambda_cost_window > 0: the costs of the last episodes, a ring written at window_next_.
-  std::vector<double> cost_window_;
-  std::size_t window_count_ = 0, window_next_ = 0;
 
   // Rollout buffers, sample (t, i) at t * E + i.
   std::vector<std::byte> obs_;
@@ -222,7 +181,7 @@ class Ppo {
   Matrix h_, c_;  // lstm x E
   std::vector<double> episode_return_, episode_cost_;
   std::vector<long long> episode_length_;
-  std::vector<std::vector<double>> journal_;  // per env: actions of its current episode
+  EpisodeJournal journal_;  // the actions of each env's current episode
   std::vector<Episode> finished_;
 
   // Scratch (preallocated).

@@ -147,7 +147,7 @@ bool safe_name(const std::string& s) {
 }
 
 std::vector<std::string> parse_algos(const Parser& p, const toml::table& root) {
-  const auto& algo_schema = ppo::Params::schema();
+  const auto& algo_schema = ppo::Config::schema();
   std::vector<std::string> algos;
   const auto* algo_list = root.get_as<toml::array>("algos");
   if (!algo_list) p.fail("algos", "missing (a list, e.g. [\"ppo\", \"lppo\"])");
@@ -301,7 +301,7 @@ nlohmann::json RunSpec::to_json() const {
   for (const auto& e : evals) evals_json.push_back({{"label", e.label}, {"args", e.args}});
   // Hyper-parameters added after sweeps were first written stay out at their defaults, so that
   // those sweeps keep their hashes and their directories resume.
-  static const envs::KeyValues defaults = ppo::Params::schema().to_key_values(ppo::Params{});
+  static const envs::KeyValues defaults = ppo::Config::schema().to_key_values(ppo::Config{});
   envs::KeyValues described = params;
   for (const char* later :
        {"cost_gamma", "cost_gae_lambda", "lambda_optimizer", "lambda_cost_window",
@@ -403,7 +403,7 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
       static_cast<int>(p.integer(root, "checkpoint_every", 1, 1'000'000, 20));
 
   const std::vector<std::string> algos = parse_algos(p, root);
-  const auto& algo_schema = ppo::Params::schema();
+  const auto& algo_schema = ppo::Config::schema();
   const auto seeds = p.seeds(root.get("seeds"));
 
   const std::vector<EnvEntry> env_entries = parse_envs(p, root);

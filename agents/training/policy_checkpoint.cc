@@ -13,7 +13,7 @@ CheckpointInfo read_checkpoint(const std::filesystem::path& path) {
   try {
     info.env_id = h.at("env").get<std::string>();
     info.env_args = h.at("env_args").get<envs::KeyValues>();
-    info.params = ppo::Params::schema().parse(h.at("params").get<envs::KeyValues>());
+    info.params = ppo::Config::schema().parse(h.at("params").get<envs::KeyValues>());
     info.global_step = h.at("global_step").get<long long>();
   } catch (const std::exception& e) {
     throw nn::CheckpointError(path.string() + ": bad checkpoint header: " + e.what());

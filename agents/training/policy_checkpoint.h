@@ -18,7 +18,7 @@ namespace surgym::agents::training {
 struct CheckpointInfo {
   std::string env_id;
   envs::KeyValues env_args;
-  ppo::Params params;
+  ppo::Config params;
   long long global_step = 0;
   nn::Checkpoint checkpoint;
 };

@@ -152,108 +152,10 @@ RunTime load_run_time(const fs::path& path, long long update, const ProgressLog&
   return t;
 }
 
-// The warm start: clones the expert into the fresh network over bc_rounds rounds (DAgger after
-// the first), writes DIR/bc.json. False when stopped on request (nothing is kept).
-bool warm_start(const RunOptions& o, const envs::EnvFactory& factory, ppo::Ppo& algo) {
-  if (!o.experts) throw std::invalid_argument("bc_steps: no experts to clone in this program");
-  const auto start = Clock::now();
-  const ppo::Params& p = o.params;
-  nn::ActorCritic& net = algo.network();
-  bc::RecordOptions record;
-  record.expert = p.bc_expert;
-  record.steps = p.bc_steps;
-  record.num_envs = p.num_envs;
-  record.threads = std::min(o.threads, p.num_envs);
-  record.seed = o.seed;
-  record.gamma = p.gamma;
-  record.cost_gamma = p.cost_gamma;
-  record.critics = algo.lagrangian() ? 2 : 1;
-  bc::CloneOptions clone;
-  clone.epochs = p.bc_epochs;
-  clone.minibatch_size = p.bc_minibatch;
-  clone.learning_rate = p.bc_lr;
-  clone.vf_coef = p.vf_coef;
-  clone.max_grad_norm = p.max_grad_norm;
-  clone.bptt = p.bptt;
-  envs::Rng rng(o.seed ^ 0xB0C5EEDull);
-  std::function<void(const std::string&)> said;
-  if (o.progress) said = [&o](const std::string& line) { o.progress(line, true); };
-
-  // All rounds' observations are kept: check their size before any round is recorded.
-  constexpr std::size_t kMaxBytes = std::size_t(2) << 30;
-  const double per_env = std::ceil(double(p.bc_steps) / p.num_envs);
-  const double bytes =
-      per_env * p.num_envs * p.bc_rounds * double(factory()->spec().observation_space.byte_size());
-  if (bytes > double(kMaxBytes))
-    throw std::invalid_argument(
-        "bc_steps: " + std::to_string(p.bc_rounds) + " round(s) of " + std::to_string(p.bc_steps) +
-        " steps need " + std::to_string(static_cast<long long>(bytes / (1 << 20))) +
-        " MiB of observations, more than 2048 MiB: record fewer steps or rounds");
-
-  bc::Demonstrations all;
-  nlohmann::json rounds = nlohmann::json::array();
-  bc::CloneStats stats;
-  for (int round = 0; round < p.bc_rounds; ++round) {
-    const std::string who = round == 0 ? "'" + p.bc_expert + "'" : "the clone";
-    const std::string prefix = "behaviour cloning round " + std::to_string(round + 1) + "/" +
-                               std::to_string(p.bc_rounds) + ": ";
-    std::function<void(long long)> recorded;
-    if (o.progress)
-      recorded = [&](long long steps) {
-        if (steps == 0)
-          o.progress(prefix + who + " drives " + std::to_string(p.bc_steps) + " steps on " +
-                         std::to_string(p.num_envs) + " envs",
-                     true);
-        else
-          o.progress(prefix + "recorded " + std::to_string(steps) + "/" +
-                         std::to_string(p.bc_steps) + " steps",
-                     false);
-      };
-    record.round = round;
-    record.driver = round == 0 ? nullptr : &net;
-    record.max_bytes = kMaxBytes - all.obs.size();
-    const bc::Demonstrations demos =
-        bc::record(factory, o.experts, record, o.stop_requested, recorded);
-    if (demos.size() == 0) return false;
-    nlohmann::json summary = {{"driver", round == 0 ? p.bc_expert : "clone"},
-                              {"steps", demos.size()},
-                              {"episodes", demos.episodes},
-                              {"mean_return", demos.mean_return},
-                              {"mean_cost", demos.mean_cost},
-                              {"mean_length", demos.mean_length}};
-    std::string metrics;
-    for (std::size_t m = 0; m < demos.metric_names.size(); ++m) {
-      summary["episode/" + demos.metric_names[m]] = demos.metric_means[m];
-      metrics += ", " + demos.metric_names[m] + " " + cell(demos.metric_means[m]);
-    }
-    if (said)
-      said(prefix + std::to_string(demos.episodes) + " episodes ended: return " +
-           cell(demos.mean_return) + ", cost " + cell(demos.mean_cost) + ", length " +
-           cell(demos.mean_length) + metrics);
-    bc::fit_normalizer(net, demos);
-    all.append(demos);
-    stats = bc::clone(net, all, clone, rng, said);
-    summary["accuracy"] = stats.accuracy;
-    summary["nll"] = stats.nll;
-    summary["value_loss"] = stats.value_loss;
-    rounds.push_back(summary);
-  }
-  fs::create_directories(o.out);
-  write_json(o.out / "bc.json", {{"expert", p.bc_expert},
-                                 {"steps", all.size()},
-                                 {"epochs", p.bc_epochs},
-                                 {"accuracy", stats.accuracy},
-                                 {"nll", stats.nll},
-                                 {"value_loss", stats.value_loss},
-                                 {"rounds", rounds},
-                                 {"wall_s", seconds_since(start)}});
-  return true;
-}
-
 }  // namespace
 
 nlohmann::json run_config(const RunOptions& o) {
-  nlohmann::json params = ppo::Params::schema().to_key_values(o.params);
+  nlohmann::json params = ppo::Config::schema().to_key_values(o.params);
   nlohmann::json config = {{"format", "surgym-run-v1"},
                            {"env", o.env_id},
                            {"env_args", o.env_args},
@@ -275,7 +177,7 @@ RunOptions load_run_config(const fs::path& run_dir) {
     o.env_id = json.at("env").get<std::string>();
     o.env_args = json.at("env_args").get<envs::KeyValues>();
     o.seed = json.at("seed").get<std::uint64_t>();
-    o.params = ppo::Params::schema().parse(json.at("params").get<envs::KeyValues>());
+    o.params = ppo::Config::schema().parse(json.at("params").get<envs::KeyValues>());
     o.init_from = json.value("init_from", "");
     o.out = run_dir;
     return o;
@@ -328,7 +230,23 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
       for (double v : checkpoint.header.value(key, std::vector<double>())) recent->push_back(v);
   } else {
     if (!o.init_from.empty()) algo.initialize_from(nn::Checkpoint::load(o.init_from));
-    if (o.params.bc_steps > 0 && !warm_start(o, factory, algo)) return {};
+    if (o.params.bc_steps > 0) {
+      bc::WarmStartContext context;
+      context.num_envs = o.params.num_envs;
+      context.threads = o.threads;
+      context.seed = o.seed;
+      context.gamma = o.params.gamma;
+      context.cost_gamma = o.params.cost_gamma;
+      context.critics = algo.lagrangian() ? 2 : 1;
+      context.vf_coef = o.params.vf_coef;
+      context.max_grad_norm = o.params.max_grad_norm;
+      context.bptt = o.params.bptt;
+      context.out = o.out;
+      context.experts = o.experts;
+      context.progress = o.progress;
+      context.stop_requested = o.stop_requested;
+      if (!bc::warm_start(o.params, context, factory, algo.network())) return {};
+    }
     algo.start(vector);
   }
   // A finished run resumed (a sweep evaluating it) has nothing to train: its files stay as the

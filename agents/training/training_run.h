@@ -18,7 +18,7 @@
 #include <functional>
 #include <string>
 
-#include "agents/bc/behaviour_cloning.h"
+#include "agents/bc/warm_start.h"
 #include "agents/ppo/ppo.h"
 #include "envs/core/config.h"
 #include "envs/core/registry.h"
@@ -28,7 +28,7 @@ namespace surgym::agents::training {
 struct RunOptions {
   std::string env_id;
   envs::KeyValues env_args;
-  ppo::Params params;
+  ppo::Config params;
   std::uint64_t seed = 1;
   int threads = 1;  // rollout threads; never changes the results
   std::filesystem::path out;
@@ -38,7 +38,7 @@ struct RunOptions {
   // with the same architecture) instead of a fresh initialisation. Part of the config.
   std::filesystem::path init_from;
   // The experts a warm start (params.bc_steps > 0) can clone, by params.bc_expert.
-  bc::ExpertFactory experts;
+  PolicyMaker experts;
   // Prints a progress line now and then (a terminal: rewritten in place).
   std::function<void(const std::string& line, bool final)> progress;
   // Polled after each update; true stops the run with a checkpoint.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <charconv>
+#include <concepts>
 #include <functional>
 #include <iomanip>
 #include <map>
@@ -101,6 +102,18 @@ class ConfigSchema {
         [=](const Config& c) { return c.*member; });
   }
 
+  // Adds every field of `part`, the schema of one of Config's base classes: a config composed
+  // of parts (an algorithm's, a network's, ...) reads and writes as one flat list of keys.
+  template <class Part>
+  requires std::derived_from<Config, Part> ConfigSchema& include(const ConfigSchema<Part>& part) {
+    for (const auto& f : part.fields_)
+      fields_.push_back(
+          {f.info,
+           [set = f.set](Config& c, const std::string& v) { return set(static_cast<Part&>(c), v); },
+           [get = f.get](const Config& c) { return get(static_cast<const Part&>(c)); }});
+    return *this;
+  }
+
   // Defaults overridden by `args`; throws ConfigError on an unknown key or a bad value.
   Config parse(const KeyValues& args) const {
     Config config;
@@ -169,6 +182,9 @@ class ConfigSchema {
   static std::string range_text(const char* kind, double low, double high) {
     return std::string(kind) + " in [" + number_text(low) + ", " + number_text(high) + "]";
   }
+
+  template <class>
+  friend class ConfigSchema;
 
   std::string owner_;
   std::vector<Field> fields_;

@@ -40,7 +40,7 @@ VectorEnv::VectorEnv(const EnvFactory& factory, int num_envs, int num_threads)
   has_final_.resize(num_envs);
   cut_.resize(num_envs);
   episode_.resize(num_envs);
-  first_limit_.resize(num_envs);
+  cut_after_.resize(num_envs);
 }
 
 VectorEnv::~VectorEnv() {
@@ -75,46 +75,41 @@ std::span<const double> VectorEnv::final_info(int i) const {
 
 void VectorEnv::reset(std::optional<std::uint64_t> seed) {
   seed_ = seed;
-  episodic_ = false;
-  std::fill(first_limit_.begin(), first_limit_.end(), 0);
+  planner_ = nullptr;
   run(Job::kReset);
 }
 
-void VectorEnv::reset_episodic(std::uint64_t seed,
-                               std::span<const long long> first_episode_limits) {
-  if (!first_episode_limits.empty() &&
-      first_episode_limits.size() != static_cast<std::size_t>(num_envs_))
-    throw std::invalid_argument("VectorEnv::reset_episodic: one first-episode limit per env");
-  seed_ = seed;
-  episodic_ = true;
-  std::fill(first_limit_.begin(), first_limit_.end(), 0);
-  std::copy(first_episode_limits.begin(), first_episode_limits.end(), first_limit_.begin());
+void VectorEnv::reset_planned(EpisodePlanner planner, std::span<const std::uint64_t> first_episodes) {
+  if (!first_episodes.empty() && first_episodes.size() != static_cast<std::size_t>(num_envs_))
+    throw std::invalid_argument("VectorEnv::reset_planned: one first episode per env needed");
+  planner_ = std::move(planner);
+  first_episodes_ = first_episodes;
   run(Job::kReset);
+  first_episodes_ = {};
 }
 
-bool VectorEnv::at_first_episode_limit(int i) const {
-  return episode_[i] == 0 && first_limit_[i] > 0 && envs_[i]->elapsed_steps() >= first_limit_[i];
+void VectorEnv::for_each_env(const EnvJob& job) {
+  each_ = &job;
+  try {
+    run(Job::kEach);
+  } catch (...) {
+    each_ = nullptr;
+    throw;
+  }
+  each_ = nullptr;
 }
 
-std::uint64_t VectorEnv::episode_seed(std::uint64_t seed, int env, std::uint64_t episode) {
-  // splitmix64 finaliser over the three numbers: distinct, well-mixed seeds.
-  std::uint64_t z = seed ^ (0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(env) + 1)) ^
-                    (0xD1B54A32D192ED03ull * (episode + 1));
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-void VectorEnv::replay(std::span<Replay> replays) {
-  if (!episodic_ || !seed_) throw std::logic_error("VectorEnv::replay needs reset_episodic first");
-  if (replays.size() != static_cast<std::size_t>(num_envs_))
-    throw std::invalid_argument("VectorEnv::replay: one entry per env needed");
-  for (int i = 0; i < num_envs_; ++i)
-    if (replays[i].actions.size() % action_size_ != 0)
-      throw std::invalid_argument("VectorEnv::replay: env " + std::to_string(i) +
-                                  "'s actions are not whole actions");
-  replays_ = replays;
-  run(Job::kReplay);
+void VectorEnv::start_episode(int i, bool first) {
+  std::optional<std::uint64_t> seed;
+  cut_after_[i] = 0;
+  if (planner_) {
+    const EpisodePlan plan = planner_(i, episode_[i]);
+    seed = plan.seed;
+    cut_after_[i] = plan.cut_after;
+  } else if (first && seed_) {
+    seed = *seed_ + static_cast<std::uint64_t>(i);
+  }
+  envs_[i]->reset(seed, obs_slot(i), info_slot(infos_, i));
 }
 
 void VectorEnv::step(std::span<const double> actions) {
@@ -170,40 +165,21 @@ void VectorEnv::do_job(Job job, int worker) {
           envs_[i].reset();
           break;
         case Job::kReset:
-          episode_[i] = 0;
-          envs_[i]->reset(episodic_ ? std::optional(episode_seed(*seed_, i, 0))
-                          : seed_   ? std::optional(*seed_ + i)
-                                    : std::nullopt,
-                          obs_slot(i), info_slot(infos_, i));
+          episode_[i] = first_episodes_.empty() ? 0 : first_episodes_[i];
+          start_episode(i, true);
           has_final_[i] = cut_[i] = 0;
           break;
-        case Job::kReplay: {
-          Replay& r = replays_[i];
-          episode_[i] = r.episode;
-          envs_[i]->reset(episode_seed(*seed_, i, r.episode), obs_slot(i), info_slot(infos_, i));
-          has_final_[i] = cut_[i] = 0;
-          r.reward_sum = r.cost_sum = 0;
-          for (std::size_t k = 0; k < r.actions.size(); k += action_size_) {
-            const StepResult step = envs_[i]->step(r.actions.subspan(k, action_size_), obs_slot(i),
-                                                   info_slot(infos_, i));
-            r.reward_sum += step.reward;
-            r.cost_sum += step.cost;
-            const bool ended = step.terminated || step.truncated || at_first_episode_limit(i);
-            if (ended && k + action_size_ < r.actions.size())
-              throw std::runtime_error(spec().id + " env " + std::to_string(i) +
-                                       ": replayed episode ended early (step " +
-                                       std::to_string(k / action_size_) +
-                                       "): the journal does not match this env");
-          }
+        case Job::kEach:
+          (*each_)(i, *envs_[i], obs_slot(i), info_slot(infos_, i));
           break;
-        }
         case Job::kStep: {
           const StepResult r = envs_[i]->step(actions_.subspan(i * action_size_, action_size_),
                                               obs_slot(i), info_slot(infos_, i));
           rewards_[i] = r.reward;
           costs_[i] = r.cost;
           terminated_[i] = r.terminated;
-          cut_[i] = !r.terminated && !r.truncated && at_first_episode_limit(i);
+          cut_[i] = !r.terminated && !r.truncated && cut_after_[i] > 0 &&
+                    envs_[i]->elapsed_steps() >= cut_after_[i];
           truncated_[i] = r.truncated || cut_[i];
           has_final_[i] = r.terminated || truncated_[i];
           if (has_final_[i]) {
@@ -211,9 +187,7 @@ void VectorEnv::do_job(Job job, int worker) {
             std::memcpy(info_slot(final_infos_, i).data(), info_slot(infos_, i).data(),
                         info_size_ * sizeof(double));
             ++episode_[i];
-            envs_[i]->reset(
-                episodic_ ? std::optional(episode_seed(*seed_, i, episode_[i])) : std::nullopt,
-                obs_slot(i), info_slot(infos_, i));
+            start_episode(i, false);
           }
           break;
         }

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -36,26 +37,27 @@ class VectorEnv {
 
   // Resets every env; with a seed, env i is seeded with seed + i.
   void reset(std::optional<std::uint64_t> seed = std::nullopt);
-  // Resets every env for a resumable run: episode k of env i (k = 0 now, counting autoresets)
-  // is seeded with episode_seed(seed, i, k), so an env's state is a function of its episode
-  // index and the actions taken since that episode began, which replay() re-enacts.
-  // With first_episode_limits (one per env; 0 = none), env i's episode 0 is cut after that many
-  // steps, reported as truncated, so that the envs' later episodes run out of phase.
-  void reset_episodic(std::uint64_t seed, std::span<const long long> first_episode_limits = {});
-  static std::uint64_t episode_seed(std::uint64_t seed, int env, std::uint64_t episode);
-  // Episode index of env i since reset_episodic (0 after a plain reset).
-  std::uint64_t episode_index(int i) const { return episode_[i]; }
-  // Where one env of a reset_episodic run stands, and what re-enacting it summed.
-  struct Replay {
-    std::uint64_t episode = 0;
-    std::span<const double> actions;      // the episode's actions so far, action size each
-    double reward_sum = 0, cost_sum = 0;  // outputs
+  // What a caller decides of each episode (a resumable training run, agents/core/rollout.h):
+  // its seed, and a step count after which the pool cuts it short, reported as truncated with
+  // cut(i) true (0 = no cut).
+  struct EpisodePlan {
+    std::optional<std::uint64_t> seed;
+    long long cut_after = 0;
   };
-  // Puts env i at episode replays[i].episode after its actions, each env on its own worker;
-  // slot i of the batch buffers then holds the resulting observation and info. The run's seed
-  // must be given to reset_episodic first. Throws if the episode ends before its actions do
-  // (the env is not deterministic, or the journal is from another run).
-  void replay(std::span<Replay> replays);
+  // Called for env i's episode k (0 at reset, counting autoresets), on env i's worker.
+  using EpisodePlanner = std::function<EpisodePlan(int env, std::uint64_t episode)>;
+  // Resets env i to its episode first_episodes[i] (0 for all when empty), each episode as
+  // `planner` says.
+  void reset_planned(EpisodePlanner planner, std::span<const std::uint64_t> first_episodes = {});
+  // Episode index of env i since the last reset (counting autoresets).
+  std::uint64_t episode_index(int i) const { return episode_[i]; }
+
+  // Runs job(i, env i, its observation slot, its info slot) for every env, each on the worker
+  // that owns it (GL contexts are per thread), e.g. to re-enact a journal of actions; rethrows
+  // the first error. The slots then hold what the job left there.
+  using EnvJob =
+      std::function<void(int i, Env& env, std::span<std::byte> obs, std::span<double> info)>;
+  void for_each_env(const EnvJob& job);
 
   // `actions` holds num_envs() x action size doubles, env-major. All actions are validated
   // before any env moves: an invalid one throws InvalidAction naming the env, and nothing
@@ -75,7 +77,7 @@ class VectorEnv {
   std::span<const double> infos() const { return infos_; }
   std::span<const double> info(int i) const;
   bool has_final(int i) const { return has_final_[i] != 0; }
-  // Whether env i's episode ended in the last step() by its first-episode limit.
+  // Whether env i's episode ended in the last step() by its plan's cut_after.
   bool cut(int i) const { return cut_[i] != 0; }
   std::span<const std::byte> final_observation(int i) const { return slot(final_obs_, i); }
   std::span<const double> final_info(int i) const;
@@ -85,12 +87,13 @@ class VectorEnv {
   Env& env(int i) { return *envs_[i]; }
 
  private:
-  enum class Job { kNone, kBuild, kReset, kStep, kReplay, kDestroy, kExit };
+  enum class Job { kNone, kBuild, kReset, kStep, kEach, kDestroy, kExit };
 
   std::span<const std::byte> slot(const std::vector<std::byte>& buffer, int i) const;
   std::span<std::byte> obs_slot(int i);
   std::span<double> info_slot(std::vector<double>& buffer, int i);
-  bool at_first_episode_limit(int i) const;
+  // Starts env i's episode episode_[i] as planned (a plain reset: seed + i, then unseeded).
+  void start_episode(int i, bool first);
   // Runs `job` on every worker (the calling thread is worker 0) and waits for all of them.
   void run(Job job);
   void worker_loop(int worker);
@@ -105,10 +108,11 @@ class VectorEnv {
   std::vector<std::uint8_t> terminated_, truncated_, has_final_, cut_;
   std::span<const double> actions_;
   std::optional<std::uint64_t> seed_;
-  bool episodic_ = false;               // reset_episodic seeding in force
-  std::vector<std::uint64_t> episode_;  // per env
-  std::vector<long long> first_limit_;  // per env, 0 = none (reset_episodic's)
-  std::span<Replay> replays_;
+  EpisodePlanner planner_;                         // empty: a plain reset
+  std::span<const std::uint64_t> first_episodes_;  // during a planned reset only
+  std::vector<std::uint64_t> episode_;             // per env
+  std::vector<long long> cut_after_;               // per env: its current episode's plan
+  const EnvJob* each_ = nullptr;                   // during for_each_env only
 
   std::vector<std::thread> threads_;
   std::vector<std::exception_ptr> errors_;  // one per worker

@@ -135,20 +135,22 @@ std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std
   return supervised ? supervise(std::move(policy), env) : std::move(policy);
 }
 
-agents::bc::ExpertFactory bc_experts(std::uint64_t seed) {
-  // A policy as the expert of a behaviour-cloning warm start.
-  class PolicyExpert : public agents::bc::Expert {
+agents::PolicyMaker bc_experts() {
+  // A named policy as the expert of a behaviour-cloning warm start.
+  class PolicyExpert : public agents::Policy {
    public:
-    explicit PolicyExpert(std::unique_ptr<Policy> policy) : policy_(std::move(policy)) {}
-    void reset() override { policy_->reset(); }
-    void act(std::span<const std::byte> obs, std::span<double> action) override {
-      policy_->act(obs, action);
+    explicit PolicyExpert(std::unique_ptr<tools::Policy> policy) : policy_(std::move(policy)) {}
+    void reset(int) override { policy_->reset(); }
+    void act(const agents::ObservationBatch& obs, std::span<double> action) override {
+      policy_->act(obs.slot(0), action);
     }
+    std::string in_control() const override { return policy_->in_control(); }
 
    private:
-    std::unique_ptr<Policy> policy_;
+    std::unique_ptr<tools::Policy> policy_;
   };
-  return [seed](const std::string& name, envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
+  return [](const std::string& name, envs::Env& env,
+            std::uint64_t seed) -> std::unique_ptr<agents::Policy> {
     return std::make_unique<PolicyExpert>(make_policy(name, env, seed, false));
   };
 }

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "agents/bc/behaviour_cloning.h"
+#include "agents/core/policy.h"
 #include "envs/core/config.h"
 #include "envs/core/env.h"
 
@@ -36,8 +36,8 @@ class Policy {
 std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
                                     bool supervised);
 // The named policies (make_policy, unsupervised) as the experts a warm start can clone
-// (`surgym train --bc-steps`); `seed` seeds the random one.
-agents::bc::ExpertFactory bc_experts(std::uint64_t seed);
+// (`surgym train --bc-steps`).
+agents::PolicyMaker bc_experts();
 // A trained policy from a checkpoint (`surgym train`), for an env made from the checkpoint's
 // env id and arguments (env_for_checkpoint).
 std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,

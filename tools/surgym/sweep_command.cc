@@ -147,7 +147,7 @@ void run_one(const fs::path& dir) {
   training::RunOptions o;
   o.env_id = spec.env_id;
   o.env_args = spec.env_args;
-  o.params = agents::ppo::Params::schema().parse(spec.params);
+  o.params = agents::ppo::Config::schema().parse(spec.params);
   o.seed = spec.seed;
   o.threads = spec.threads;
   o.out = dir / "train";
@@ -170,7 +170,7 @@ void run_one(const fs::path& dir) {
     }
   };
   o.stop_requested = [] { return interrupted(); };
-  o.experts = bc_experts(o.seed);
+  o.experts = bc_experts();
   const auto trained = training::train(o, env_registry());
   if (!trained.finished && trained.checkpoint.empty())
     throw Interrupted("run " + spec.name + " stopped during its warm start; it starts over");

@@ -67,7 +67,7 @@ void run_train(TrainArgs& a) {
   if (resuming) {
     // The saved run is the default; what the command line gives must agree with it.
     o = training::load_run_config(a.out);
-    given = agents::ppo::Params::schema().to_key_values(o.params);
+    given = agents::ppo::Config::schema().to_key_values(o.params);
     if (a.env_option->count()) o.env_id = a.env;
     if (a.env_arg_option->count()) o.env_args = parse_env_args(a.env_args);
     if (a.seed_option->count()) o.seed = a.seed;
@@ -77,7 +77,7 @@ void run_train(TrainArgs& a) {
     o.env_args = parse_env_args(a.env_args);
     o.seed = a.seed;
   }
-  const auto& schema = agents::ppo::Params::schema();
+  const auto& schema = agents::ppo::Config::schema();
   for (const auto& [key, option] : a.param_options) {
     if (!option->count()) continue;
     // Each flag alone first, so that an error names the flag as typed.
@@ -101,7 +101,7 @@ void run_train(TrainArgs& a) {
   ProgressPrinter printer;
   if (!a.quiet) o.progress = [&printer](const std::string& line, bool f) { printer(line, f); };
   o.stop_requested = [] { return interrupted(); };
-  o.experts = bc_experts(o.seed);
+  o.experts = bc_experts();
 
   const auto result = training::train(o, env_registry());
   if (printer.tty() && !a.quiet) std::fprintf(stderr, "\n");
@@ -157,7 +157,7 @@ void add_train(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   // Every hyper-parameter is a flag: --learning-rate for learning_rate, with its default.
-  for (const auto& field : agents::ppo::Params::schema().describe()) {
+  for (const auto& field : agents::ppo::Config::schema().describe()) {
     a->param_options[field.name] = cmd->add_option(flag_name(field.name), a->params[field.name],
                                                    field.doc + " (" + field.allowed + ")")
                                        ->default_str(field.default_value)

@@ -27,22 +27,23 @@ namespace fs = std::filesystem;
 using testing::error_of;
 
 // Steps towards the target: Discrete(3) left / right, or the Box move that lands on it.
-class TowardsTarget : public Expert {
+class TowardsTarget : public Policy {
  public:
   explicit TowardsTarget(bool box) : box_(box) {}
-  void act(std::span<const std::byte> obs, std::span<double> action) override {
+  void act(const ObservationBatch& obs, std::span<double> action) override {
     float x[2];
-    std::memcpy(x, obs.data(), sizeof(x));
+    std::memcpy(x, obs.data, sizeof(x));
     const double gap = double(x[1]) - double(x[0]);
     action[0] = box_ ? std::clamp(gap / 0.1, -1.0, 1.0) : (gap > 0 ? 2 : 0);
   }
+  std::string in_control() const override { return "towards"; }
 
  private:
   bool box_;
 };
 
-ExpertFactory experts() {
-  return [](const std::string& name, envs::Env& env) -> std::unique_ptr<Expert> {
+PolicyMaker experts() {
+  return [](const std::string& name, envs::Env& env, std::uint64_t) -> std::unique_ptr<Policy> {
     if (name != "towards") throw std::invalid_argument("unknown expert '" + name + "'");
     return std::make_unique<TowardsTarget>(env.spec().action_space.kind() ==
                                            envs::Space::Kind::kBox);

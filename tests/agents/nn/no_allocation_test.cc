@@ -202,7 +202,7 @@ TEST(NoAllocation, Lstm) {
 // of a recurrent policy on Target-v0, after a warm-up iteration.
 TEST(NoAllocation, PpoCollectAndUpdate) {
   for (const int lstm : {0, 8}) {
-    ppo::Params p;
+    ppo::Config p;
     p.algo = "lppo";
     p.num_envs = 4;
     p.num_steps = 32;
@@ -225,7 +225,7 @@ TEST(NoAllocation, PpoCollectAndUpdate) {
 // The same with the reward critic on the policy's inputs and the cost critic in a body of its
 // own (reward_critic_state = false): Target-v0's target taken as critic-only state.
 TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
-  ppo::Params p;
+  ppo::Config p;
   p.algo = "lppo";
   p.num_envs = 4;
   p.num_steps = 32;

@@ -17,8 +17,8 @@ namespace {
 
 using testing::error_of;
 
-Params toy_params(const std::string& algo = "ppo") {
-  Params p;
+Config toy_params(const std::string& algo = "ppo") {
+  Config p;
   p.algo = algo;
   p.num_envs = 8;
   p.num_steps = 32;
@@ -34,7 +34,7 @@ struct Curve {
   double final_mean = 0, final_cost = 0;                     // over the last 100 episodes
 };
 
-Curve run(const Params& p, const envs::KeyValues& env_args, std::uint64_t seed) {
+Curve run(const Config& p, const envs::KeyValues& env_args, std::uint64_t seed) {
   envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", env_args), p.num_envs);
   Ppo algo(p, vector.spec(), seed);
   algo.start(vector);
@@ -75,7 +75,7 @@ TEST(Ppo, LearnsDiscreteMultiDiscreteAndContinuous) {
 }
 
 TEST(Ppo, RecurrentPolicyLearns) {
-  Params p = toy_params();
+  Config p = toy_params();
   p.lstm = 16;
   p.bptt = 8;
   p.total_steps = 8 * 32 * 60;
@@ -113,7 +113,7 @@ TEST(Ppo, RewardCurveMatchesGolden) {
 }
 
 TEST(Lppo, LambdaRisesWhileCostAboveLimit) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.cost_limit = 0.5;  // every episode costs at least 1
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   EXPECT_GT(curve.lambdas.back(), p.lambda_init + 0.5);
@@ -122,7 +122,7 @@ TEST(Lppo, LambdaRisesWhileCostAboveLimit) {
 }
 
 TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.cost_limit = 1000;  // an episode costs at most 20
   p.lambda_init = 0;
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
@@ -131,8 +131,8 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
 
 // An L-PPO run whose episode costs cross d: the first rollouts' episodes cost 15-17, a trained
 // policy's 5-6, against d = 8; the multiplier starts at 0.3.
-Params crossing_params(const std::string& optimizer, double lambda_lr) {
-  Params p = toy_params("lppo");
+Config crossing_params(const std::string& optimizer, double lambda_lr) {
+  Config p = toy_params("lppo");
   p.lambda_optimizer = optimizer;
   p.lambda_lr = lambda_lr;
   p.lambda_init = 0.3;
@@ -143,7 +143,7 @@ Params crossing_params(const std::string& optimizer, double lambda_lr) {
 // lambda_optimizer=sgd steps lambda by lambda_lr times the rollout's mean episode cost minus d,
 // down as well as up, and not below 0.
 TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
-  const Params p = crossing_params("sgd", 0.05);
+  const Config p = crossing_params("sgd", 0.05);
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
   double lambda = p.lambda_init;
   int up = 0, down = 0;
@@ -164,7 +164,7 @@ TEST(Lppo, SgdMultiplierStepsByItsRateTimesTheExcess) {
 // kd times the cost's rise since the multiplier's last step, and not below 0. The costs fall
 // under d as the policy learns, so the proportional term pulls lambda under the integral.
 TEST(Lppo, PidMultiplierAddsGainsOnTheExcessAndTheRiseToTheIntegral) {
-  Params p = crossing_params("pid", 0.02);
+  Config p = crossing_params("pid", 0.02);
   p.lambda_kp = 0.05;
   p.lambda_kd = 0.1;
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
@@ -188,7 +188,7 @@ TEST(Lppo, PidMultiplierAddsGainsOnTheExcessAndTheRiseToTheIntegral) {
 }
 
 TEST(Lppo, PidGainsWithoutPidAreRefused) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.lambda_optimizer = "sgd";
   p.lambda_kp = 1;
   EXPECT_EQ(error_of([&] { p.validate(); }),
@@ -199,7 +199,7 @@ TEST(Lppo, PidGainsWithoutPidAreRefused) {
 // also after rollouts in which none finished (2 envs x 4 steps against episodes of up to 20
 // steps: most rollouts finish none), so envs whose episodes end together still move it.
 TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.num_envs = 2;
   p.num_steps = 4;
   p.minibatch_size = 8;
@@ -244,7 +244,7 @@ TEST(Lppo, CostWindowStepsLambdaOnTheLastEpisodesAtEveryUpdate) {
 // (0 or 1), against d = 0.5: down once most episodes succeed, though every episode's summed
 // cost (1 a step, at least 2) is above d, so on the cost lambda could only rise.
 TEST(Lppo, CostMetricStepsLambdaOnThatMetricInsteadOfTheCost) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.lambda_optimizer = "sgd";
   p.lambda_lr = 0.05;
   p.lambda_init = 0.3;
@@ -277,7 +277,7 @@ TEST(Lppo, CostMetricStepsLambdaOnThatMetricInsteadOfTheCost) {
 }
 
 TEST(Lppo, UnknownCostMetricIsNamedWithTheEnvsMetrics) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.lambda_cost_metric = "collisions";
   envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"action", "discrete"}}),
                          p.num_envs);
@@ -292,7 +292,7 @@ TEST(Lppo, UnknownCostMetricIsNamedWithTheEnvsMetrics) {
 // phase, so the whole episodes end in more rollouts than when all start together.
 TEST(Ppo, StaggeredStartsReportOnlyWholeEpisodes) {
   const auto rollouts_with_episodes = [](long long stagger, int& partial) {
-    Params p = toy_params();
+    Config p = toy_params();
     p.num_envs = 4;
     p.num_steps = 2;
     p.minibatch_size = 8;
@@ -322,7 +322,7 @@ TEST(Ppo, StaggeredStartsReportOnlyWholeEpisodes) {
 // A checkpoint whose window holds more episode costs than this run's window can take is refused
 // with a message that names both sizes.
 TEST(Lppo, CheckpointWithALargerCostWindowIsRefused) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   p.lambda_cost_window = 20;
   const envs::EnvFactory factory =
       testing::toy_registry().factory("Target-v0", {{"action", "discrete"}, {"cost", "1"}});
@@ -346,7 +346,7 @@ TEST(Lppo, CheckpointWithALargerCostWindowIsRefused) {
 // learns to go slow (cost 0, return 0.44-0.47 against PPO's 0.69-0.71).
 TEST(Lppo, KeepsAnAvoidableCostUnderTheLimitWherePpoDoesNot) {
   for (std::uint64_t seed : {1, 2, 3}) {
-    Params p = toy_params("ppo");
+    Config p = toy_params("ppo");
     p.total_steps = 8 * 32 * 100;
     const Curve ppo = run(p, {{"action", "speed"}}, seed);
     p.algo = "lppo";
@@ -362,7 +362,7 @@ TEST(Lppo, KeepsAnAvoidableCostUnderTheLimitWherePpoDoesNot) {
 // it (cost 1 per contact against reward 0.01 per step must not hand the policy to the cost);
 // without it, it is (A_r - lambda A_c) / (1 + lambda) on the raw rows.
 TEST(Lppo, PolicyAdvantageStandardisesEachCriticSeparately) {
-  Params p = toy_params("lppo");
+  Config p = toy_params("lppo");
   const int N = 6;
   nn::Matrix adv(2, N);
   adv << 0.01f, -0.02f, 0.03f, 0.00f, 0.02f, -0.04f,  // reward
@@ -434,7 +434,7 @@ TEST(Lppo, EachCriticHasItsOwnDiscountAndGaeLambda) {
 // Central differences of the total loss against its analytic gradient, on points away from the
 // clipping kinks.
 TEST(PpoLoss, GradientMatchesFiniteDifferences) {
-  Params p;
+  Config p;
   p.clip_coef = 0.2;
   const int M = 6;
   nn::Vector logp(M), entropy(M), old_logp(M), adv(M), dlogp, dentropy;
@@ -475,7 +475,7 @@ TEST(PpoLoss, GradientMatchesFiniteDifferences) {
 }
 
 TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
-  const auto& schema = Params::schema();
+  const auto& schema = Config::schema();
   EXPECT_NE(error_of([&] {
               schema.parse({{"learning_rate", "-1"}});
             }).find("learning_rate"),
@@ -484,7 +484,7 @@ TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
               schema.parse({{"algo", "sac"}});
             }).find("ppo, lppo"),
             std::string::npos);
-  Params p;
+  Config p;
   p.num_envs = 2;
   p.num_steps = 16;
   p.minibatch_size = 64;
@@ -504,7 +504,7 @@ TEST(Params, OutOfRangeAndInconsistentValuesAreNamed) {
               schema.parse({{"stagger_steps", "-1"}});
             }).find("stagger_steps"),
             std::string::npos);
-  Params q;
+  Config q;
   q.hidden = "64,x";
   EXPECT_NE(error_of([&] { q.validate(); }).find("hidden"), std::string::npos);
 }
@@ -514,7 +514,7 @@ TEST(Ppo, UnsupportedActionSpaceSaysWhichAreSupported) {
   spec.id = "Dict";
   spec.observation_space = envs::Space::box({2}, -1, 1);
   spec.action_space = envs::Space::dict({{"a", envs::Space::discrete(2)}});
-  const std::string error = error_of([&] { Ppo(Params{}, spec, 1); });
+  const std::string error = error_of([&] { Ppo(Config{}, spec, 1); });
   EXPECT_NE(error.find("supported are Discrete, MultiDiscrete and a 1-D Box"), std::string::npos)
       << error;
 }

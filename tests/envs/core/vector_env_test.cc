@@ -75,12 +75,14 @@ TEST(VectorEnvTest, SameStepAutoresetKeepsFinalObservation) {
   EXPECT_EQ(vec.env(0).elapsed_steps(), 1);
 }
 
-TEST(VectorEnvTest, FirstEpisodeLimitsCutOnlyTheFirstEpisodeAndHoldThroughReplay) {
+TEST(VectorEnvTest, PlannedCutsEndOnlyThePlannedEpisode) {
   const auto factory = fixture({{"max_steps", "10"}});
-  const long long limits[] = {0, 3};
   const std::vector<double> still(4, 0.0);  // no motion: no episode reaches the goal
   VectorEnv vec(factory, 2, 2);
-  vec.reset_episodic(7, limits);
+  // Env 1's first episode is cut after 3 steps; every other episode runs to its time limit.
+  vec.reset_planned([](int i, std::uint64_t episode) {
+    return VectorEnv::EpisodePlan{7 + episode, i == 1 && episode == 0 ? 3 : 0};
+  });
   for (int t = 1; t <= 13; ++t) {
     vec.step(still);
     ASSERT_FALSE(vec.terminated()[0] || vec.terminated()[1]) << "step " << t;
@@ -91,24 +93,26 @@ TEST(VectorEnvTest, FirstEpisodeLimitsCutOnlyTheFirstEpisodeAndHoldThroughReplay
     EXPECT_EQ(vec.truncated()[1] != 0, t == 3 || t == 13) << "step " << t;
   }
   EXPECT_EQ(vec.episode_index(1), 2u);
+  EXPECT_THROW(vec.reset_planned(nullptr, std::vector<std::uint64_t>(1, 0)), std::invalid_argument);
+  // A plain reset drops the plan.
+  vec.reset(1);
+  for (int t = 0; t < 3; ++t) vec.step(still);
+  EXPECT_FALSE(vec.has_final(1));
+}
 
-  // Resumed two steps into env 1's first episode, the cut comes at the same step.
-  VectorEnv resumed(factory, 2, 1);
-  resumed.reset_episodic(7, limits);
-  std::vector<VectorEnv::Replay> replays(2);
-  replays[1].actions = std::span(still).first(4);
-  resumed.replay(replays);
-  resumed.step(still);
-  EXPECT_TRUE(resumed.cut(1));
-  // A journal that runs past the cut is not this run's.
-  const std::vector<double> longer(8, 0.0);
-  replays[1].actions = longer;
-  EXPECT_THROW(resumed.replay(replays), std::runtime_error);
-  EXPECT_THROW(resumed.reset_episodic(7, std::span(limits).first(1)), std::invalid_argument);
-  // A plain reset drops the limits.
-  resumed.reset(1);
-  for (int t = 0; t < 3; ++t) resumed.step(still);
-  EXPECT_FALSE(resumed.has_final(1));
+TEST(VectorEnvTest, ForEachEnvRunsOnEveryEnvAndReportsErrors) {
+  VectorEnv vec(fixture({}), 3, 2);
+  vec.reset(2);
+  std::vector<int> seen(3, 0);
+  vec.for_each_env([&](int i, Env& env, std::span<std::byte> obs, std::span<double>) {
+    seen[i] = env.elapsed_steps() + 1;
+    EXPECT_EQ(obs.data(), vec.observation(i).data());
+  });
+  EXPECT_EQ(seen, std::vector<int>(3, 1));
+  EXPECT_THROW(vec.for_each_env([](int i, Env&, std::span<std::byte>, std::span<double>) {
+    if (i == 1) throw std::runtime_error("env 1");
+  }),
+               std::runtime_error);
 }
 
 TEST(VectorEnvTest, InvalidActionNamesEnvAndChangesNothing) {
