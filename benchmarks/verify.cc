@@ -112,24 +112,25 @@ nlohmann::json run_verify(const BenchOptions& options) {
       agents::training::RunOptions run;
       run.env_id = "ColonNavSafe-v0";
       run.env_args = {{"colon", "S0"}};
-      run.params.algo = "lppo";
-      run.params.total_steps = options.quick ? 2'048 : 20'480;
-      run.params.hidden = "64,64";
-      run.params.activation = "relu";
-      run.params.normalize_obs = true;
+      const long long total_steps = options.quick ? 2'048 : 20'480;
+      run.params = {{"algo", "lppo"},
+                    {"total_steps", std::to_string(total_steps)},
+                    {"hidden", "64,64"},
+                    {"activation", "relu"},
+                    {"normalize_obs", "true"}};
       run.seed = static_cast<std::uint64_t>(seed);
       run.threads = 1;
       run.out = dir.path;
       if (training == 1) {
-        run.params.bc_steps = run.params.total_steps;
-        run.params.bc_expert = "grid";
+        run.params["bc_steps"] = std::to_string(total_steps);
+        run.params["bc_expert"] = "grid";
         run.experts = [](const std::string&, envs::Env& env,
                          std::uint64_t) -> std::unique_ptr<agents::Policy> {
           return std::make_unique<GridExpert>(dynamic_cast<envs::colon::ColonNavSafeEnv&>(env));
         };
       }
       std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d, %s ...\n",
-                  run.env_id.c_str(), run.params.total_steps, seed, trainings[training]);
+                  run.env_id.c_str(), total_steps, seed, trainings[training]);
       std::fflush(stdout);
       agents::training::RunResult trained;
       const double train_s = seconds([&] { trained = agents::training::train(run, registry); });

@@ -19,5 +19,5 @@ string(JOIN " " SURGYM_FLAGS_TEXT ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${SURGYM_
        ${SURGYM_COMPILE_OPTIONS})
 target_compile_definitions(surgym_sweep PRIVATE SURGYM_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
                                                 SURGYM_CXX_FLAGS="${SURGYM_FLAGS_TEXT}")
-target_link_libraries(surgym_sweep PUBLIC surgym_ppo surgym_envs_core nlohmann_json::nlohmann_json
+target_link_libraries(surgym_sweep PUBLIC surgym_learners surgym_envs_core nlohmann_json::nlohmann_json
                       PRIVATE mujoco::mujoco opencv_core)

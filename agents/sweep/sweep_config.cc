@@ -8,7 +8,7 @@
 #include <set>
 #include <sstream>
 
-#include "agents/ppo/ppo.h"
+#include "agents/learners/learners.h"
 
 namespace surgym::agents::sweep {
 namespace {
@@ -147,7 +147,6 @@ bool safe_name(const std::string& s) {
 }
 
 std::vector<std::string> parse_algos(const Parser& p, const toml::table& root) {
-  const auto& algo_schema = ppo::Config::schema();
   std::vector<std::string> algos;
   const auto* algo_list = root.get_as<toml::array>("algos");
   if (!algo_list) p.fail("algos", "missing (a list, e.g. [\"ppo\", \"lppo\"])");
@@ -155,9 +154,9 @@ std::vector<std::string> parse_algos(const Parser& p, const toml::table& root) {
     const auto* s = a.as_string();
     if (!s) p.fail("algos", "entries must be strings");
     try {
-      algo_schema.parse({{"algo", s->get()}});
+      learner_for(s->get());
     } catch (const envs::ConfigError&) {
-      p.fail("algos", "unknown algorithm '" + s->get() + "' (known: ppo, lppo)");
+      p.fail("algos", "unknown algorithm '" + s->get() + "' (known: " + algo_names() + ")");
     }
     if (std::find(algos.begin(), algos.end(), s->get()) != algos.end())
       p.fail("algos", "'" + s->get() + "' twice");
@@ -301,7 +300,7 @@ nlohmann::json RunSpec::to_json() const {
   for (const auto& e : evals) evals_json.push_back({{"label", e.label}, {"args", e.args}});
   // Hyper-parameters added after sweeps were first written stay out at their defaults, so that
   // those sweeps keep their hashes and their directories resume.
-  static const envs::KeyValues defaults = ppo::Config::schema().to_key_values(ppo::Config{});
+  const envs::KeyValues defaults = learner_for(algo).parse({{"algo", algo}});
   envs::KeyValues described = params;
   for (const char* later :
        {"cost_gamma", "cost_gae_lambda", "lambda_optimizer", "lambda_cost_window",
@@ -403,14 +402,14 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
       static_cast<int>(p.integer(root, "checkpoint_every", 1, 1'000'000, 20));
 
   const std::vector<std::string> algos = parse_algos(p, root);
-  const auto& algo_schema = ppo::Config::schema();
   const auto seeds = p.seeds(root.get("seeds"));
 
   const std::vector<EnvEntry> env_entries = parse_envs(p, root);
 
   // Hyper-parameters: [train], [algo.<name>], env train tables, [grid].
   std::set<std::string> param_names;
-  for (const auto& field : algo_schema.describe()) param_names.insert(field.name);
+  for (const auto& algo : algos)
+    for (const auto& field : learner_for(algo).describe()) param_names.insert(field.name);
   const auto check_params = [&](const envs::KeyValues& kv, const std::string& where) {
     for (const auto& [key, value] : kv)
       if (!param_names.count(key))
@@ -499,13 +498,11 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
             for (const auto& [k, v] : point) given[k] = v;
             given["algo"] = algo;
             try {
-              const auto params = algo_schema.parse(given);
-              params.validate();
-              r.params = algo_schema.to_key_values(params);
+              r.params = learner_for(algo).complete(given);
             } catch (const std::exception& error) {
               p.fail("run " + r.name, error.what());
             }
-            if (r.threads > std::stoi(r.params.at("num_envs")))
+            if (r.threads > learner_for(algo).num_envs(r.params))
               p.fail("threads", std::to_string(r.threads) + " exceeds num_envs " +
                                     r.params.at("num_envs") + " of run " + r.name);
             r.evals.push_back({"", {}});

@@ -66,7 +66,7 @@ struct RunSpec {
   std::string env_id, env_label;
   envs::KeyValues env_args;
   std::string algo, grid_label;  // grid_label: "key=value+key=value", "" without a grid
-  envs::KeyValues params;        // every hyper-parameter of agents::ppo::Config
+  envs::KeyValues params;        // every hyper-parameter of its learner (agents/learners)
   std::uint64_t seed = 1;
   int threads = 1;
   int checkpoint_every = 20;

@@ -1,3 +1,3 @@
 add_library(surgym_training training_run.cc policy_checkpoint.cc)
 surgym_target(surgym_training)
-target_link_libraries(surgym_training PUBLIC surgym_ppo surgym_bc surgym_envs_core)
+target_link_libraries(surgym_training PUBLIC surgym_learners surgym_agents_core surgym_envs_core)

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "agents/learners/learners.h"
 #include "envs/core/vector_env.h"
 
 namespace surgym::agents::training {
@@ -155,7 +156,7 @@ RunTime load_run_time(const fs::path& path, long long update, const ProgressLog&
 }  // namespace
 
 nlohmann::json run_config(const RunOptions& o) {
-  nlohmann::json params = ppo::Config::schema().to_key_values(o.params);
+  nlohmann::json params = learner_of(o.params).complete(o.params);
   nlohmann::json config = {{"format", "surgym-run-v1"},
                            {"env", o.env_id},
                            {"env_args", o.env_args},
@@ -177,7 +178,8 @@ RunOptions load_run_config(const fs::path& run_dir) {
     o.env_id = json.at("env").get<std::string>();
     o.env_args = json.at("env_args").get<envs::KeyValues>();
     o.seed = json.at("seed").get<std::uint64_t>();
-    o.params = ppo::Config::schema().parse(json.at("params").get<envs::KeyValues>());
+    const auto params = json.at("params").get<envs::KeyValues>();
+    o.params = learner_of(params).complete(params);
     o.init_from = json.value("init_from", "");
     o.out = run_dir;
     return o;
@@ -211,13 +213,13 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                                  " differs from the run's " + key + "=" + value.get<std::string>());
   }
 
-  o.params.validate();
-  if (o.params.bc_steps > 0 && !o.init_from.empty())
-    throw std::invalid_argument("bc_steps: a warm start by behaviour cloning and init_from " +
-                                o.init_from.string() + " exclude each other");
+  const LearnerType& type = learner_of(o.params);
+  const envs::KeyValues params = type.complete(o.params);
+  const int num_envs = type.num_envs(params);
   const envs::EnvFactory factory = registry.factory(o.env_id, o.env_args);
-  envs::VectorEnv vector(factory, o.params.num_envs, std::min(o.threads, o.params.num_envs));
-  ppo::Ppo algo(o.params, vector.spec(), o.seed);
+  envs::VectorEnv vector(factory, num_envs, std::min(o.threads, num_envs));
+  const std::unique_ptr<Learner> learner = type.make(params, vector.spec(), o.seed);
+  Learner& algo = *learner;
   const bool from_checkpoint = exists && fs::exists(latest);
   // The last 20 episodes' returns and costs (the progress line, summary.json): in the
   // checkpoint, so that a resumed run reports what an uninterrupted one does.
@@ -229,24 +231,16 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
          {std::pair{"recent_returns", &recent_returns}, std::pair{"recent_costs", &recent_costs}})
       for (double v : checkpoint.header.value(key, std::vector<double>())) recent->push_back(v);
   } else {
-    if (!o.init_from.empty()) algo.initialize_from(nn::Checkpoint::load(o.init_from));
-    if (o.params.bc_steps > 0) {
-      bc::WarmStartContext context;
-      context.num_envs = o.params.num_envs;
-      context.threads = o.threads;
-      context.seed = o.seed;
-      context.gamma = o.params.gamma;
-      context.cost_gamma = o.params.cost_gamma;
-      context.critics = algo.lagrangian() ? 2 : 1;
-      context.vf_coef = o.params.vf_coef;
-      context.max_grad_norm = o.params.max_grad_norm;
-      context.bptt = o.params.bptt;
-      context.out = o.out;
-      context.experts = o.experts;
-      context.progress = o.progress;
-      context.stop_requested = o.stop_requested;
-      if (!bc::warm_start(o.params, context, factory, algo.network())) return {};
-    }
+    RunContext context;
+    context.factory = &factory;
+    context.threads = o.threads;
+    context.seed = o.seed;
+    context.out = o.out;
+    context.init_from = o.init_from;
+    context.experts = o.experts;
+    context.progress = o.progress;
+    context.stop_requested = o.stop_requested;
+    if (!algo.prepare(context)) return {};
     algo.start(vector);
   }
   // A finished run resumed (a sweep evaluating it) has nothing to train: its files stay as the
@@ -275,14 +269,8 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
                                       "charts/episodes",      "charts/episodic_return",
                                       "charts/episodic_cost", "charts/episodic_length"};
   for (const auto& m : spec.episode_metrics) columns.push_back("episode/" + m);
-  for (const char* c :
-       {"charts/learning_rate", "losses/policy_loss", "losses/value_loss", "losses/entropy",
-        "losses/approx_kl", "losses/clipfrac", "losses/explained_variance", "losses/grad_norm"})
-    columns.push_back(c);
-  if (algo.lagrangian())
-    for (const char* c : {"losses/cost_value_loss", "losses/cost_explained_variance",
-                          "safety/lambda", "safety/cost_limit"})
-      columns.push_back(c);
+  const std::size_t learner_column = columns.size();
+  columns.insert(columns.end(), algo.log_columns().begin(), algo.log_columns().end());
   // Wall-clock columns last: the only ones that differ between identical runs.
   for (const char* c : {"charts/SPS", "time/rollout_s", "time/update_s"}) columns.push_back(c);
   ProgressLog log(log_path, columns, from_checkpoint ? algo.update_index() : 0);
@@ -305,10 +293,10 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   };
   const long long first_step = algo.global_step();
   if (o.progress)
-    o.progress((from_checkpoint ? "resuming " : "training ") + o.params.algo + " on " + o.env_id +
-                   ", seed " + std::to_string(o.seed) + ": " +
-                   std::to_string(o.params.num_updates()) + " updates of " +
-                   std::to_string(o.params.batch_size()) + " steps" +
+    o.progress((from_checkpoint ? "resuming " : "training ") + params.at("algo") + " on " +
+                   o.env_id + ", seed " + std::to_string(o.seed) + ": " +
+                   std::to_string(algo.num_updates()) + " updates of " +
+                   std::to_string(algo.steps_per_update()) + " steps" +
                    (from_checkpoint ? " from update " + std::to_string(algo.update_index()) : "") +
                    " -> " + o.out.string(),
                true);
@@ -321,7 +309,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     const auto& episodes = algo.collect(vector);
     const double rollout_s = seconds_since(t0);
     const auto t1 = Clock::now();
-    const ppo::UpdateStats stats = algo.update();
+    algo.update();
     const double update_s = seconds_since(t1);
     result.rollout_s += rollout_s;
     result.update_s += update_s;
@@ -349,13 +337,8 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     row[c++] = n;
     for (double v : {ret, cost, length}) row[c++] = n > 0 ? v : nan;
     for (double v : metrics) row[c++] = n > 0 ? v : nan;
-    for (double v : {stats.learning_rate, stats.policy_loss, stats.value_loss, stats.entropy,
-                     stats.approx_kl, stats.clipfrac, stats.explained_variance, stats.grad_norm})
-      row[c++] = v;
-    if (algo.lagrangian())
-      for (double v : {stats.cost_value_loss, stats.cost_explained_variance, stats.lambda,
-                       o.params.cost_limit})
-        row[c++] = v;
+    algo.log_values(std::span(row).subspan(learner_column, algo.log_columns().size()));
+    c += algo.log_columns().size();
     const double sps =
         static_cast<double>(algo.global_step() - first_step) / seconds_since(training_start);
     for (double v : {sps, rollout_s, update_s}) row[c++] = v;
@@ -364,7 +347,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     const bool stop = o.stop_requested && o.stop_requested();
     if (algo.done() || stop || algo.update_index() % o.checkpoint_every == 0) save(latest);
     if (o.progress) {
-      const long long total = o.params.num_updates() * o.params.batch_size();
+      const long long total = algo.num_updates() * algo.steps_per_update();
       double mean_ret = nan, mean_cost = nan;
       if (!recent_returns.empty()) {
         mean_ret = mean_cost = 0;
@@ -373,14 +356,15 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
           mean_cost += recent_costs[k] / double(recent_returns.size());
         }
       }
+      const std::string note = algo.progress_note();
       char line[256];
       std::snprintf(line, sizeof(line),
-                    "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s",
+                    "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s%s",
                     algo.global_step(), total, 100.0 * double(algo.global_step()) / double(total),
                     sps, duration_text(double(total - algo.global_step()) / sps).c_str(),
                     recent_returns.empty() ? "-" : cell(mean_ret).c_str(),
-                    recent_costs.empty() ? "-" : cell(mean_cost).c_str(),
-                    algo.lagrangian() ? (" | lambda " + cell(stats.lambda)).c_str() : "");
+                    recent_costs.empty() ? "-" : cell(mean_cost).c_str(), note.empty() ? "" : " | ",
+                    note.c_str());
       o.progress(line, false);
     }
     if (stop) break;

@@ -18,8 +18,7 @@
 #include <functional>
 #include <string>
 
-#include "agents/bc/warm_start.h"
-#include "agents/ppo/ppo.h"
+#include "agents/core/learner.h"
 #include "envs/core/config.h"
 #include "envs/core/registry.h"
 
@@ -28,7 +27,9 @@ namespace surgym::agents::training {
 struct RunOptions {
   std::string env_id;
   envs::KeyValues env_args;
-  ppo::Config params;
+  // The learner's hyper-parameters, its name under "algo" (agents/learners); what is not given
+  // takes its default.
+  envs::KeyValues params;
   std::uint64_t seed = 1;
   int threads = 1;  // rollout threads; never changes the results
   std::filesystem::path out;
@@ -37,7 +38,7 @@ struct RunOptions {
   // Fine-tuning: start from this checkpoint's network and normaliser (another run's final.ckpt
   // with the same architecture) instead of a fresh initialisation. Part of the config.
   std::filesystem::path init_from;
-  // The experts a warm start (params.bc_steps > 0) can clone, by params.bc_expert.
+  // The named policies a learner may imitate (PPO's warm start clones params' bc_expert).
   PolicyMaker experts;
   // Prints a progress line now and then (a terminal: rewritten in place).
   std::function<void(const std::string& line, bool final)> progress;

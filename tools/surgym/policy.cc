@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "agents/core/network_policy.h"
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/baselines.h"
 #include "envs/colon/colon_nav_safe_env.h"
@@ -61,14 +62,14 @@ class CheckpointPolicy : public Policy {
   CheckpointPolicy(std::unique_ptr<agents::nn::ActorCritic> net, const envs::Space& space,
                    bool stochastic, std::uint64_t seed)
       : policy_(std::move(net), space, stochastic, seed) {}
-  void reset() override { policy_.reset(); }
+  void reset() override { policy_.reset(0); }
   void act(std::span<const std::byte> obs, std::span<double> action) override {
-    policy_.act(obs, action);
+    policy_.act_one(obs, action);
   }
   std::string in_control() const override { return "policy"; }
 
  private:
-  agents::training::NetworkPolicy policy_;
+  agents::NetworkPolicy policy_;
 };
 
 std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env);

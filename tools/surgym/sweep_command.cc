@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "agents/learners/learners.h"
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
 #include "agents/training/training_run.h"
@@ -147,7 +148,7 @@ void run_one(const fs::path& dir) {
   training::RunOptions o;
   o.env_id = spec.env_id;
   o.env_args = spec.env_args;
-  o.params = agents::ppo::Config::schema().parse(spec.params);
+  o.params = spec.params;
   o.seed = spec.seed;
   o.threads = spec.threads;
   o.out = dir / "train";
@@ -174,9 +175,8 @@ void run_one(const fs::path& dir) {
   const auto trained = training::train(o, env_registry());
   if (!trained.finished && trained.checkpoint.empty())
     throw Interrupted("run " + spec.name + " stopped during its warm start; it starts over");
-  const std::optional<double> limit =
-      o.params.algo == "lppo" ? std::optional(o.params.cost_limit) : std::nullopt;
-  plot_training_curves(read_csv(o.out / "progress.csv"), o.out / "curves.png", limit);
+  plot_training_curves(read_csv(o.out / "progress.csv"), o.out / "curves.png",
+                       agents::learner_of(o.params).cost_limit(o.params));
   if (!trained.finished)
     throw Interrupted("run " + spec.name + " stopped at step " +
                       std::to_string(trained.global_step) + "; it resumes from its checkpoint");

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "agents/learners/learners.h"
 #include "agents/sweep/manifest.h"
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/statistics.h"
@@ -154,8 +155,10 @@ std::vector<Panel> curve_panels(const std::vector<FinishedRun>& runs, const std:
         s.y_high.push_back(m + sd);
         any = any || !at.empty();
       }
-      if (cost && algo == "lppo")
-        panel.limit = std::stod(members.front()->spec.params.at("cost_limit"));
+      if (cost) {
+        const auto& params = members.front()->spec.params;
+        if (const auto limit = agents::learner_of(params).cost_limit(params)) panel.limit = limit;
+      }
       panel.series.push_back(std::move(s));
     }
     if (panel.limit) panel.limit_label = "cost limit d = " + number(*panel.limit);

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 
+#include "agents/learners/learners.h"
 #include "agents/training/training_run.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/env_suite.h"
@@ -67,7 +68,7 @@ void run_train(TrainArgs& a) {
   if (resuming) {
     // The saved run is the default; what the command line gives must agree with it.
     o = training::load_run_config(a.out);
-    given = agents::ppo::Config::schema().to_key_values(o.params);
+    given = o.params;
     if (a.env_option->count()) o.env_id = a.env;
     if (a.env_arg_option->count()) o.env_args = parse_env_args(a.env_args);
     if (a.seed_option->count()) o.seed = a.seed;
@@ -77,26 +78,36 @@ void run_train(TrainArgs& a) {
     o.env_args = parse_env_args(a.env_args);
     o.seed = a.seed;
   }
-  const auto& schema = agents::ppo::Config::schema();
+  if (a.param_options.at("algo")->count()) {
+    try {
+      agents::learner_for(a.params["algo"]);
+    } catch (const envs::ConfigError&) {
+      throw envs::ConfigError("--algo: bad value '" + a.params["algo"] +
+                              "' for 'algo': expected one of: " + agents::algo_names());
+    }
+    given["algo"] = a.params["algo"];
+  }
+  const agents::LearnerType& learner = agents::learner_of(given);
   for (const auto& [key, option] : a.param_options) {
     if (!option->count()) continue;
     // Each flag alone first, so that an error names the flag as typed.
     try {
-      schema.parse({{key, a.params[key]}});
+      learner.parse({{key, a.params[key]}});
     } catch (const envs::ConfigError& e) {
       const std::string text = e.what();
-      throw envs::ConfigError(flag_name(key) + ": " + text.substr(text.find("bad value")));
+      const auto bad = text.find("bad value");
+      throw envs::ConfigError(flag_name(key) + ": " +
+                              (bad == std::string::npos ? text : text.substr(bad)));
     }
     given[key] = a.params[key];
   }
-  o.params = schema.parse(given);
-  o.params.validate();
+  o.params = learner.complete(given);
   o.out = a.out;
   o.resume = a.resume;
   o.threads = a.threads;
-  if (a.threads > o.params.num_envs)
+  if (a.threads > learner.num_envs(o.params))
     throw std::invalid_argument("--threads " + std::to_string(a.threads) + " exceeds --num-envs " +
-                                std::to_string(o.params.num_envs));
+                                std::to_string(learner.num_envs(o.params)));
   o.checkpoint_every = a.checkpoint_every;
   ProgressPrinter printer;
   if (!a.quiet) o.progress = [&printer](const std::string& line, bool f) { printer(line, f); };
@@ -112,9 +123,8 @@ void run_train(TrainArgs& a) {
 
   // Learning curves of the whole run (also of an interrupted one: what it has so far).
   const auto curves = std::filesystem::path(a.out) / "curves.png";
-  const std::optional<double> limit =
-      o.params.algo == "lppo" ? std::optional(o.params.cost_limit) : std::nullopt;
-  plot_training_curves(read_csv(std::filesystem::path(a.out) / "progress.csv"), curves, limit);
+  plot_training_curves(read_csv(std::filesystem::path(a.out) / "progress.csv"), curves,
+                       learner.cost_limit(o.params));
   if (!result.finished)
     throw Interrupted("interrupted at step " + std::to_string(result.global_step) +
                       ": checkpoint " + result.checkpoint.string() +
@@ -133,8 +143,8 @@ void run_train(TrainArgs& a) {
 void add_train(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "train",
-      "train a policy with PPO or PPO-Lagrangian (lppo); writes OUT/{config.json, progress.csv, "
-      "latest.ckpt, final.ckpt, curves.png}");
+      "train a policy (--algo: " + agents::algo_names() +
+          "); writes OUT/{config.json, progress.csv, latest.ckpt, final.ckpt, curves.png}");
   auto a = std::make_shared<TrainArgs>();
   a->env_option = cmd->add_option("--env", a->env, "env id (see list-envs)");
   a->env_arg_option = cmd->add_option("--env-arg", a->env_args,
@@ -156,14 +166,17 @@ void add_train(CLI::App& app) {
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");
-  // Every hyper-parameter is a flag: --learning-rate for learning_rate, with its default.
-  for (const auto& field : agents::ppo::Config::schema().describe()) {
-    a->param_options[field.name] = cmd->add_option(flag_name(field.name), a->params[field.name],
-                                                   field.doc + " (" + field.allowed + ")")
-                                       ->default_str(field.default_value)
-                                       ->type_name("")
-                                       ->group("Hyper-parameters");
-  }
+  // Every learner's hyper-parameter is a flag: --learning-rate for learning_rate, with its
+  // default (a name two learners share is one flag).
+  for (const auto& learner : agents::learners())
+    for (const auto& field : learner.describe()) {
+      if (a->param_options.count(field.name)) continue;
+      a->param_options[field.name] = cmd->add_option(flag_name(field.name), a->params[field.name],
+                                                     field.doc + " (" + field.allowed + ")")
+                                         ->default_str(field.default_value)
+                                         ->type_name("")
+                                         ->group("Hyper-parameters");
+    }
   cmd->footer(
       "Examples:\n"
       "  surgym train --env ColonNavSafe-v0 --env-arg colon=C3 --algo lppo --seed 1 "

@@ -14,10 +14,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "agents/learners/learners.h"
 #include "agents/nn/actor_critic.h"
 #include "agents/training/training_run.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
+#include "tests/param_text.h"
 #include "tests/temp_files.h"
 
 namespace surgym::agents::bc {
@@ -256,15 +258,15 @@ training::RunOptions warm_run(const fs::path& out, int threads) {
   training::RunOptions o;
   o.env_id = "Target-v0";
   o.env_args = {{"action", "discrete"}, {"cost", "0.5"}};
-  o.params.algo = "lppo";
-  o.params.num_envs = 4;
-  o.params.num_steps = 16;
-  o.params.minibatch_size = 32;
-  o.params.total_steps = 4 * 16 * 4;
-  o.params.bc_steps = 4000;
-  o.params.bc_expert = "towards";
-  o.params.bc_minibatch = 64;
-  o.params.bc_epochs = 20;
+  o.params["algo"] = testing::param("lppo");
+  o.params["num_envs"] = testing::param(4);
+  o.params["num_steps"] = testing::param(16);
+  o.params["minibatch_size"] = testing::param(32);
+  o.params["total_steps"] = testing::param(4 * 16 * 4);
+  o.params["bc_steps"] = testing::param(4000);
+  o.params["bc_expert"] = testing::param("towards");
+  o.params["bc_minibatch"] = testing::param(64);
+  o.params["bc_epochs"] = testing::param(20);
   o.seed = 3;
   o.threads = threads;
   o.out = out;
@@ -335,9 +337,10 @@ TEST(BehaviourCloning, WarmStartIsLeftOutOfTheTrainingRateAndTheLearnersShare) {
 TEST(BehaviourCloning, DaggerRoundsRecordMoreAndStayDeterministic) {
   const fs::path one = temp_dir("d1"), two = temp_dir("d2");
   auto a = warm_run(one, 1), b = warm_run(two, 2);
-  a.params.bc_rounds = b.params.bc_rounds = 3;
-  a.params.bc_steps = b.params.bc_steps = 2000;  // per round: quick under the sanitizers too
-  a.params.bc_epochs = b.params.bc_epochs = 10;
+  a.params["bc_rounds"] = b.params["bc_rounds"] = "3";
+  a.params["bc_steps"] = b.params["bc_steps"] =
+      "2000";  // per round: quick under the sanitizers too
+  a.params["bc_epochs"] = b.params["bc_epochs"] = "10";
   ASSERT_TRUE(training::train(a, testing::toy_registry()).finished);
   ASSERT_TRUE(training::train(b, testing::toy_registry()).finished);
   EXPECT_EQ(read_file(one / "final.ckpt"), read_file(two / "final.ckpt"));
@@ -355,7 +358,7 @@ TEST(BehaviourCloning, DaggerRoundsRecordMoreAndStayDeterministic) {
 TEST(BehaviourCloning, WarmStartRefusesWhatItCannotDo) {
   const fs::path dir = temp_dir("bad");
   auto o = warm_run(dir, 1);
-  o.params.bc_expert = "nobody";
+  o.params["bc_expert"] = testing::param("nobody");
   EXPECT_NE(error_of([&] { training::train(o, testing::toy_registry()); }).find("'nobody'"),
             std::string::npos);
   o = warm_run(dir, 1);
@@ -363,10 +366,12 @@ TEST(BehaviourCloning, WarmStartRefusesWhatItCannotDo) {
   EXPECT_NE(error_of([&] { training::train(o, testing::toy_registry()); }).find("init_from"),
             std::string::npos);
   o = warm_run(dir, 1);
-  o.params.lstm = 8;
-  o.params.bptt = 16;
-  o.params.bc_minibatch = 24;
-  EXPECT_NE(error_of([&] { o.params.validate(); }).find("bc_minibatch 24"), std::string::npos);
+  o.params["lstm"] = testing::param(8);
+  o.params["bptt"] = testing::param(16);
+  o.params["bc_minibatch"] = testing::param(24);
+  EXPECT_NE(
+      error_of([&] { agents::learner_of(o.params).complete(o.params); }).find("bc_minibatch 24"),
+      std::string::npos);
   o = warm_run(dir, 1);
   int polls = 0;
   o.stop_requested = [&] { return ++polls > 1; };

@@ -11,10 +11,12 @@
 #include <utility>
 #include <vector>
 
+#include "agents/core/network_policy.h"
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
+#include "tests/param_text.h"
 #include "tests/temp_files.h"
 
 namespace surgym::agents::training {
@@ -95,12 +97,12 @@ RunOptions toy_run(const fs::path& out, const std::string& algo = "lppo") {
   RunOptions o;
   o.env_id = "Target-v0";
   o.env_args = {{"action", "discrete"}, {"cost", "1"}};
-  o.params.algo = algo;
-  o.params.num_envs = 4;
-  o.params.num_steps = 16;
-  o.params.minibatch_size = 32;
-  o.params.total_steps = 4 * 16 * 12;
-  o.params.cost_limit = 5;
+  o.params["algo"] = testing::param(algo);
+  o.params["num_envs"] = testing::param(4);
+  o.params["num_steps"] = testing::param(16);
+  o.params["minibatch_size"] = testing::param(32);
+  o.params["total_steps"] = testing::param(4 * 16 * 12);
+  o.params["cost_limit"] = testing::param(5);
   o.seed = 11;
   o.out = out;
   o.checkpoint_every = 3;
@@ -187,19 +189,19 @@ TEST(TrainingRun, ResumeAfterInterruptIsBitwiseIdentical) {
 // window of 20 episodes holds several rollouts' worth here (4 envs x 16 steps finish 3-8).
 TEST(TrainingRun, ResumeWithACostWindowIsBitwiseIdentical) {
   RunOptions o = toy_run({});
-  o.params.lambda_optimizer = "sgd";
-  o.params.lambda_lr = 0.01;
-  o.params.lambda_cost_window = 20;
+  o.params["lambda_optimizer"] = testing::param("sgd");
+  o.params["lambda_lr"] = testing::param(0.01);
+  o.params["lambda_cost_window"] = testing::param(20);
   expect_resume_identical(o, "window", 5);
 }
 
 // The PID multiplier's integral and last cost travel in the checkpoint too.
 TEST(TrainingRun, ResumeWithAPidMultiplierIsBitwiseIdentical) {
   RunOptions o = toy_run({});
-  o.params.lambda_optimizer = "pid";
-  o.params.lambda_lr = 0.01;
-  o.params.lambda_kp = 0.05;
-  o.params.lambda_kd = 0.1;
+  o.params["lambda_optimizer"] = testing::param("pid");
+  o.params["lambda_lr"] = testing::param(0.01);
+  o.params["lambda_kp"] = testing::param(0.05);
+  o.params["lambda_kd"] = testing::param(0.1);
   expect_resume_identical(o, "pid", 5);
 }
 
@@ -207,10 +209,10 @@ TEST(TrainingRun, ResumeWithAPidMultiplierIsBitwiseIdentical) {
 // at step 10, so the resumed run must replay that episode and still cut it there.
 TEST(TrainingRun, ResumeWithStaggeredStartsIsBitwiseIdentical) {
   RunOptions o = toy_run({});
-  o.params.num_steps = 4;
-  o.params.minibatch_size = 16;
-  o.params.total_steps = 4 * 4 * 30;
-  o.params.stagger_steps = 40;  // env i's first episode cut after 10 i steps
+  o.params["num_steps"] = testing::param(4);
+  o.params["minibatch_size"] = testing::param(16);
+  o.params["total_steps"] = testing::param(4 * 4 * 30);
+  o.params["stagger_steps"] = testing::param(40);  // env i's first episode cut after 10 i steps
   expect_resume_identical(o, "stagger", 2);
 }
 
@@ -261,11 +263,11 @@ TEST(TrainingRun, ColonResumeIsBitwiseIdentical) {
   RunOptions o;
   o.env_id = "ColonNavSafe-v0";
   o.env_args = {{"colon", "C0"}};
-  o.params.algo = "lppo";
-  o.params.num_envs = 2;
-  o.params.num_steps = 32;
-  o.params.minibatch_size = 32;
-  o.params.total_steps = 2 * 32 * 4;
+  o.params["algo"] = testing::param("lppo");
+  o.params["num_envs"] = testing::param(2);
+  o.params["num_steps"] = testing::param(32);
+  o.params["minibatch_size"] = testing::param(32);
+  o.params["total_steps"] = testing::param(2 * 32 * 4);
   o.seed = 5;
   o.threads = 2;
   expect_resume_identical(o, "colon", 2);
@@ -278,7 +280,7 @@ TEST(TrainingRun, ResumeWithAnotherConfigIsRefused) {
   o.stop_requested = [&] { return ++polls >= 2; };
   train(o, registry());
   o.resume = true;
-  o.params.learning_rate = 1e-3;
+  o.params["learning_rate"] = testing::param(1e-3);
   const std::string error = error_of([&] { train(o, registry()); });
   EXPECT_NE(error.find("learning_rate"), std::string::npos) << error;
   fs::remove_all(dir);
@@ -290,8 +292,8 @@ TEST(TrainingRun, FineTuningStartsFromAnotherRunsPolicy) {
   // With a vanishing learning rate the fine-tuned run ends where its parent ended.
   RunOptions o = toy_run(child);
   o.init_from = parent / "final.ckpt";
-  o.params.learning_rate = 1e-9;
-  o.params.total_steps = 4 * 16 * 2;
+  o.params["learning_rate"] = testing::param(1e-9);
+  o.params["total_steps"] = testing::param(4 * 16 * 2);
   train(o, registry());
   const auto before = nn::Checkpoint::load(parent / "final.ckpt").floats("params");
   const auto after = nn::Checkpoint::load(child / "final.ckpt").floats("params");
@@ -308,7 +310,7 @@ TEST(TrainingRun, FineTuningStartsFromAnotherRunsPolicy) {
   // Another network cannot start from it.
   RunOptions wider = toy_run(other);
   wider.init_from = parent / "final.ckpt";
-  wider.params.hidden = "32";
+  wider.params["hidden"] = testing::param("32");
   EXPECT_NE(
       error_of([&] { train(wider, registry()); }).find("checkpoint to start from has network"),
       std::string::npos);
@@ -347,8 +349,8 @@ TEST(Checkpoints, PolicyReadsBackAndRefusesAnotherEnv) {
   std::vector<std::byte> obs(env->spec().observation_space.byte_size());
   std::vector<double> infos(1), action(1);
   env->reset(3, obs, infos);
-  policy.reset();
-  policy.act(obs, action);
+  policy.reset(0);
+  policy.act_one(obs, action);
   EXPECT_TRUE(action[0] == 0 || action[0] == 1 || action[0] == 2);
   auto box = registry().make("Target-v0", {{"action", "box"}});
   const std::string error = error_of([&] { load_network(info, box->spec()); });

@@ -1,0 +1,33 @@
+#include "agents/learners/learners.h"
+
+#include "agents/ppo/ppo_learner.h"
+
+namespace surgym::agents {
+
+const std::vector<LearnerType>& learners() {
+  static const std::vector<LearnerType> list = {
+      ppo::learner_type(),
+  };
+  return list;
+}
+
+std::string algo_names() {
+  std::string names;
+  for (const auto& type : learners())
+    for (const auto& algo : type.algos) names += (names.empty() ? "" : ", ") + algo;
+  return names;
+}
+
+const LearnerType& learner_for(const std::string& algo) {
+  for (const auto& type : learners())
+    for (const auto& name : type.algos)
+      if (name == algo) return type;
+  throw envs::ConfigError("train: unknown algorithm '" + algo + "' (known: " + algo_names() + ")");
+}
+
+const LearnerType& learner_of(const envs::KeyValues& params) {
+  const auto it = params.find("algo");
+  return it == params.end() ? learners().front() : learner_for(it->second);
+}
+
+}  // namespace surgym::agents

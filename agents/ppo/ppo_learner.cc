@@ -1,0 +1,96 @@
+#include "agents/ppo/ppo_learner.h"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "agents/bc/warm_start.h"
+
+namespace surgym::agents::ppo {
+
+PpoLearner::PpoLearner(const Config& config, const envs::EnvSpec& spec, std::uint64_t seed)
+    : config_(config), seed_(seed), ppo_(config, spec, seed) {
+  columns_ = {"charts/learning_rate",      "losses/policy_loss",
+              "losses/value_loss",         "losses/entropy",
+              "losses/approx_kl",          "losses/clipfrac",
+              "losses/explained_variance", "losses/grad_norm"};
+  if (config_.lagrangian())
+    for (const char* c : {"losses/cost_value_loss", "losses/cost_explained_variance",
+                          "safety/lambda", "safety/cost_limit"})
+      columns_.push_back(c);
+}
+
+bool PpoLearner::prepare(const RunContext& c) {
+  if (config_.bc_steps > 0 && !c.init_from.empty())
+    throw std::invalid_argument("bc_steps: a warm start by behaviour cloning and init_from " +
+                                c.init_from.string() + " exclude each other");
+  if (!c.init_from.empty()) ppo_.initialize_from(nn::Checkpoint::load(c.init_from));
+  if (config_.bc_steps == 0) return true;
+  bc::WarmStartContext context;
+  context.num_envs = config_.num_envs;
+  context.threads = c.threads;
+  context.seed = c.seed;
+  context.gamma = config_.gamma;
+  context.cost_gamma = config_.cost_gamma;
+  context.critics = config_.lagrangian() ? 2 : 1;
+  context.vf_coef = config_.vf_coef;
+  context.max_grad_norm = config_.max_grad_norm;
+  context.bptt = config_.bptt;
+  context.out = c.out;
+  context.experts = c.experts;
+  context.progress = c.progress;
+  context.stop_requested = c.stop_requested;
+  return bc::warm_start(config_, context, *c.factory, ppo_.network());
+}
+
+void PpoLearner::log_values(std::span<double> out) const {
+  std::size_t c = 0;
+  for (double v : {stats_.learning_rate, stats_.policy_loss, stats_.value_loss, stats_.entropy,
+                   stats_.approx_kl, stats_.clipfrac, stats_.explained_variance, stats_.grad_norm})
+    out[c++] = v;
+  if (config_.lagrangian())
+    for (double v : {stats_.cost_value_loss, stats_.cost_explained_variance, stats_.lambda,
+                     config_.cost_limit})
+      out[c++] = v;
+}
+
+std::string PpoLearner::progress_note() const {
+  if (!config_.lagrangian()) return "";
+  char text[48];
+  std::snprintf(text, sizeof(text), "lambda %.9g", stats_.lambda);
+  return text;
+}
+
+LearnerType learner_type() {
+  LearnerType type;
+  type.algos = {"ppo", "lppo"};
+  type.summary = "PPO, and PPO-Lagrangian (cost critic and Lagrange multiplier)";
+  type.describe = [] { return Config::schema().describe(); };
+  type.parse = [](const envs::KeyValues& params) {
+    return Config::schema().to_key_values(Config::schema().parse(params));
+  };
+  type.complete = [](const envs::KeyValues& params) {
+    const Config config = Config::schema().parse(params);
+    config.validate();
+    return Config::schema().to_key_values(config);
+  };
+  type.make = [](const envs::KeyValues& params, const envs::EnvSpec& spec,
+                 std::uint64_t seed) -> std::unique_ptr<Learner> {
+    return std::make_unique<PpoLearner>(Config::schema().parse(params), spec, seed);
+  };
+  type.network = [](const envs::KeyValues& params, const envs::EnvSpec& spec) {
+    const Config config = Config::schema().parse(params);
+    return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
+                                             config.network(spec), config.lagrangian() ? 2 : 1);
+  };
+  type.num_envs = [](const envs::KeyValues& params) {
+    return Config::schema().parse(params).num_envs;
+  };
+  type.cost_limit = [](const envs::KeyValues& params) -> std::optional<double> {
+    const Config config = Config::schema().parse(params);
+    if (!config.lagrangian()) return std::nullopt;
+    return config.cost_limit;
+  };
+  return type;
+}
+
+}  // namespace surgym::agents::ppo
