@@ -9,6 +9,14 @@ function(surgym_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# A test that passes when COMMAND exits 0 and its output matches PATTERN (the exit code is what
+# PASS_REGULAR_EXPRESSION alone would ignore). Usage: surgym_success_test(name pattern command...)
+set(SURGYM_EXPECT_SUCCESS ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_success.cmake)
+function(surgym_success_test name pattern)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} -P ${SURGYM_EXPECT_SUCCESS} -- "${pattern}" ${ARGN})
+endfunction()
+
 add_subdirectory(envs/core)
 add_subdirectory(envs/render)
 add_subdirectory(envs/colon)

@@ -5,6 +5,14 @@ set(TMP ${CMAKE_CURRENT_BINARY_DIR})
 function(cli_test name)
   add_test(NAME cli.${name} COMMAND ${SURGYM} ${ARGN})
 endfunction()
+# A command that must exit 0 with output that matches pattern.
+function(cli_success name pattern)
+  surgym_success_test(cli.${name} "${pattern}" ${SURGYM} ${ARGN})
+endfunction()
+# The success tests' wrapper fails a command that prints the expected word and exits 1, one that
+# crashes and one whose output does not match.
+add_test(NAME cli.wrapper_catches_exit_code
+         COMMAND ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_success_test.cmake)
 function(cli_error name pattern)
   add_test(NAME cli.error.${name}
            COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};${ARGN}" "-DPATTERN=${pattern}"
@@ -12,32 +20,24 @@ function(cli_error name pattern)
 endfunction()
 
 cli_test(help --help)
-cli_test(list_envs list-envs)
-set_tests_properties(cli.list_envs PROPERTIES PASS_REGULAR_EXPRESSION "Fixture-v0")
-cli_test(describe_env describe-env Fixture-v0 --env-arg obs=pixels)
-set_tests_properties(cli.describe_env PROPERTIES PASS_REGULAR_EXPRESSION "uint8.*num_balls")
-cli_test(check_env check-env Fixture-v0 --env-arg max_steps=30 --steps 40)
-set_tests_properties(cli.check_env PROPERTIES PASS_REGULAR_EXPRESSION "passed all 7 checks")
-cli_test(video video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4 --max-frames 20
-         --size 128 --metrics ${TMP}/cli_video.json)
-set_tests_properties(cli.video PROPERTIES PASS_REGULAR_EXPRESSION "20 frames"
-                     FIXTURES_SETUP cli_video)
+cli_success(list_envs "Fixture-v0" list-envs)
+cli_success(describe_env "uint8.*num_balls" describe-env Fixture-v0 --env-arg obs=pixels)
+cli_success(check_env "passed all 7 checks" check-env Fixture-v0 --env-arg max_steps=30
+            --steps 40)
+cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4
+            --max-frames 20 --size 128 --metrics ${TMP}/cli_video.json)
+set_tests_properties(cli.video PROPERTIES FIXTURES_SETUP cli_video)
 foreach(bench env-overhead vector-scaling render colon learner sweep)
-  cli_test(bench_${bench} bench ${bench} --quick --json ${TMP}/${bench}.json)
-  set_tests_properties(cli.bench_${bench} PROPERTIES PASS_REGULAR_EXPRESSION "ratio")
+  cli_success(bench_${bench} "ratio" bench ${bench} --quick --json ${TMP}/${bench}.json)
 endforeach()
 
-cli_test(eval_oracle eval ColonNav-v0 --policy oracle --episodes 1 --env-arg image_size=64
-         --env-arg max_steps=200 --json ${TMP}/eval_oracle.json
-         --trajectory-plot ${TMP}/trajectory.png)
-set_tests_properties(cli.eval_oracle PROPERTIES
-                     PASS_REGULAR_EXPRESSION "normalized_distance.*wrote .*trajectory.png")
-cli_test(eval_supervised eval ColonNavSafe-v0 --policy random --supervise --episodes 2
-         --env-arg max_steps=100 --json ${TMP}/eval_supervised.json)
-set_tests_properties(cli.eval_supervised PROPERTIES PASS_REGULAR_EXPRESSION "system_demanded")
-cli_test(video_colon video ColonNav-v0 --policy pcontroller --supervise --camera tip+overview
-         --size 128 --max-frames 30 --out ${TMP}/colon_video.mp4)
-set_tests_properties(cli.video_colon PROPERTIES PASS_REGULAR_EXPRESSION "30 frames")
+cli_success(eval_oracle "normalized_distance.*wrote .*trajectory.png" eval ColonNav-v0
+            --policy oracle --episodes 1 --env-arg image_size=64 --env-arg max_steps=200
+            --json ${TMP}/eval_oracle.json --trajectory-plot ${TMP}/trajectory.png)
+cli_success(eval_supervised "system_demanded" eval ColonNavSafe-v0 --policy random --supervise
+            --episodes 2 --env-arg max_steps=100 --json ${TMP}/eval_supervised.json)
+cli_success(video_colon "30 frames" video ColonNav-v0 --policy pcontroller --supervise
+            --camera tip+overview --size 128 --max-frames 30 --out ${TMP}/colon_video.mp4)
 
 cli_error(unknown_env "unknown env id 'Nope-v0'; registered: .*Fixture-v0" check-env Nope-v0)
 cli_error(unknown_arg "unknown argument 'bogus'; known arguments: obs," check-env Fixture-v0
@@ -69,9 +69,8 @@ cli_error(unknown_command "unknown command .fly.; commands: list-envs, describe-
 cli_error(missing_id "surgym: error: .*id" check-env)
 
 # colon-gen: a random patient, and its bad inputs.
-cli_test(colon_gen colon-gen --random-seed 3 --out ${TMP}/colon_random_3)
-set_tests_properties(cli.colon_gen PROPERTIES
-                     PASS_REGULAR_EXPRESSION "random-3: centerline [0-9.]+ m, [0-9]+ acute bends")
+cli_success(colon_gen "random-3: centerline [0-9.]+ m, [0-9]+ acute bends" colon-gen
+            --random-seed 3 --out ${TMP}/colon_random_3)
 cli_error(colon_gen_no_source "exactly one of --spec, --preset, --random-seed" colon-gen
           --out ${TMP}/colon_none)
 cli_error(colon_gen_two_sources "--preset excludes --random-seed" colon-gen --preset C0
@@ -81,27 +80,25 @@ cli_error(colon_gen_missing_spec "/nonexistent/spec.json: cannot open the colon 
 
 # train -> eval / video of its checkpoint. --resume makes a rerun of the test continue (a
 # finished run: nothing to do) instead of refusing the existing directory.
-cli_test(train train --env Fixture-v0 --algo lppo --total-steps 512 --num-envs 2 --num-steps 64
-         --threads 2 --out ${TMP}/cli_train --resume --quiet)
-set_tests_properties(cli.train PROPERTIES PASS_REGULAR_EXPRESSION
-                     "learner updates took .*wrote .*final.ckpt.*curves.png"
-                     FIXTURES_SETUP cli_train)
-cli_test(eval_checkpoint eval --checkpoint ${TMP}/cli_train/final.ckpt --episodes 2
-         --json ${TMP}/eval_checkpoint.json)
-cli_test(video_checkpoint video --checkpoint ${TMP}/cli_train/final.ckpt --max-frames 10
-         --size 64 --out ${TMP}/video_checkpoint.mp4)
+cli_success(train "learner updates took .*wrote .*final.ckpt.*curves.png" train --env Fixture-v0
+            --algo lppo --total-steps 512 --num-envs 2 --num-steps 64 --threads 2
+            --out ${TMP}/cli_train --resume --quiet)
+set_tests_properties(cli.train PROPERTIES FIXTURES_SETUP cli_train)
+cli_success(eval_checkpoint "Fixture-v0, policy .*final.ckpt, 2 episodes" eval
+            --checkpoint ${TMP}/cli_train/final.ckpt --episodes 2
+            --json ${TMP}/eval_checkpoint.json)
+cli_success(video_checkpoint "10 frames" video --checkpoint ${TMP}/cli_train/final.ckpt
+            --max-frames 10 --size 64 --out ${TMP}/video_checkpoint.mp4)
 set_tests_properties(cli.eval_checkpoint cli.video_checkpoint PROPERTIES FIXTURES_REQUIRED cli_train)
-set_tests_properties(cli.eval_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "Fixture-v0, policy .*final.ckpt, 2 episodes")
-set_tests_properties(cli.video_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "10 frames")
 # The CNN + LSTM policy on ColonNav-v0's images (small images, a tiny budget).
-cli_test(train_cnn_lstm train --env ColonNav-v0 --env-arg image_size=32 --env-arg max_steps=100
-         --lstm 16 --bptt 8 --total-steps 128 --num-envs 2 --num-steps 32 --minibatch-size 32
-         --threads 2 --out ${TMP}/cli_train_cnn --resume --quiet)
-set_tests_properties(cli.train_cnn_lstm PROPERTIES PASS_REGULAR_EXPRESSION "trained 128 steps")
+cli_success(train_cnn_lstm "trained 128 steps" train --env ColonNav-v0 --env-arg image_size=32
+            --env-arg max_steps=100 --lstm 16 --bptt 8 --total-steps 128 --num-envs 2
+            --num-steps 32 --minibatch-size 32 --threads 2 --out ${TMP}/cli_train_cnn --resume
+            --quiet)
 # The warm start: the colon's centerline oracle cloned before L-PPO (S0, a tiny budget).
-cli_test(train_bc train --env ColonNavSafe-v0 --env-arg colon=S0 --algo lppo --bc-steps 1024
-         --bc-epochs 2 --total-steps 256 --threads 2 --out ${TMP}/cli_train_bc --resume --quiet)
-set_tests_properties(cli.train_bc PROPERTIES PASS_REGULAR_EXPRESSION "trained 256 steps")
+cli_success(train_bc "trained 256 steps" train --env ColonNavSafe-v0 --env-arg colon=S0
+            --algo lppo --bc-steps 1024 --bc-epochs 2 --total-steps 256 --threads 2
+            --out ${TMP}/cli_train_bc --resume --quiet)
 cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle, grid"
           train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
 cli_error(train_bc_memory "bc_steps: 3 round\\(s\\) of 20000 steps need 2812 MiB of observations, more than 2048 MiB"
@@ -139,9 +136,9 @@ add_test(NAME cli.video_interrupted
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_video.sh ${SURGYM}
                  $<TARGET_FILE:count_video_frames> ${TMP})
 # The MP4 the video smoke test wrote decodes to exactly its 20 frames.
-add_test(NAME cli.video_reads_back COMMAND count_video_frames ${TMP}/cli_video.mp4)
-set_tests_properties(cli.video_reads_back PROPERTIES PASS_REGULAR_EXPRESSION "^20\n$"
-                     FIXTURES_REQUIRED cli_video)
+surgym_success_test(cli.video_reads_back "^20\n$" $<TARGET_FILE:count_video_frames>
+                    ${TMP}/cli_video.mp4)
+set_tests_properties(cli.video_reads_back PROPERTIES FIXTURES_REQUIRED cli_video)
 
 # Sweeps: the smoke sweep in one process = under mpirun = killed (SIGKILL) and rerun; failed runs
 # recorded and retried; mixing refused. And every shipped experiment's smoke version end to end.
@@ -158,9 +155,10 @@ foreach(experiment E1 E2_E3 E5 E6)
            COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/sweep_${experiment}_smoke)
   set_tests_properties(cli.sweep_${experiment}_smoke_clean PROPERTIES
                        FIXTURES_SETUP clean_${experiment}_smoke)
-  cli_test(sweep_${experiment}_smoke sweep ${PROJECT_SOURCE_DIR}/benchmarks/experiments/${experiment}_smoke.toml
-           --out ${TMP}/sweep_${experiment}_smoke)
-  set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES PASS_REGULAR_EXPRESSION "wrote the report"
+  cli_success(sweep_${experiment}_smoke "wrote the report" sweep
+              ${PROJECT_SOURCE_DIR}/benchmarks/experiments/${experiment}_smoke.toml
+              --out ${TMP}/sweep_${experiment}_smoke)
+  set_tests_properties(cli.sweep_${experiment}_smoke PROPERTIES
                        FIXTURES_REQUIRED clean_${experiment}_smoke)
 endforeach()
 # The CNN experiments' smokes take 6 of the sanitizer run's minutes and add no code to it that
@@ -169,10 +167,9 @@ endforeach()
 set_tests_properties(cli.sweep_E1_smoke cli.sweep_E2_E3_smoke PROPERTIES LABELS release-only)
 # A published sweep's hash is pinned: a new hyper-parameter that changes it would make its
 # directory (docs/results/E5_C3_grid) refuse to resume.
-cli_test(sweep_hash_pinned sweep ${PROJECT_SOURCE_DIR}/benchmarks/experiments/E5_C3_grid.toml
-         --out ${TMP}/sweep_hash_pinned --list)
-set_tests_properties(cli.sweep_hash_pinned PROPERTIES PASS_REGULAR_EXPRESSION
-                     "sweep E5_C3_grid \\(hash 493335cf0ff0b2e2\\): 6 runs")
+cli_success(sweep_hash_pinned "sweep E5_C3_grid \\(hash 493335cf0ff0b2e2\\): 6 runs" sweep
+            ${PROJECT_SOURCE_DIR}/benchmarks/experiments/E5_C3_grid.toml
+            --out ${TMP}/sweep_hash_pinned --list)
 cli_error(sweep_unknown_env "unknown env 'Nope-v0'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_env.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_bad_seeds "seeds: '5..2' is not a range" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_seeds.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_shard "--shard '3/2'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml --shard 3/2 --out ${TMP}/sweep_bad)
@@ -193,43 +190,46 @@ function(cli_verify_error name pattern)
   set_tests_properties(cli_verify.error.${name} PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
 endfunction()
 set(VERIFY_CKPT ${TMP}/cli_verify_train/final.ckpt)
-add_test(NAME cli_verify.train
-         COMMAND ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0 --env-arg max_steps=200
-                 --total-steps 512 --num-envs 2 --num-steps 64 --out ${TMP}/cli_verify_train
-                 --resume --quiet)
-add_test(NAME cli_verify.train_lstm
-         COMMAND ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0 --env-arg max_steps=100
-                 --lstm 8 --bptt 8 --total-steps 64 --num-envs 2 --num-steps 32
-                 --minibatch-size 32 --out ${TMP}/cli_verify_lstm --resume --quiet)
+surgym_success_test(cli_verify.train "final.ckpt"
+                    ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0
+                    --env-arg max_steps=200 --total-steps 512 --num-envs 2 --num-steps 64
+                    --out ${TMP}/cli_verify_train --resume --quiet)
+surgym_success_test(cli_verify.train_lstm "final.ckpt"
+                    ${SURGYM} train --env ColonNavSafe-v0 --env-arg colon=S0
+                    --env-arg max_steps=100 --lstm 8 --bptt 8 --total-steps 64 --num-envs 2
+                    --num-steps 32 --minibatch-size 32 --out ${TMP}/cli_verify_lstm --resume
+                    --quiet)
 set_tests_properties(cli_verify.train cli_verify.train_lstm PROPERTIES
-                     PASS_REGULAR_EXPRESSION "final.ckpt" FIXTURES_SETUP cli_verify_policy)
-add_test(NAME cli_verify.table COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --time-limit 1)
-set_tests_properties(cli_verify.table PROPERTIES FIXTURES_REQUIRED cli_verify_policy
-                     PASS_REGULAR_EXPRESSION
-                     "symbolic bounds.*property +verdict +violation rate +unknown volume +boxes +time s\ntheta_up +(holds|violated|unknown) .*\ntheta_down +(holds|violated|unknown) .*\ntheta_right +(holds|violated|unknown) .*\ntheta_left +(holds|violated|unknown) ")
-add_test(NAME cli_verify.json
-         COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --method interval --split widest
-                 --max-depth 12 --time-limit 0.5 --json ${TMP}/cli_verify.json)
+                     FIXTURES_SETUP cli_verify_policy)
+surgym_success_test(cli_verify.table
+                    "symbolic bounds.*property +verdict +violation rate +unknown volume +boxes +time s\ntheta_up +(holds|violated|unknown) .*\ntheta_down +(holds|violated|unknown) .*\ntheta_right +(holds|violated|unknown) .*\ntheta_left +(holds|violated|unknown) "
+                    ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --time-limit 1)
+set_tests_properties(cli_verify.table PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
+surgym_success_test(cli_verify.json
+                    "interval bounds, widest split, max depth 12.*wrote .*cli_verify.json"
+                    ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --method interval --split widest
+                    --max-depth 12 --time-limit 0.5 --json ${TMP}/cli_verify.json)
 set_tests_properties(cli_verify.json PROPERTIES FIXTURES_REQUIRED cli_verify_policy
-                     FIXTURES_SETUP cli_verify_json PASS_REGULAR_EXPRESSION "interval bounds, widest split, max depth 12.*wrote .*cli_verify.json")
+                     FIXTURES_SETUP cli_verify_json)
 # nlohmann::json writes the keys in alphabetical order.
-add_test(NAME cli_verify.json_fields COMMAND ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
-set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json
-                     PASS_REGULAR_EXPRESSION
-                     "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"retired_boxes\": [0-9]+,\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\"")
-add_test(NAME cli_export.files
-         COMMAND ${SURGYM} export --checkpoint ${VERIFY_CKPT} --nnet ${TMP}/cli_export/policy.nnet
-                 --vnnlib-dir ${TMP}/cli_export/vnnlib)
+surgym_success_test(cli_verify.json_fields
+                    "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"retired_boxes\": [0-9]+,\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\""
+                    ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
+set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json)
+surgym_success_test(cli_export.files
+                    "wrote [^\n]*policy.nnet\nwrote [^\n]*theta_up.vnnlib\nwrote [^\n]*theta_down.vnnlib\nwrote [^\n]*theta_right.vnnlib\nwrote [^\n]*theta_left.vnnlib\n$"
+                    ${SURGYM} export --checkpoint ${VERIFY_CKPT}
+                    --nnet ${TMP}/cli_export/policy.nnet --vnnlib-dir ${TMP}/cli_export/vnnlib)
 set_tests_properties(cli_export.files PROPERTIES FIXTURES_REQUIRED cli_verify_policy
-                     FIXTURES_SETUP cli_export_files PASS_REGULAR_EXPRESSION
-                     "wrote [^\n]*policy.nnet\nwrote [^\n]*theta_up.vnnlib\nwrote [^\n]*theta_down.vnnlib\nwrote [^\n]*theta_right.vnnlib\nwrote [^\n]*theta_left.vnnlib\n$")
-add_test(NAME cli_export.read_back
-         COMMAND ${CMAKE_COMMAND} -E cat ${TMP}/cli_export/policy.nnet
-                 ${TMP}/cli_export/vnnlib/theta_up.vnnlib ${TMP}/cli_export/vnnlib/theta_down.vnnlib
-                 ${TMP}/cli_export/vnnlib/theta_right.vnnlib ${TMP}/cli_export/vnnlib/theta_left.vnnlib)
-set_tests_properties(cli_export.read_back PROPERTIES FIXTURES_REQUIRED cli_export_files
-                     PASS_REGULAR_EXPRESSION
-                     "surgym .nnet export.*\n3,16,5,64,\n16,64,64,5,.*property 'theta_up'.*\\(declare-const X_15 Real\\).*\\(declare-const Y_4 Real\\).*\\(assert \\(>= X_0 0.8\\)\\).*\\(assert \\(and \\(>= Y_1 Y_0\\) \\(>= Y_1 Y_2\\) \\(>= Y_1 Y_3\\) \\(>= Y_1 Y_4\\)\\)\\).*property 'theta_down'.*property 'theta_right'.*property 'theta_left'.*\\(assert \\(and \\(>= Y_4 Y_0\\) \\(>= Y_4 Y_1\\) \\(>= Y_4 Y_2\\) \\(>= Y_4 Y_3\\)\\)\\)")
+                     FIXTURES_SETUP cli_export_files)
+surgym_success_test(cli_export.read_back
+                    "surgym .nnet export.*\n3,16,5,64,\n16,64,64,5,.*property 'theta_up'.*\\(declare-const X_15 Real\\).*\\(declare-const Y_4 Real\\).*\\(assert \\(>= X_0 0.8\\)\\).*\\(assert \\(and \\(>= Y_1 Y_0\\) \\(>= Y_1 Y_2\\) \\(>= Y_1 Y_3\\) \\(>= Y_1 Y_4\\)\\)\\).*property 'theta_down'.*property 'theta_right'.*property 'theta_left'.*\\(assert \\(and \\(>= Y_4 Y_0\\) \\(>= Y_4 Y_1\\) \\(>= Y_4 Y_2\\) \\(>= Y_4 Y_3\\)\\)\\)"
+                    ${CMAKE_COMMAND} -E cat ${TMP}/cli_export/policy.nnet
+                    ${TMP}/cli_export/vnnlib/theta_up.vnnlib
+                    ${TMP}/cli_export/vnnlib/theta_down.vnnlib
+                    ${TMP}/cli_export/vnnlib/theta_right.vnnlib
+                    ${TMP}/cli_export/vnnlib/theta_left.vnnlib)
+set_tests_properties(cli_export.read_back PROPERTIES FIXTURES_REQUIRED cli_export_files)
 # Bad inputs: property files written here, at configure time.
 set(BOUNDS15 "[0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1]")
 function(verify_props file property)
@@ -273,10 +273,10 @@ add_test(NAME cli_export.error.properties_alone
 set_tests_properties(cli_export.error.lstm cli_export.error.input_count
                      cli_export.error.properties_alone PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
 # A box budget: the same verdicts and volumes on every machine.
-add_test(NAME cli_verify.box_budget
-         COMMAND ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --max-boxes 20 --frontier 8)
-set_tests_properties(cli_verify.box_budget PROPERTIES FIXTURES_REQUIRED cli_verify_policy
-                     PASS_REGULAR_EXPRESSION "10 s, at most 20 boxes per property\n.*theta_up .*theta_left")
+surgym_success_test(cli_verify.box_budget
+                    "10 s, at most 20 boxes per property\n.*theta_up .*theta_left"
+                    ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --max-boxes 20 --frontier 8)
+set_tests_properties(cli_verify.box_budget PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
 add_test(NAME cli_verify.error.max_boxes_negative
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=${SURGYM};verify;--checkpoint;${VERIFY_CKPT};--max-boxes;-3"
@@ -301,18 +301,16 @@ add_test(NAME cli_verify.error.box_action
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 set_tests_properties(cli_verify.error.no_property_file cli_verify.error.box_action PROPERTIES
                      FIXTURES_REQUIRED cli_train)
-cli_test(bench_verify_quick bench verify --quick --json ${TMP}/bench_verify.json)
-set_tests_properties(cli.bench_verify_quick PROPERTIES PASS_REGULAR_EXPRESSION
-                     "theta_left +symbolic .*ratio = interval boxes / symbolic boxes")
+cli_success(bench_verify_quick "theta_left +symbolic .*ratio = interval boxes / symbolic boxes"
+            bench verify --quick --json ${TMP}/bench_verify.json)
 # select: Table 6.2 over a sweep's policies (the E5 smoke sweep's); a sweep of CNN policies
 # (E1's) cannot be verified: one line naming the run.
 set_tests_properties(cli.sweep_E5_smoke PROPERTIES FIXTURES_SETUP sweep_e5_smoke)
 set_tests_properties(cli.sweep_E1_smoke PROPERTIES FIXTURES_SETUP sweep_e1_smoke)
-add_test(NAME cli_verify.select
-         COMMAND ${SURGYM} select ${TMP}/sweep_E5_smoke --time-limit 1 --json ${TMP}/select.json)
-set_tests_properties(cli_verify.select PROPERTIES FIXTURES_REQUIRED sweep_e5_smoke
-                     PASS_REGULAR_EXPRESSION
-                     "Table 6.2: policies of .*\ngroup +policies +theta_up +theta_down +theta_right +theta_left +violate none\nS0 lppo +2 .*\nS0 ppo +2 .*violating no property, S0 lppo:.*\nviolating no property, S0 ppo:.*wrote .*select.json")
+surgym_success_test(cli_verify.select
+                    "Table 6.2: policies of .*\ngroup +policies +theta_up +theta_down +theta_right +theta_left +violate none\nS0 lppo +2 .*\nS0 ppo +2 .*violating no property, S0 lppo:.*\nviolating no property, S0 ppo:.*wrote .*select.json"
+                    ${SURGYM} select ${TMP}/sweep_E5_smoke --time-limit 1 --json ${TMP}/select.json)
+set_tests_properties(cli_verify.select PROPERTIES FIXTURES_REQUIRED sweep_e5_smoke)
 add_test(NAME cli_verify.error.select_cnn
          COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};select;${TMP}/sweep_E1_smoke"
                  "-DPATTERN=^surgym: error: run C0-ppo-s1: verification needs an MLP policy on"

@@ -3,6 +3,5 @@ surgym_test(envs_render_test
   # The context test inspects EGL state directly.
   LIBS surgym_render surgym_envs_core OpenGL::EGL)
 # The stress program (benchmarks/render_stress.cc) draws concurrently and says so at the end.
-add_test(NAME render.stress_smoke COMMAND $<TARGET_FILE:render_stress> 500 2)
-set_tests_properties(render.stress_smoke PROPERTIES PASS_REGULAR_EXPRESSION
-                     "render_stress: 1000 frames on 2 threads, no crash")
+surgym_success_test(render.stress_smoke "render_stress: 1000 frames on 2 threads, no crash"
+                    $<TARGET_FILE:render_stress> 500 2)
