@@ -14,8 +14,11 @@ TEST_P(EveryRegisteredEnv, PassesTheEnvChecker) {
   const auto& entry = env_registry().entry(GetParam());
   envs::CheckOptions options;
   options.trajectory_steps = 100;
-  for (const auto& r :
-       envs::check_env(env_registry().factory(entry.id, entry.quick_check_args), options))
+  const auto results =
+      envs::check_env(env_registry().factory(entry.id, entry.quick_check_args), options);
+  // The checker's 7 checks all ran: an empty list would pass the loop below.
+  ASSERT_EQ(results.size(), 7u) << entry.id;
+  for (const auto& r : results)
     EXPECT_TRUE(r.passed) << entry.id << " " << r.name << ": " << r.detail;
 }
 

@@ -104,12 +104,19 @@ TEST(Ppo, RewardCurveMatchesGolden) {
   ASSERT_TRUE(in) << "no golden " << path << " for this instruction set; see the test's comment";
   std::stringstream golden;
   golden << in.rdbuf();
-  std::istringstream want(golden.str()), got(text.str());
-  std::string a, b;
-  for (int update = 1; std::getline(want, a); ++update) {
-    ASSERT_TRUE(std::getline(got, b)) << "the run has fewer updates than the golden";
-    ASSERT_EQ(a, b) << "the reward curves part at update " << update;
-  }
+  const auto lines = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::istringstream stream(s);
+    for (std::string line; std::getline(stream, line);) out.push_back(line);
+    return out;
+  };
+  const std::vector<std::string> want = lines(golden.str()), got = lines(text.str());
+  // The whole curve: a golden with fewer or more updates than the run (an empty one included)
+  // does not match it, wherever the two agree.
+  ASSERT_EQ(got.size(), 40u) << "toy_params runs 40 updates";
+  EXPECT_EQ(want.size(), got.size()) << path << " has another number of updates than the run";
+  for (std::size_t k = 0; k < std::min(want.size(), got.size()); ++k)
+    ASSERT_EQ(got[k], want[k]) << "the reward curves part at update " << k + 1;
 }
 
 TEST(Lppo, LambdaRisesWhileCostAboveLimit) {
@@ -126,6 +133,8 @@ TEST(Lppo, LambdaStaysZeroWhileCostBelowLimit) {
   p.cost_limit = 1000;  // an episode costs at most 20
   p.lambda_init = 0;
   const Curve curve = run(p, {{"action", "discrete"}, {"cost", "1"}}, 1);
+  // One multiplier per update (total_steps / (8 envs x 32 steps)): an empty list would pass.
+  ASSERT_EQ(curve.lambdas.size(), 40u);
   for (double lambda : curve.lambdas) EXPECT_EQ(lambda, 0.0);
 }
 

@@ -38,7 +38,10 @@ TEST_P(EveryPreset, BothEnvsPassTheEnvChecker) {
     args["colon"] = GetParam();
     CheckOptions options;
     options.trajectory_steps = 60;
-    for (const auto& r : check_env(registry().factory(id, args), options))
+    const auto results = check_env(registry().factory(id, args), options);
+    // The checker's 7 checks all ran: an empty list would pass the loop below.
+    ASSERT_EQ(results.size(), 7u) << id << " on " << GetParam();
+    for (const auto& r : results)
       EXPECT_TRUE(r.passed) << id << " on " << GetParam() << ": " << r.name << ": " << r.detail;
   }
 }
@@ -137,7 +140,10 @@ void expect_passes_env_checker(const std::string& key, const std::string& value,
   args[key] = value;
   CheckOptions options;
   options.trajectory_steps = steps;
-  for (const auto& r : check_env(registry().factory("ColonNavSafe-v0", args), options))
+  const auto results = check_env(registry().factory("ColonNavSafe-v0", args), options);
+  // The checker's 7 checks all ran: an empty list would pass the loop below.
+  ASSERT_EQ(results.size(), 7u) << key << "=" << value;
+  for (const auto& r : results)
     EXPECT_TRUE(r.passed) << key << "=" << value << ": " << r.name << ": " << r.detail;
 }
 

@@ -118,6 +118,8 @@ TEST(EnvCheckerTest, FixturePassesThroughTheRegistry) {
     CheckOptions o;
     o.trajectory_steps = 50;
     const auto results = check_env(registry.factory("Fixture-v0", args), o);
+    // The checker's 7 checks all ran: an empty list would pass the loop below.
+    ASSERT_EQ(results.size(), 7u);
     for (const auto& r : results) EXPECT_TRUE(r.passed) << r.name << ": " << r.detail;
   }
 }
