@@ -6,7 +6,8 @@
 #   failures     a run that fails is recorded with its error, the others finish, a rerun retries
 #                it; another config's sweep directory is refused
 #   regress      (SMOKE_CONFIG = the regression sweep, next to its goldens/) the fresh curves
-#                equal the goldens; a golden changed by one number is caught, with where
+#                equal the goldens; a golden changed by one number is caught, with where, and one
+#                an update short
 set -euo pipefail
 surgym=$1 config=$2 work=$3 case=$4
 rm -rf "$work"
@@ -202,7 +203,20 @@ regress)
   grep -q "S0-ppo-s1: DIFFERS.*curves part at row 4 (global_step 512): charts/episodic_return" \
     "$work/diff.log" || fail "the difference is not located"
   grep -q "S0-lppo-s1: same curve" "$work/diff.log" || fail "the unchanged golden was not matched"
-  echo "regress: goldens match; a changed golden is caught where it changed"
+  # A golden one update short (the run's curve goes on past its end) does not match either.
+  rm -r "$work/goldens"
+  cp -r "$goldens" "$work/goldens"
+  for f in "$work"/goldens/*/S0-lppo-s1.csv; do
+    rows=$(($(wc -l < "$f") - 1))
+    head -n -1 "$f" > "$f.new" && mv "$f.new" "$f"
+  done
+  if "$surgym" regress "$config" --goldens "$work/goldens" --out "$work/runs" > "$work/short.log" 2>&1; then
+    fail "a golden one update short was not caught"
+  fi
+  cat "$work/short.log"
+  grep -q "S0-lppo-s1: DIFFERS.*the run logged $rows updates, the golden $((rows - 1))$" \
+    "$work/short.log" || fail "the short golden is not named"
+  echo "regress: goldens match; a changed golden is caught where it changed, a short one too"
   ;;
 *)
   fail "unknown case $case"
