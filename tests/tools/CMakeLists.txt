@@ -9,15 +9,15 @@ endfunction()
 function(cli_success name pattern)
   surgym_success_test(cli.${name} "${pattern}" ${SURGYM} ${ARGN})
 endfunction()
-# The success tests' wrapper fails a command that prints the expected word and exits 1, one that
-# crashes and one whose output does not match.
-add_test(NAME cli.wrapper_catches_exit_code
-         COMMAND ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_success_test.cmake)
 function(cli_error name pattern)
   add_test(NAME cli.error.${name}
            COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${SURGYM};${ARGN}" "-DPATTERN=${pattern}"
                    -DABSENT=${TMP}/${name}.mp4 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 endfunction()
+# The success tests' wrapper fails a command that prints the expected word and exits 1, one that
+# crashes and one whose output does not match.
+add_test(NAME cli.wrapper_catches_exit_code
+         COMMAND ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_success_test.cmake)
 
 cli_test(help --help)
 cli_success(list_envs "Fixture-v0" list-envs)
