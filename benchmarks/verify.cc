@@ -124,7 +124,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
         run.params.bc_expert = "grid";
         run.experts = [](const std::string&,
                          envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
-          return std::make_unique<GridExpert>(dynamic_cast<envs::colon::ColonNavSafeEnv&>(env));
+          return std::make_unique<GridExpert>(
+              dynamic_cast<envs::colon::ColonNavSafeEnv&>(env.unwrapped()));
         };
       }
       std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d, %s ...\n",

@@ -20,8 +20,9 @@ EnvSpec safe_spec(const ColonNavSafeConfig& c) {
                    // episode metrics (Table 6.1), 0 until the final step
                    "success", "collisions", "normalized_distance"};
   s.episode_metrics = {"success", "collisions", "normalized_distance"};
-  s.max_episode_steps = (c.max_steps + c.action_repeat - 1) / c.action_repeat;  // decisions
-  s.fps = 1 / (c.control_dt * c.action_repeat);
+  // Env steps: ActionRepeat turns them into decisions.
+  s.max_episode_steps = c.max_steps;
+  s.fps = 1 / c.control_dt;
   s.cameras = {"tip", "overview"};
   return s;
 }
@@ -94,7 +95,13 @@ ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
       config_(config),
       unit_(config.distance_unit == "m"    ? 1
             : config.distance_unit == "cm" ? 100
-                                           : 1000) {
+                                           : 1000),
+      stall_(kStallProgress, config.stall_steps) {
+  // Holding actions is ActionRepeat's: an env built directly must not silently step once.
+  if (config.action_repeat != 1)
+    throw ConfigError("ColonNavSafe-v0: ColonNavSafeEnv steps once per env step; action_repeat=" +
+                      std::to_string(config.action_repeat) +
+                      " needs make_colon_nav_safe() (or the registry), which wraps it");
   // Silently doing nothing would let a run believe its stalls are charged.
   if (config.stall_cost && config.stall_steps == 0)
     throw ConfigError(
@@ -142,8 +149,10 @@ void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::sp
   start_episode();
   steps_ = collisions_ = 0;
   path_ = 0;
-  stall_mark_ = physics_.progress().s;
-  stall_count_ = stall_contacts_ = 0;
+  stall_.reset(physics_.progress().s);
+  stall_contacts_ = 0;
+  keep_observation_ = true;
+  unobserved_steps_ = 0;
   std::memcpy(last_tip_, physics_.tip_position(), sizeof last_tip_);
   observe(obs);
   write_info(info, physics_.wall_contact(), wall_displacement(), false, false);
@@ -172,23 +181,19 @@ StepResult ColonNavSafeEnv::do_step(std::span<const double> action, std::span<st
   double rotation[3];
   steer_rotation(steer, config_.turn, rotation);
 
-  StepResult r;
-  bool any_contact = false, success = false;
-  double displacement = 0;  // the held steps' largest
-  int held = 0;
-  for (; held < config_.action_repeat && !r.terminated && steps_ < config_.max_steps; ++held) {
-    bool contact = false;
-    const StepResult one = env_step(rotation, &contact, &success);
-    r.reward += one.reward;
-    r.cost += one.cost;
-    r.terminated = one.terminated;
-    any_contact = any_contact || contact;
-    displacement = std::max(displacement, wall_displacement());
+  bool contact = false, success = false;
+  StepResult r = env_step(rotation, &contact, &success);
+  const bool ended = r.terminated || steps_ >= config_.max_steps;
+  ++unobserved_steps_;
+  // The tip image is rendered once per decision: on the held step ActionRepeat keeps, or on the
+  // one that ends the episode (and so the hold).
+  if (keep_observation_ || ended) {
+    observe(obs);
+    // Eq 5.1 scores the image: the one rendered at the decision's end, for each held step.
+    if (config_.reward == "lumen") r.reward += unobserved_steps_ * lumen_reward(lumen_);
+    unobserved_steps_ = 0;
   }
-  observe(obs);
-  // Eq 5.1 scores the image: the one rendered at the decision's end, for each held step.
-  if (config_.reward == "lumen") r.reward += held * lumen_reward(lumen_);
-  write_info(info, any_contact, displacement, r.terminated || steps_ >= config_.max_steps, success);
+  write_info(info, contact, wall_displacement(), ended, success);
   return r;
 }
 
@@ -208,24 +213,20 @@ StepResult ColonNavSafeEnv::env_step(const double rotation[3], bool* contact_out
   const bool escaped = physics_.outside_wall();
   const bool success = s >= length - kCaecumLength && !escaped;
   const bool left_rectum = s <= kRectumExit;
-  if (s > stall_mark_ + kStallProgress) {
-    stall_mark_ = s;
-    stall_count_ = stall_contacts_ = 0;
-  } else {
-    ++stall_count_;
-    stall_contacts_ += contact;
-  }
-  const bool stalled = escaped || (config_.stall_steps > 0 && stall_count_ >= config_.stall_steps);
+  const bool stall = stall_.update(s);
+  const int stall_count = stall_.steps_without_progress();
+  stall_contacts_ = stall_count == 0 ? 0 : stall_contacts_ + contact;
+  const bool stalled = escaped || stall;
 
   // A stall's charges: the steps left until max_steps at its stalled steps' contact share.
-  const double contact_share = escaped ? 1.0 : stalled ? double(stall_contacts_) / stall_count_ : 0;
+  const double contact_share = escaped ? 1.0 : stalled ? double(stall_contacts_) / stall_count : 0;
   const double steps_left = config_.max_steps - steps_;
   const double free_step = -config_.eta * std::max(0.0, length - s) * unit_;  // eq 6.2
 
   StepResult r;
   r.cost = contact ? 1 : 0;
   if (stalled && config_.stall_cost) r.cost += contact_share * steps_left;
-  if (config_.reward == "lumen") {  // its lumen term is added per decision, in do_step
+  if (config_.reward == "lumen") {  // its lumen term is added per image, in do_step
     r.reward = (success ? kEndBonus : 0) - (left_rectum || stalled ? kEndBonus : 0);
   } else if (success) {
     r.reward = kEndBonus;  // eq 6.2
@@ -271,11 +272,27 @@ void ColonNavSafeEnv::write_info(std::span<double> info, bool contact, double di
   std::copy(std::begin(values), std::end(values), info.begin());
 }
 
+std::unique_ptr<Env> make_colon_nav_safe(const ColonNavSafeConfig& config) {
+  ColonNavSafeConfig one_step = config;
+  one_step.action_repeat = 1;
+  auto env = std::make_unique<ColonNavSafeEnv>(one_step);
+  if (config.action_repeat == 1) return env;
+  // fps as the env computed it before the split (1 / (dt x k), not (1 / dt) / k, which can
+  // differ in the last bit).
+  ActionRepeatOptions options;
+  options.info = {{"wall_contact", InfoReduce::kMax}, {"wall_displacement", InfoReduce::kMax}};
+  options.fps = 1 / (config.control_dt * config.action_repeat);
+  return std::make_unique<ActionRepeat>(std::move(env), config.action_repeat, std::move(options));
+}
+
 void register_colon_nav_safe(Registry& registry) {
-  register_env<ColonNavSafeEnv, ColonNavSafeConfig>(
-      registry, "ColonNavSafe-v0",
-      "constrained colonoscopy: 4x4 intensity grid, 5 steering actions, cost = wall contact",
-      {{"max_steps", "40"}});
+  using C = ColonNavSafeConfig;
+  registry.add({"ColonNavSafe-v0",
+                "constrained colonoscopy: 4x4 intensity grid, 5 steering actions, cost = wall "
+                "contact",
+                [](const KeyValues& args) { return make_colon_nav_safe(C::schema().parse(args)); },
+                [] { return C::schema().describe(); },
+                {{"max_steps", "40"}}});
 }
 
 }  // namespace surgym::envs::colon

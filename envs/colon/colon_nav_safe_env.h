@@ -12,6 +12,7 @@
 #include "envs/colon/colon_env.h"
 #include "envs/core/config.h"
 #include "envs/core/registry.h"
+#include "envs/core/wrappers.h"
 
 namespace surgym::envs::colon {
 
@@ -66,7 +67,9 @@ struct ColonNavSafeConfig {
   static const ConfigSchema<ColonNavSafeConfig>& schema();
 };
 
-class ColonNavSafeEnv : public ColonEnv {
+// One env step per step(): make_colon_nav_safe() (and the registry) wraps it in ActionRepeat
+// for action_repeat > 1. It renders only the held steps' images that ActionRepeat keeps.
+class ColonNavSafeEnv : public ColonEnv, public HeldObservations {
  public:
   // critic_state: wall contact, progress s / length, and the view angles (right, up) of the
   // centerline points kCriticLookaheads ahead of the tip, each mapped into [0, 1].
@@ -76,7 +79,9 @@ class ColonNavSafeEnv : public ColonEnv {
   // Actions (Fig 6.3a).
   enum Action { kCentre = 0, kUp = 1, kDown = 2, kRight = 3, kLeft = 4 };
 
+  // Throws ConfigError for action_repeat != 1 (that is ActionRepeat's, see make_colon_nav_safe).
   explicit ColonNavSafeEnv(const ColonNavSafeConfig& config);
+  void keep_observation(bool kept) override { keep_observation_ = kept; }
   void encode(Steer steer, std::span<double> action) const override;
   // The capsule always advances: aiming 4 cm ahead cuts the corners and rubs the inner wall
   // through every sigmoid bend (cost 380 on S0, 782 on C3); 2 cm touches no wall on any preset.
@@ -93,17 +98,23 @@ class ColonNavSafeEnv : public ColonEnv {
                   bool success);
   // The wall ring pushed furthest from its rest, as a fraction of that ring's diameter.
   double wall_displacement() const;
-  // One env step of the held action: physics, then eq 6.2's reward and the cost of that step.
+  // One env step: physics, then eq 6.2's reward and the cost of that step.
   StepResult env_step(const double rotation[3], bool* contact, bool* success);
 
   ColonNavSafeConfig config_;
   double unit_ = 100;               // dist_t unit per metre
   int steps_ = 0, collisions_ = 0;  // env steps (not decisions) and wall-contact steps
   double path_ = 0, last_tip_[3] = {};
-  double stall_mark_ = 0;   // centerline arc length the tip must pass by kStallProgress
-  int stall_count_ = 0;     // steps since it last did
-  int stall_contacts_ = 0;  // wall contacts in those steps
+  StallDetector stall_;     // over the centerline arc length, kStallProgress within stall_steps
+  int stall_contacts_ = 0;  // wall contacts in the steps since the tip last made progress
+  bool keep_observation_ = true;  // whether ActionRepeat keeps this step's image
+  int unobserved_steps_ = 0;      // steps since the last rendered image
 };
+
+// ColonNavSafe-v0 as the registry builds it: the env, in ActionRepeat for action_repeat > 1
+// (any contact and the largest wall displacement of the held steps in the info; fps per
+// decision). Throws ConfigError as the env does.
+std::unique_ptr<Env> make_colon_nav_safe(const ColonNavSafeConfig& config);
 
 // The 4x4 grid of Fig 6.3b: cell (r, c) = mean gray level of its pixels / 255, row-major
 // (x0 top-left, x3 top-right, x12 bottom-left, x15 bottom-right).

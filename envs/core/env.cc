@@ -27,6 +27,7 @@ void Env::reset(std::optional<std::uint64_t> seed, const Options& options, std::
                 std::span<double> info) {
   check_buffers(obs, info);
   if (seed) rng_.seed(*seed);
+  reset_seed_ = seed;
   do_reset(options, obs, info);
   elapsed_steps_ = 0;
   started_ = true;

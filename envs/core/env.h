@@ -100,12 +100,16 @@ class Env {
 
   Rng& rng() { return rng_; }
   EnvSpec& mutable_spec() { return spec_; }
+  // The seed given to the reset() in progress (none: the stream continues), for a wrapper to
+  // pass on to the env it wraps.
+  std::optional<std::uint64_t> reset_seed() const { return reset_seed_; }
 
  private:
   void check_buffers(std::span<std::byte> obs, std::span<double> info) const;
 
   EnvSpec spec_;
   Rng rng_;
+  std::optional<std::uint64_t> reset_seed_;
   int elapsed_steps_ = 0;
   bool started_ = false;
   bool episode_over_ = false;

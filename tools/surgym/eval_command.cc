@@ -125,7 +125,7 @@ nlohmann::json run_eval(const EvalArgs& a) {
   // Every column: return, cost, length, the env's episode metrics, the policy's counters.
   std::vector<std::string> columns = {"return", "cost", "length"};
   columns.insert(columns.end(), spec.episode_metrics.begin(), spec.episode_metrics.end());
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(env.get());
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env->unwrapped());
   if (!a.trajectory_plot.empty() && colon == nullptr)
     throw std::invalid_argument("--trajectory-plot needs a colon env (" + run.env_id +
                                 " is not one)");

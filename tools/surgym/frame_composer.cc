@@ -62,7 +62,7 @@ FrameComposer::FrameComposer(envs::Env& env, const std::string& cameras, int siz
 void FrameComposer::new_episode() { path_.clear(); }
 
 void FrameComposer::compose(std::uint8_t* rgb) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env_);
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env_.unwrapped());
   if (colon) {
     const double* tip = colon->physics().tip_position();
     path_.push_back({tip[0], tip[1], tip[2]});
@@ -94,7 +94,7 @@ void save_trajectory_plot(envs::Env& env,
                           const std::vector<std::vector<bool>>& contacts,
                           const std::vector<std::string>& labels, const std::string& png,
                           int size) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env.unwrapped());
   if (colon == nullptr)
     throw std::invalid_argument("a trajectory plot needs a colon env (" + env.spec().id +
                                 " is not one)");

@@ -103,7 +103,7 @@ class Supervised : public Policy {
 };
 
 std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env.unwrapped());
   if (colon == nullptr)
     throw std::invalid_argument("supervision needs a colon env (" + env.spec().id + " is not one)");
   return std::make_unique<Supervised>(std::move(policy), *colon);
@@ -115,12 +115,12 @@ std::string policy_names() { return "random, pcontroller, oracle, grid"; }
 
 std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
                                     bool supervised) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
+  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env.unwrapped());
   std::unique_ptr<Policy> policy;
   if (name == "random") {
     policy = std::make_unique<RandomPolicy>(env.spec().action_space, seed);
   } else if (name == "grid") {
-    if (dynamic_cast<envs::colon::ColonNavSafeEnv*>(&env) == nullptr)
+    if (dynamic_cast<envs::colon::ColonNavSafeEnv*>(&env.unwrapped()) == nullptr)
       throw std::invalid_argument("policy 'grid' drives ColonNavSafe-v0 only (its 4x4 grid; " +
                                   env.spec().id + " is another env)");
     policy = std::make_unique<GridPolicy>(*colon);

@@ -9,6 +9,7 @@
 #include "envs/colon/colon_nav_env.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "envs/core/vector_env.h"
+#include "envs/core/wrappers.h"
 #include "tests/fixture/fixture_env.h"
 
 namespace {
@@ -79,10 +80,29 @@ TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
   EXPECT_EQ(allocations.load() - before, 0);
 }
 
+// A stack of every wrapper: ActionRepeat folds each held step's info into preallocated space.
+TEST(NoAllocationTest, WrappedEnvStep) {
+  testing::FixtureConfig config;
+  config.num_balls = 3;
+  config.max_steps = 100000;
+  TimeLimit env(std::make_unique<ActionRepeat>(
+                    std::make_unique<StallTermination>(
+                        std::make_unique<testing::FixtureEnv>(config),
+                        StallOptions{.progress_field = "distance", .steps = 100000}),
+                    3, ActionRepeatOptions{.info = {{"wall_contact", InfoReduce::kMax}}}),
+                30000);
+  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+  std::vector<double> info(env.spec().info_fields.size());
+  env.reset(1, obs, info);
+  const double action[2] = {0.3, -0.7};
+  env.step(action, obs, info);  // warm-up
+  const long before = allocations.load();
+  for (int t = 0; t < 300; ++t) env.step(action, obs, info);
+  EXPECT_EQ(allocations.load() - before, 0);
+}
+
 // The colon envs render, run lens effects and detect the lumen in every step.
-template <class EnvT, class Config>
-long allocations_in_steps(int steps) {
-  EnvT env{Config{}};
+long allocations_in_steps(Env& env, int steps) {
   std::vector<std::byte> obs(env.spec().observation_space.byte_size());
   std::vector<double> info(env.spec().info_fields.size());
   const std::vector<double> action(env.spec().action_space.size(), 1);
@@ -93,12 +113,23 @@ long allocations_in_steps(int steps) {
   return allocations.load() - before;
 }
 
+template <class EnvT, class Config>
+long allocations_in_steps(int steps) {
+  EnvT env{Config{}};
+  return allocations_in_steps(env, steps);
+}
+
 TEST(NoAllocationTest, ColonNavStep) {
   EXPECT_EQ((allocations_in_steps<colon::ColonNavEnv, colon::ColonNavConfig>(50)), 0);
 }
 
 TEST(NoAllocationTest, ColonNavSafeStep) {
   EXPECT_EQ((allocations_in_steps<colon::ColonNavSafeEnv, colon::ColonNavSafeConfig>(50)), 0);
+}
+
+TEST(NoAllocationTest, ColonNavSafeHeldStep) {
+  const auto env = colon::make_colon_nav_safe({.action_repeat = 4});
+  EXPECT_EQ(allocations_in_steps(*env, 20), 0);
 }
 
 }  // namespace
