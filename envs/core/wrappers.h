@@ -92,6 +92,7 @@ class ActionRepeat : public Wrapper {
   // a negative fps.
   ActionRepeat(std::unique_ptr<Env> inner, int n, ActionRepeatOptions options = {});
 
+  // Inner steps each action is held for.
   int repeat() const { return n_; }
 
  protected:

@@ -446,6 +446,11 @@ TEST(ColonNavSafeTest, ActionRepeatHoldsEachActionAndSumsRewardAndCost) {
   EXPECT_LT(peak, 1e-3) << "standing still in the lumen, the wall should barely move";
   expect_passes_env_checker("action_repeat", "3", 20);
   EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), ConfigError);
+  // The env class steps once per env step; the registry holds its actions with ActionRepeat.
+  EXPECT_THROW(ColonNavSafeEnv({.action_repeat = 2}), ConfigError);
+  const auto held = registry().make("ColonNavSafe-v0", {{"action_repeat", "2"}});
+  EXPECT_NE(dynamic_cast<ActionRepeat*>(held.get()), nullptr);
+  EXPECT_NE(dynamic_cast<ColonNavSafeEnv*>(&held->unwrapped()), nullptr);
 }
 
 TEST(IntensityGridTest, CellsAreRowMajorMeanIntensities) {
