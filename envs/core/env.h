@@ -42,9 +42,6 @@ struct EnvSpec {
   int max_episode_steps = 1000;      // truncated = true on this step
   double fps = 30;                   // simulated steps per second, for videos
   std::vector<std::string> cameras;  // cameras render() accepts; empty = none
-  // The leading observation entries a policy may act on (0 = all of them); the rest is
-  // privileged simulator state that only critics may read (asymmetric actor-critic).
-  int policy_inputs = 0;
 
   // Index of info field `name`; throws std::invalid_argument listing the fields.
   std::size_t info_index(const std::string& name) const;
@@ -83,6 +80,21 @@ class Env {
   // Renders camera `camera` (one of spec().cameras) into `rgb` (height x width x 3).
   virtual void render(const std::string& camera, int width, int height, std::uint8_t* rgb);
 
+  // Goal-conditioned envs (Gymnasium-Robotics' GoalEnv): the observation space is a Dict with
+  // float32 Box entries "observation", "achieved_goal" and "desired_goal" (the two goals of one
+  // shape), and the reward is a function of the goals (and info) alone, compute_reward, which the
+  // env's own step() uses too. Learners that relabel goals (HER) recompute rewards with it.
+  // True when the env has that space and implements do_compute_reward.
+  bool is_goal_env() const;
+  // Elements of one goal (the achieved_goal entry's); 0 when the env is not a goal env.
+  std::size_t goal_size() const;
+  // Batched: row i of achieved_goal and desired_goal (goal_size() doubles each) and of info
+  // (info_fields.size() doubles) gives rewards[i], for rewards.size() transitions. Throws
+  // std::logic_error naming the env when it is not a goal env, std::invalid_argument when the
+  // sizes do not fit. Does not allocate.
+  void compute_reward(std::span<const double> achieved_goal, std::span<const double> desired_goal,
+                      std::span<const double> info, std::span<double> rewards) const;
+
   // The env under any wrappers (envs/core/wrappers.h); an env that wraps none is itself.
   virtual Env& unwrapped() { return *this; }
   const Env& unwrapped() const { return const_cast<Env*>(this)->unwrapped(); }
@@ -97,6 +109,12 @@ class Env {
                         std::span<double> info) = 0;
   virtual StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
                              std::span<double> info) = 0;
+
+  // A goal env's batched reward (arguments as compute_reward's, sizes checked); returns true.
+  // The default returns false: the env computes no reward from goals and is not a goal env.
+  virtual bool do_compute_reward(std::span<const double> achieved_goal,
+                                 std::span<const double> desired_goal, std::span<const double> info,
+                                 std::span<double> rewards) const;
 
   Rng& rng() { return rng_; }
   EnvSpec& mutable_spec() { return spec_; }

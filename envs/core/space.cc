@@ -166,6 +166,12 @@ std::size_t Space::entry_offset(const std::string& name) const {
   throw std::invalid_argument("Dict has no entry '" + name + "'");
 }
 
+const Space* Space::entry(const std::string& name) const {
+  for (const auto& [entry_name, space] : entries_)
+    if (entry_name == name) return &space;
+  return nullptr;
+}
+
 bool Space::contains(const std::byte* obs) const {
   switch (kind_) {
     case Kind::kBox:

@@ -49,6 +49,8 @@ class Space {
   std::size_t byte_size() const;
   // Byte offset of Dict entry `name` inside an observation buffer; throws if absent.
   std::size_t entry_offset(const std::string& name) const;
+  // Dict entry `name`, or nullptr when this is not a Dict or has no such entry.
+  const Space* entry(const std::string& name) const;
 
   // True when `obs` (byte_size() bytes) is a member: finite, inside the bounds, integral.
   bool contains(const std::byte* obs) const;
