@@ -301,15 +301,9 @@ void Demonstrations::append(const Demonstrations& more) {
 }
 
 void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long first) {
-  auto* norm = net.normalizer();
-  if (norm == nullptr) return;
-  const int size = norm->size();
-  for (long long s = first; s < demos.size(); s += 4096) {
-    const Eigen::Index count =
-        static_cast<Eigen::Index>(std::min<long long>(4096, demos.size() - s));
-    norm->update(Eigen::Map<const nn::Matrix>(
-        reinterpret_cast<const float*>(demos.obs.data() + s * demos.obs_bytes), size, count));
-  }
+  for (long long s = first; s < demos.size(); s += 4096)
+    net.update_normalizer(demos.obs.data() + s * demos.obs_bytes, demos.obs_bytes,
+                          static_cast<int>(std::min<long long>(4096, demos.size() - s)));
 }
 
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,

@@ -36,16 +36,48 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
     : config_(config), value_heads_(value_heads) {
   fix_eigen_blocking();  // the same products on every machine
   using Kind = envs::Space::Kind;
-  if (obs.kind() != Kind::kBox)
-    throw std::invalid_argument("observation space " + obs.describe() +
-                                " is not supported: supported are Box float32 vectors and "
-                                "Box uint8 images (H, W, C)");
-  image_ = obs.dtype() == envs::DType::kUInt8 && obs.shape().size() == 3;
-  const bool vector = obs.dtype() == envs::DType::kFloat32 && obs.shape().size() == 1;
-  if (!image_ && !vector)
-    throw std::invalid_argument("observation space " + obs.describe() +
-                                " is not supported: supported are Box float32 vectors and "
-                                "Box uint8 images (H, W, C)");
+  const auto unsupported = [&] {
+    return std::invalid_argument("observation space " + obs.describe() +
+                                 " is not supported: supported are Box float32 vectors, "
+                                 "Box uint8 images (H, W, C) and Dicts of float32 Boxes");
+  };
+  int critic_only = 0;  // inputs of a Dict's critic_state entry
+  if (obs.kind() == Kind::kDict) {
+    const auto& entries = obs.entries();
+    std::size_t inputs_before = 0;
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const auto& [name, entry] = entries[i];
+      if (entry.kind() != Kind::kBox || entry.dtype() != envs::DType::kFloat32)
+        throw std::invalid_argument("observation entry '" + name + "' " + entry.describe() +
+                                    " is not supported: Dict observations take float32 Box "
+                                    "entries (no images or discrete entries yet)");
+      if (name == kCriticState) {
+        if (i + 1 != entries.size())
+          throw std::invalid_argument(std::string("observation entry '") + kCriticState +
+                                      "' must be the Dict's last entry: the actor reads the "
+                                      "entries before it");
+        critic_only = static_cast<int>(entry.size());
+      }
+      const std::size_t offset = obs.entry_offset(name);
+      contiguous_ = contiguous_ && offset == inputs_before * sizeof(float);
+      inputs_before += entry.size();
+      runs_.push_back({offset, static_cast<int>(entry.size())});
+    }
+    std::vector<double> low, high;
+    for (const auto& [name, entry] : entries) {
+      low.insert(low.end(), entry.low().begin(), entry.low().end());
+      high.insert(high.end(), entry.high().begin(), entry.high().end());
+    }
+    legacy_observation_text_ =
+        envs::Space::box({static_cast<int>(obs.size())}, std::move(low), std::move(high))
+            .describe();
+  } else {
+    if (obs.kind() != Kind::kBox) throw unsupported();
+    image_ = obs.dtype() == envs::DType::kUInt8 && obs.shape().size() == 3;
+    const bool vector = obs.dtype() == envs::DType::kFloat32 && obs.shape().size() == 1;
+    if (!image_ && !vector) throw unsupported();
+    runs_.push_back({0, static_cast<int>(obs.size())});
+  }
   std::string encoder = config.encoder == "auto" ? (image_ ? "cnn" : "mlp") : config.encoder;
   if (encoder != "mlp" && encoder != "cnn")
     throw std::invalid_argument("encoder '" + config.encoder + "' is not one of: auto, mlp, cnn");
@@ -58,14 +90,11 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   observation_text_ = obs.describe();
   action_text_ = action.describe();
   input_size_ = static_cast<int>(obs.size());
-  actor_inputs_ = config.actor_inputs > 0 ? config.actor_inputs : input_size_;
-  if (actor_inputs_ > input_size_)
-    throw std::invalid_argument("the actor's " + std::to_string(actor_inputs_) +
-                                " inputs exceed the observation's " + std::to_string(input_size_));
-  reward_inputs_ = config.reward_critic_inputs > 0 ? config.reward_critic_inputs : input_size_;
-  if (reward_inputs_ > input_size_)
-    throw std::invalid_argument("the reward critic's " + std::to_string(reward_inputs_) +
-                                " inputs exceed the observation's " + std::to_string(input_size_));
+  actor_inputs_ = input_size_ - critic_only;
+  if (actor_inputs_ < 1)
+    throw std::invalid_argument("observation space " + obs.describe() +
+                                " leaves the actor no inputs besides " + kCriticState);
+  reward_inputs_ = config.reward_critic_state ? input_size_ : actor_inputs_;
   if ((actor_inputs_ < input_size_ || reward_inputs_ < input_size_) &&
       (encoder != "mlp" || config.lstm > 0))
     throw std::invalid_argument(
@@ -139,7 +168,14 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   bind(cost_head_, cost_head_.parameter_count());
 }
 
-std::string ActorCritic::architecture() const {
+std::string ActorCritic::architecture() const { return architecture_with(observation_text_); }
+
+bool ActorCritic::accepts_architecture(const std::string& stored) const {
+  return stored == architecture() || (!legacy_observation_text_.empty() &&
+                                      stored == architecture_with(legacy_observation_text_));
+}
+
+std::string ActorCritic::architecture_with(const std::string& observation_text) const {
   // actor_inputs and the reward critic's inputs only when they differ, so that older
   // checkpoints keep their architecture text.
   const auto fewer = [&](const char* name, int inputs) {
@@ -147,7 +183,7 @@ std::string ActorCritic::architecture() const {
                                 : std::string();
   };
   std::string text =
-      "obs=" + observation_text_ + " action=" + action_text_ +
+      "obs=" + observation_text + " action=" + action_text_ +
       " normalize=" + (normalizer_ ? "1" : "0") + fewer("actor_inputs", actor_inputs_) +
       fewer("reward_critic_inputs", reward_inputs_) + " actor=[" + actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
@@ -195,8 +231,18 @@ void ActorCritic::store(const std::byte* obs, std::size_t stride, int batch, std
     return;
   }
   for (int b = 0; b < batch; ++b) {
-    const auto* raw = reinterpret_cast<const float*>(obs + b * stride);
     auto* dst = reinterpret_cast<float*>(out + b * bytes);
+    if (!contiguous_) {
+      // Gathered first, then normalised in place (the normaliser works elementwise).
+      gather(obs + b * stride, dst);
+      if (normalizer_) {
+        const Eigen::Map<const Vector> x(dst, input_size_);
+        Eigen::Map<Vector> y(dst, input_size_);
+        normalizer_->apply_into(x, y);
+      }
+      continue;
+    }
+    const auto* raw = reinterpret_cast<const float*>(obs + b * stride);
     if (normalizer_) {
       const Eigen::Map<const Vector> x(raw, input_size_);
       Eigen::Map<Vector> y(dst, input_size_);
@@ -205,6 +251,27 @@ void ActorCritic::store(const std::byte* obs, std::size_t stride, int batch, std
       std::memcpy(dst, raw, bytes);
     }
   }
+}
+
+void ActorCritic::gather(const std::byte* obs, float* out) const {
+  for (const InputRun& run : runs_) {
+    std::memcpy(out, obs + run.offset, run.count * sizeof(float));
+    out += run.count;
+  }
+}
+
+void ActorCritic::update_normalizer(const std::byte* obs, std::size_t stride, int batch) {
+  if (!normalizer_) return;
+  if (contiguous_) {
+    const Eigen::Map<const Matrix, 0, Eigen::OuterStride<>> raw(
+        reinterpret_cast<const float*>(obs), input_size_, batch,
+        Eigen::OuterStride<>(static_cast<Eigen::Index>(stride / sizeof(float))));
+    normalizer_->update(raw);
+    return;
+  }
+  gathered_.resize(input_size_, batch);
+  for (int b = 0; b < batch; ++b) gather(obs + b * stride, gathered_.col(b).data());
+  normalizer_->update(gathered_);
 }
 
 void ActorCritic::decode(const std::byte* stored, int batch, Matrix& x) const {

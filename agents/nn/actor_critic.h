@@ -28,22 +28,32 @@ struct NetworkConfig {
   int cnn_dense = 128;                 // width of the dense layer after the convolutions
   int lstm = 0;                        // LSTM hidden size after the encoder; 0 = none
   bool normalize = true;               // running mean/std normaliser for vector observations
-  // MLP only: the actor reads the first actor_inputs observation entries, the critics all of
-  // them (EnvSpec::policy_inputs: privileged state for the critics); 0 = the actor reads all.
-  int actor_inputs = 0;
-  // MLP only: the reward critic reads the first reward_critic_inputs entries; 0 = all. With a
-  // cost head as well (value_heads 2), the cost critic then has its own body reading them all.
-  int reward_critic_inputs = 0;
+  // MLP only, for a Dict observation with a critic_state entry (see ActorCritic): whether the
+  // reward critic reads it too. false: the reward critic reads the actor's inputs, and with a
+  // cost head as well (value_heads 2) the cost critic has its own body that reads them all.
+  bool reward_critic_state = true;
 };
 
+// Observations: a Box (float32 vector, or uint8 image H x W x C), or a Dict of float32 Box
+// entries, which the network reads as one vector: the entries flattened and concatenated in the
+// Dict's order (its buffer order), e.g. [observation, achieved_goal, desired_goal]. A Dict's
+// last entry may be kCriticState: privileged simulator state that only the critics read
+// (asymmetric actor-critic); the actor reads the entries before it.
 class ActorCritic {
  public:
+  static constexpr const char* kCriticState = "critic_state";
+
   // Throws std::invalid_argument naming the space when it is not supported.
   ActorCritic(const envs::Space& observation_space, const envs::Space& action_space,
               const NetworkConfig& config, int value_heads);
 
   // Full architecture text, stored in checkpoints and compared on load.
   std::string architecture() const;
+  // True when a checkpoint's stored architecture text fits this network: architecture(), or for
+  // a Dict observation the text of checkpoints written before Dict observations, which gave
+  // the Dict as the one Box of its concatenation (ColonNavSafe-v0 with critic_state:
+  // "Box(0.0, 1.0, (26,), float32)"). Inputs, bytes and layers are the same.
+  bool accepts_architecture(const std::string& stored) const;
   const NetworkConfig& config() const { return config_; }
   ActionDistribution& distribution() { return *distribution_; }
   const ActionDistribution& distribution() const { return *distribution_; }
@@ -51,7 +61,8 @@ class ActorCritic {
   bool recurrent() const { return lstm_ != nullptr; }
   int lstm_size() const { return config_.lstm; }
   bool image_input() const { return image_; }
-  // Network inputs per observation; the actor's are the first actor_input_size() of them.
+  // Network inputs per observation (a Dict's concatenated entries); the actor's are the first
+  // actor_input_size() of them.
   int input_size() const { return input_size_; }
   int actor_input_size() const { return actor_inputs_; }
   int reward_critic_input_size() const { return reward_inputs_; }
@@ -81,6 +92,9 @@ class ActorCritic {
   void store(const std::byte* obs, std::size_t stride, int batch, std::byte* out) const;
   // Stored observations -> network input columns (input_size() x batch).
   void decode(const std::byte* stored, int batch, Matrix& x) const;
+  // Merges raw env observations (as for store) into the normaliser's statistics; no-op without
+  // one. Allocates only when the batch size of a Dict observation with gaps changes.
+  void update_normalizer(const std::byte* obs, std::size_t stride, int batch);
 
   struct Workspace {
     Sequential::Workspace actor, critic, policy_head, value_head, cost_critic, cost_head;
@@ -108,12 +122,28 @@ class ActorCritic {
   std::vector<const Layer*> actor_layers() const;
 
  private:
+  // Copies the inputs of one raw vector observation into `out` (input_size() floats).
+  void gather(const std::byte* obs, float* out) const;
+  std::string architecture_with(const std::string& observation_text) const;
+
+  // Where the inputs lie in a raw observation: runs of floats (byte offset, count), in input
+  // order. A Box is one run; so is a Dict whose entries leave no gaps (contiguous_: read in
+  // place, as a Box).
+  struct InputRun {
+    std::size_t offset;
+    int count;
+  };
+  std::vector<InputRun> runs_;
+  bool contiguous_ = true;
+  Matrix gathered_;  // update_normalizer's batch of a Dict observation with gaps
+
   NetworkConfig config_;
   int value_heads_;
   bool image_ = false;
   int input_size_ = 0, actor_inputs_ = 0, reward_inputs_ = 0;
   std::vector<int> image_shape_;  // H, W, C
   std::string observation_text_, action_text_;
+  std::string legacy_observation_text_;  // a Dict's as one Box (accepts_architecture); else ""
   std::unique_ptr<ActionDistribution> distribution_;
   std::optional<RunningNormalizer> normalizer_;
   Sequential actor_body_, critic_body_, policy_head_, value_head_;

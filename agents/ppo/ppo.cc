@@ -129,8 +129,7 @@ nn::NetworkConfig Params::network(const envs::EnvSpec& spec) const {
   config.cnn_dense = cnn_dense;
   config.lstm = lstm;
   config.normalize = normalize_obs;
-  config.actor_inputs = spec.policy_inputs;
-  if (!reward_critic_state) config.reward_critic_inputs = spec.policy_inputs;
+  config.reward_critic_state = reward_critic_state;
   return config;
 }
 
@@ -265,15 +264,9 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   finished_.clear();
   auto& dist = net_->distribution();
   const bool box = action_space_.kind() == envs::Space::Kind::kBox;
-  const int input = net_->input_size();
   for (int t = 0; t < T_; ++t) {
     const std::size_t base = static_cast<std::size_t>(t) * E_;
-    if (auto* norm = net_->normalizer()) {
-      const Eigen::Map<const Matrix, 0, Eigen::OuterStride<>> raw(
-          reinterpret_cast<const float*>(envs.observations().data()), input, E_,
-          Eigen::OuterStride<>(static_cast<Eigen::Index>(envs.obs_stride() / sizeof(float))));
-      norm->update(raw);
-    }
+    net_->update_normalizer(envs.observations().data(), envs.obs_stride(), E_);
     std::byte* stored = obs_.data() + base * obs_bytes_;
     net_->store(envs.observations().data(), envs.obs_stride(), E_, stored);
     net_->decode(stored, E_, x_);
@@ -648,7 +641,7 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
 }
 
 void Ppo::initialize_from(const nn::Checkpoint& ck) {
-  if (ck.header.value("architecture", "") != net_->architecture())
+  if (!net_->accepts_architecture(ck.header.value("architecture", "")))
     throw nn::CheckpointError("the checkpoint to start from has network '" +
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               net_->architecture() + "'");
@@ -663,7 +656,7 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   if (h.value("algo", "") != params_.algo)
     throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
                               "', this run is '" + params_.algo + "'");
-  if (h.value("architecture", "") != net_->architecture())
+  if (!net_->accepts_architecture(h.value("architecture", "")))
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
                               "' does not match this run's '" + net_->architecture() + "'");
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));

@@ -84,12 +84,13 @@ struct Params {
   int lstm = 0;
   bool normalize_obs = true;
   // false: the reward critic reads only the policy's inputs, not the env's critic-only state
-  // (EnvSpec::policy_inputs); L-PPO's cost critic then has its own body that reads it all.
+  // (a Dict observation's critic_state entry); L-PPO's cost critic then has its own body that
+  // reads it all.
   bool reward_critic_state = true;
 
   static const envs::ConfigSchema<Params>& schema();
-  // The network for `spec`: its policy_inputs become the actor's inputs (and the reward
-  // critic's, without reward_critic_state).
+  // The network for `spec` (a critic_state entry of its observation goes to the critics only;
+  // to the reward critic only with reward_critic_state).
   nn::NetworkConfig network(const envs::EnvSpec& spec) const;
   int batch_size() const { return num_envs * num_steps; }
   int num_minibatches() const { return batch_size() / minibatch_size; }

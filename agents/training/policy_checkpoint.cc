@@ -27,7 +27,7 @@ std::unique_ptr<nn::ActorCritic> load_network(const CheckpointInfo& info,
   auto net = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
                                                info.params.network(spec), critics);
   const auto& h = info.checkpoint.header;
-  if (h.value("architecture", "") != net->architecture())
+  if (!net->accepts_architecture(h.value("architecture", "")))
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
                               "' does not fit " + spec.id + " as configured ('" +
                               net->architecture() + "')");

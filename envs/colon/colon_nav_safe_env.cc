@@ -11,9 +11,14 @@ namespace {
 EnvSpec safe_spec(const ColonNavSafeConfig& c) {
   EnvSpec s;
   s.id = "ColonNavSafe-v0";
+  // With critic_state the critics' state is a Dict entry of its own after the cells: the
+  // buffer is the same 26 floats as the Box of both was, so older checkpoints still fit.
+  const Space cells = Space::box({16}, 0, 1);
   s.observation_space =
-      Space::box({16 + (c.critic_state ? ColonNavSafeEnv::kCriticStateSize : 0)}, 0, 1);
-  s.policy_inputs = c.critic_state ? 16 : 0;
+      c.critic_state
+          ? Space::dict({{"cells", cells},
+                         {"critic_state", Space::box({ColonNavSafeEnv::kCriticStateSize}, 0, 1)}})
+          : cells;
   s.action_space = Space::discrete(5);
   s.info_fields = {"wall_contact", "distance_to_end", "progress", "lumen_detected",
                    "lumen_distance", "tip_x", "tip_y", "tip_z", "wall_displacement", "outside_wall",
@@ -135,7 +140,8 @@ void ColonNavSafeEnv::observe(std::span<std::byte> obs) {
     state[k++] = static_cast<float>(0.5 + right / (2 * std::numbers::pi));
     state[k++] = static_cast<float>(0.5 + up / (2 * std::numbers::pi));
   }
-  std::memcpy(obs.data() + sizeof grid, state, sizeof state);
+  std::memcpy(obs.data() + spec().observation_space.entry_offset("critic_state"), state,
+              sizeof state);
 }
 
 void ColonNavSafeEnv::do_reset(const Options&, std::span<std::byte> obs, std::span<double> info) {

@@ -41,8 +41,9 @@ struct ColonNavSafeConfig {
   double start_noise = 0.05;   // random initial tip angles, +- (rad)
   double cull_distance = 0.2;  // renderer distance cull (m); 0 = off
   double fov = 0;              // tip camera's vertical field of view (deg); 0 = the model's (100)
-  // Appends kCriticStateSize entries of simulator state to the 16 cells for the critics only
-  // (EnvSpec::policy_inputs = 16): a learner's value estimate can then see what the cells hide.
+  // Adds kCriticStateSize values of simulator state for the critics only: the observation is
+  // then Dict(cells, critic_state), and networks give critic_state to the critics alone
+  // (agents/nn/actor_critic.h). A learner's value estimate can then see what the cells hide.
   bool critic_state = false;
   // Ends the episode as a failure (-10, as for leaving the rectum) once the tip has not
   // advanced kStallProgress along the centerline for this many steps; 0 = never. A capsule
