@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -167,6 +168,12 @@ TEST(ActorCritic, CnnGradientsMatchFiniteDifferences) {
   check_network(net, random_matrix(24 * 24 * 3, 2, 3, 1.0f).cwiseAbs(), 2, {});
 }
 
+// A Dict observation whose last `critic` inputs are the critics' alone (the critic_state entry).
+envs::Space with_critic_state(int actor, int critic, double low = -1, double high = 1) {
+  return envs::Space::dict({{"cells", envs::Space::box({actor}, low, high)},
+                            {ActorCritic::kCriticState, envs::Space::box({critic}, low, high)}});
+}
+
 // Forward passes of a 5-input `net`, freshly initialised, on two batches that differ only in
 // their last two (critic-only) entries: into a and b.
 void forward_with_critic_only_inputs_moved(ActorCritic& net, ActorCritic::Workspace& a,
@@ -182,8 +189,8 @@ TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
   NetworkConfig config;
   config.hidden = {8, 6};
   config.activation = "tanh";
-  config.actor_inputs = 3;  // of 5: the last two are the critics' alone
-  ActorCritic net(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 2);
+  // 5 inputs: the last two are the critics' alone.
+  ActorCritic net(with_critic_state(3, 2), envs::Space::discrete(3), config, 2);
   EXPECT_EQ(net.actor_input_size(), 3);
   EXPECT_NE(net.architecture().find("actor_inputs=3 actor=[linear(3,8)"), std::string::npos)
       << net.architecture();
@@ -194,23 +201,32 @@ TEST(ActorCritic, CriticOnlyInputsReachTheCriticsAndNotTheActor) {
   EXPECT_EQ(*a.dist_out, *b.dist_out) << "the actor read a critic-only input";
   EXPECT_GT((*a.values - *b.values).cwiseAbs().maxCoeff(), 1e-4) << "the critics ignore them";
 
-  const auto error_for = [&](NetworkConfig bad) {
-    return error_of(
-        [&] { ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), bad, 1); });
-  };
-  NetworkConfig wide = config, recurrent = config;
-  wide.actor_inputs = 6;
+  NetworkConfig recurrent = config;
   recurrent.lstm = 4;
-  EXPECT_NE(error_for(wide).find("exceed the observation's 5"), std::string::npos);
-  EXPECT_NE(error_for(recurrent).find("separate MLP bodies"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              ActorCritic(with_critic_state(3, 2), envs::Space::discrete(3), recurrent, 1);
+            }).find("separate MLP bodies"),
+            std::string::npos);
+  // The actor's inputs are the entries before critic_state: it must come last, after some.
+  const auto reordered =
+      envs::Space::dict({{ActorCritic::kCriticState, envs::Space::box({2}, -1, 1)},
+                         {"cells", envs::Space::box({3}, -1, 1)}});
+  EXPECT_EQ(error_of([&] { ActorCritic(reordered, envs::Space::discrete(3), config, 1); }),
+            "observation entry 'critic_state' must be the Dict's last entry: the actor reads the "
+            "entries before it");
+  const auto alone = envs::Space::dict({{ActorCritic::kCriticState, envs::Space::box({2}, -1, 1)}});
+  EXPECT_NE(error_of([&] {
+              ActorCritic(alone, envs::Space::discrete(3), config, 1);
+            }).find("leaves the actor no inputs besides critic_state"),
+            std::string::npos);
 }
 
 TEST(ActorCritic, RewardCriticOnThePolicysInputsLeavesTheStateToTheCostCritic) {
   NetworkConfig config;
   config.hidden = {8, 6};
   config.activation = "tanh";
-  config.actor_inputs = config.reward_critic_inputs = 3;  // of 5
-  ActorCritic net(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 2);
+  config.reward_critic_state = false;
+  ActorCritic net(with_critic_state(3, 2), envs::Space::discrete(3), config, 2);
   EXPECT_EQ(net.reward_critic_input_size(), 3);
   const std::string arch = net.architecture();
   EXPECT_NE(arch.find("reward_critic_inputs=3"), std::string::npos) << arch;
@@ -227,19 +243,101 @@ TEST(ActorCritic, RewardCriticOnThePolicysInputsLeavesTheStateToTheCostCritic) {
       << "the cost critic ignores them";
 
   // Without a cost head there is no second body: the one critic reads the policy's inputs.
-  ActorCritic single(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), config, 1);
+  ActorCritic single(with_critic_state(3, 2), envs::Space::discrete(3), config, 1);
   EXPECT_EQ(single.architecture().find("cost_critic"), std::string::npos);
   NetworkConfig plain = config;
-  plain.reward_critic_inputs = 0;
-  ActorCritic shared(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), plain, 1);
+  plain.reward_critic_state = true;
+  ActorCritic shared(with_critic_state(3, 2), envs::Space::discrete(3), plain, 1);
   EXPECT_LT(single.params().size(), shared.params().size());
+}
 
-  NetworkConfig wide = config;
-  wide.reward_critic_inputs = 6;
+// A Dict of float Boxes is read as its entries concatenated in the Dict's order, wherever the
+// 8-byte alignment of the buffer leaves gaps between them; the normaliser sees the same vector.
+TEST(ActorCritic, DictEntriesAreConcatenatedInTheirOrder) {
+  const auto space = envs::Space::dict({{"observation", envs::Space::box({3}, -9, 9)},
+                                        {"achieved_goal", envs::Space::box({2}, -9, 9)},
+                                        {"desired_goal", envs::Space::box({1}, -9, 9)}});
+  ASSERT_EQ(space.entry_offset("achieved_goal"), 16u) << "a gap after observation's 12 bytes";
+  ActorCritic net(space, envs::Space::discrete(2), {}, 1);
+  ASSERT_EQ(net.input_size(), 6);
+  EXPECT_EQ(net.actor_input_size(), 6);
+  EXPECT_EQ(net.architecture().rfind("obs=" + space.describe() + " action=", 0), 0u)
+      << net.architecture();
+
+  // Two observations, values 10 * b + input index; the padding holds garbage.
+  constexpr int kBatch = 2;
+  const std::size_t bytes = space.byte_size();
+  std::vector<std::byte> obs(kBatch * bytes, std::byte{0x7f});
+  const std::pair<const char*, int> entries[] = {
+      {"observation", 0}, {"achieved_goal", 3}, {"desired_goal", 5}};
+  for (int b = 0; b < kBatch; ++b)
+    for (const auto& [name, first] : entries)
+      for (int i = 0; i < static_cast<int>(space.entry(name)->size()); ++i) {
+        const float v = static_cast<float>(10 * b + first + i);
+        std::memcpy(obs.data() + b * bytes + space.entry_offset(name) + i * sizeof v, &v, sizeof v);
+      }
+  Matrix expected(6, kBatch);
+  for (int b = 0; b < kBatch; ++b)
+    for (int i = 0; i < 6; ++i) expected(i, b) = static_cast<float>(10 * b + i);
+
+  net.update_normalizer(obs.data(), bytes, kBatch);
+  RunningNormalizer reference(6);
+  reference.update(expected);
+  EXPECT_EQ(net.normalizer()->mean(), reference.mean());
+  EXPECT_EQ(net.normalizer()->var(), reference.var());
+  std::vector<std::byte> stored(kBatch * net.stored_obs_bytes());
+  net.store(obs.data(), bytes, kBatch, stored.data());
+  Matrix x, normalised;
+  net.decode(stored.data(), kBatch, x);
+  reference.apply(expected, normalised);
+  EXPECT_EQ(x, normalised);
+
+  NetworkConfig raw;
+  raw.normalize = false;
+  ActorCritic plain(space, envs::Space::discrete(2), raw, 1);
+  std::vector<std::byte> plain_stored(kBatch * plain.stored_obs_bytes());
+  plain.store(obs.data(), bytes, kBatch, plain_stored.data());
+  plain.decode(plain_stored.data(), kBatch, x);
+  EXPECT_EQ(x, expected);
+}
+
+TEST(ActorCritic, DictImageAndDiscreteEntriesAreRefusedByName) {
+  const auto image =
+      envs::Space::dict({{"pixels", envs::Space::box({24, 24, 3}, 0, 255, envs::DType::kUInt8)},
+                         {"state", envs::Space::box({2}, -1, 1)}});
+  EXPECT_EQ(error_of([&] { ActorCritic(image, envs::Space::discrete(2), {}, 1); }),
+            "observation entry 'pixels' Box(0.0, 255.0, (24,24,3), uint8) is not supported: Dict "
+            "observations take float32 Box entries (no images or discrete entries yet)");
+  const auto discrete = envs::Space::dict({{"mode", envs::Space::discrete(3)}});
   EXPECT_NE(error_of([&] {
-              ActorCritic(envs::Space::box({5}, -1, 1), envs::Space::discrete(3), wide, 2);
-            }).find("reward critic's 6 inputs exceed the observation's 5"),
+              ActorCritic(discrete, envs::Space::discrete(2), {}, 1);
+            }).find("entry 'mode' Discrete(3) is not supported"),
             std::string::npos);
+}
+
+// Checkpoints written before Dict observations stored ColonNavSafe-v0's Dict(cells,
+// critic_state) as the Box of all 26 inputs: that architecture text still fits, nothing else.
+TEST(ActorCritic, ADictAcceptsTheArchitectureTextOfItsConcatenatedBox) {
+  NetworkConfig config;
+  config.reward_critic_state = false;
+  const ActorCritic net(with_critic_state(16, 10, 0, 1), envs::Space::discrete(5), config, 2);
+  const std::string arch = net.architecture();
+  const std::string dict_text = with_critic_state(16, 10, 0, 1).describe();
+  ASSERT_EQ(arch.rfind("obs=" + dict_text + " ", 0), 0u) << arch;
+  const std::string legacy =
+      "obs=Box(0.0, 1.0, (26,), float32)" + arch.substr(4 + dict_text.size());
+  EXPECT_NE(legacy.find(" actor_inputs=16 reward_critic_inputs=16 actor=[linear(16,64)"),
+            std::string::npos)
+      << legacy;
+  EXPECT_TRUE(net.accepts_architecture(arch));
+  EXPECT_TRUE(net.accepts_architecture(legacy));
+  EXPECT_FALSE(net.accepts_architecture("obs=Box(0.0, 1.0, (27,), float32)" +
+                                        arch.substr(4 + dict_text.size())));
+  EXPECT_FALSE(net.accepts_architecture(""));
+  // A Box network accepts its own text only.
+  const ActorCritic box(envs::Space::box({26}, 0, 1), envs::Space::discrete(5), {}, 2);
+  EXPECT_TRUE(box.accepts_architecture(box.architecture()));
+  EXPECT_FALSE(box.accepts_architecture(legacy));
 }
 
 TEST(ActorCritic, UnsupportedSpacesAreNamed) {
@@ -389,9 +487,7 @@ TEST(NnetExport, EvaluatesLikeTheNetworkWithItsNormaliser) {
       EXPECT_NEAR(out[j], (*ws.dist_out)(j, b), 1e-3 * (1 + std::abs(out[j])));
   }
   // With critic-only inputs the export is the actor's: only its inputs.
-  NetworkConfig partial = config;
-  partial.actor_inputs = 2;
-  ActorCritic actor_part(envs::Space::box({4}, -5, 5), envs::Space::discrete(3), partial, 2);
+  ActorCritic actor_part(with_critic_state(2, 2, -5, 5), envs::Space::discrete(3), config, 2);
   actor_part.initialize(5);
   const std::string part_text = to_nnet(actor_part, "test");
   const Matrix x4 = random_matrix(4, 1, 14, 4);

@@ -223,7 +223,8 @@ TEST(NoAllocation, PpoCollectAndUpdate) {
 }
 
 // The same with the reward critic on the policy's inputs and the cost critic in a body of its
-// own (reward_critic_state = false): Target-v0's target taken as critic-only state.
+// own (reward_critic_state = false): Target-v0's target taken as critic-only state (the spec's
+// observation as Dict(position, critic_state), the same buffer).
 TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
   ppo::Params p;
   p.algo = "lppo";
@@ -234,7 +235,9 @@ TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
   p.reward_critic_state = false;
   envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {{"cost", "1"}}), 4);
   envs::EnvSpec spec = vector.spec();
-  spec.policy_inputs = 1;
+  spec.observation_space =
+      envs::Space::dict({{"position", envs::Space::box({1}, -10, 10)},
+                         {ActorCritic::kCriticState, envs::Space::box({1}, -10, 10)}});
   ppo::Ppo algo(p, spec, 1);
   ASSERT_NE(algo.network().architecture().find("cost_critic="), std::string::npos);
   algo.start(vector);

@@ -662,9 +662,15 @@ TEST(verify, VnnlibStatesTheUnsafeRegionOnRawInputsAndGlobalOutputs) {
 // ---------------------------------------------------------------------------------------------
 // From a trained network
 
+// 6 inputs: a Box, or (critic_state) a Dict whose last 2 entries are the critics' alone.
 std::unique_ptr<nn::ActorCritic> actor_critic(const envs::Space& action, std::uint64_t seed,
-                                              nn::NetworkConfig config = {}) {
-  const auto obs = envs::Space::box({6}, -100, 100);
+                                              nn::NetworkConfig config = {},
+                                              bool critic_state = false) {
+  const auto obs =
+      critic_state
+          ? envs::Space::dict({{"cells", envs::Space::box({4}, -100, 100)},
+                               {nn::ActorCritic::kCriticState, envs::Space::box({2}, -100, 100)}})
+          : envs::Space::box({6}, -100, 100);
   config.hidden = {16, 8};
   auto net = std::make_unique<nn::ActorCritic>(obs, action, config, 2);
   net->initialize(seed);
@@ -719,10 +725,9 @@ TEST(verify, NetworkFromActorCriticMatchesItsForward) {
   const auto y = relu.forward(input);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(y[j], (*ws.dist_out)(j, 0), 1e-5);
 
-  // Critic-only inputs (the last two): the verified network is the actor, on its 4 inputs.
-  nn::NetworkConfig partial;
-  partial.actor_inputs = 4;
-  const auto asymmetric = actor_critic(envs::Space::discrete(3), 7, partial);
+  // Critic-only inputs (the last two, a Dict's critic_state): the verified network is the actor,
+  // on its 4 inputs.
+  const auto asymmetric = actor_critic(envs::Space::discrete(3), 7, {}, true);
   const ReluNetwork actor = ReluNetwork::from_actor_critic(*asymmetric);
   ASSERT_EQ(actor.input_size(), 4);
   nn::Matrix normalised;

@@ -147,8 +147,13 @@ TEST(ColonNavSafeTest, CriticStateFollowsTheCellsItDoesNotChange) {
   const EnvSpec& spec = both->spec();
   constexpr int kState = ColonNavSafeEnv::kCriticStateSize;
   ASSERT_EQ(spec.observation_space.size(), std::size_t(16 + kState));
-  EXPECT_EQ(spec.policy_inputs, 16);
-  EXPECT_EQ(plain->spec().policy_inputs, 0);
+  // Dict(cells, critic_state) in the buffer of the Box of 26 it replaced: critic_state at 64.
+  EXPECT_EQ(spec.observation_space.describe(),
+            "Dict(cells: Box(0.0, 1.0, (16,), float32), critic_state: Box(0.0, 1.0, (10,), "
+            "float32))");
+  EXPECT_EQ(spec.observation_space.entry_offset("critic_state"), 64u);
+  EXPECT_EQ(spec.observation_space.byte_size(), std::size_t(4 * (16 + kState)));
+  EXPECT_EQ(plain->spec().observation_space.describe(), "Box(0.0, 1.0, (16,), float32)");
   std::vector<std::byte> obs_plain(plain->spec().observation_space.byte_size()),
       obs(spec.observation_space.byte_size());
   std::vector<double> info_plain(spec.info_fields.size()), info(spec.info_fields.size());

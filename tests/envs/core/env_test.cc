@@ -108,5 +108,59 @@ TEST(EnvTest, OptionsReachTheEnvAndInfoFieldsAreNamed) {
   EXPECT_THROW(env.render("top", 8, 8, nullptr), std::invalid_argument);
 }
 
+// A goal env needs both the Dict of observation/achieved_goal/desired_goal and the hook.
+class GoalSpaceEnv : public Env {
+ public:
+  GoalSpaceEnv(Space observation, bool hook)
+      : Env(make_spec(std::move(observation))), hook_(hook) {}
+
+ protected:
+  void do_reset(const Options&, std::span<std::byte>, std::span<double>) override {}
+  StepResult do_step(std::span<const double>, std::span<std::byte>, std::span<double>) override {
+    return {};
+  }
+  bool do_compute_reward(std::span<const double> achieved, std::span<const double> desired,
+                         std::span<const double>, std::span<double> rewards) const override {
+    for (std::size_t i = 0; i < rewards.size(); ++i)
+      rewards[i] = achieved[3 * i] == desired[3 * i] ? 0 : -1;
+    return hook_;
+  }
+
+ private:
+  static EnvSpec make_spec(Space observation) {
+    EnvSpec s;
+    s.id = "GoalSpace-v0";
+    s.observation_space = std::move(observation);
+    s.action_space = Space::discrete(2);
+    return s;
+  }
+  bool hook_;
+};
+
+TEST(EnvTest, AGoalEnvHasTheGoalDictAndTheHook) {
+  const auto goals = [](std::vector<int> desired_shape) {
+    return Space::dict({{"observation", Space::box({2}, -1, 1)},
+                        {"achieved_goal", Space::box({3}, -1, 1)},
+                        {"desired_goal", Space::box(std::move(desired_shape), -1, 1)}});
+  };
+  GoalSpaceEnv goal(goals({3}), true);
+  EXPECT_TRUE(goal.is_goal_env());
+  EXPECT_EQ(goal.goal_size(), 3u);
+  const double achieved[] = {0, 0, 0, 1, 1, 1}, desired[] = {0, 5, 5, 2, 1, 1};
+  double rewards[2] = {7, 7};
+  goal.compute_reward(achieved, desired, {}, rewards);
+  EXPECT_EQ(rewards[0], 0);
+  EXPECT_EQ(rewards[1], -1);
+
+  EXPECT_FALSE(GoalSpaceEnv(goals({3}), false).is_goal_env()) << "no hook";
+  EXPECT_FALSE(GoalSpaceEnv(goals({1, 3}), true).is_goal_env()) << "goals of two shapes";
+  EXPECT_FALSE(GoalSpaceEnv(Space::box({8}, -1, 1), true).is_goal_env()) << "not a Dict";
+  const GoalSpaceEnv no_observation(Space::dict({{"achieved_goal", Space::box({3}, -1, 1)},
+                                                 {"desired_goal", Space::box({3}, -1, 1)}}),
+                                    true);
+  EXPECT_FALSE(no_observation.is_goal_env());
+  EXPECT_THROW(no_observation.compute_reward(achieved, desired, {}, rewards), std::logic_error);
+}
+
 }  // namespace
 }  // namespace surgym::envs

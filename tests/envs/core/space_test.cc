@@ -93,6 +93,10 @@ TEST(SpaceTest, DictEntriesAreAlignedAndCheckedInOrder) {
   std::memcpy(obs.data() + 8, goal, sizeof goal);
   EXPECT_FALSE(dict.contains(obs.data()));
   EXPECT_THROW(dict.entry_offset("nope"), std::invalid_argument);
+  ASSERT_NE(dict.entry("goal"), nullptr);
+  EXPECT_EQ(dict.entry("goal")->describe(), "Box(-1.0, 1.0, (2,), float32)");
+  EXPECT_EQ(dict.entry("nope"), nullptr);
+  EXPECT_EQ(Space::box({2}, -1, 1).entry("goal"), nullptr);
   const double action[] = {0, 0, 0, 0, 0};
   EXPECT_NE(dict.check_action(action), "");
 }
