@@ -44,7 +44,7 @@ std::vector<int> NetworkParams::hidden_sizes() const {
   return sizes;
 }
 
-NetworkConfig NetworkParams::network(const envs::EnvSpec& spec) const {
+NetworkConfig NetworkParams::network() const {
   NetworkConfig config;
   config.encoder = encoder;
   config.hidden = hidden_sizes();
@@ -52,8 +52,7 @@ NetworkConfig NetworkParams::network(const envs::EnvSpec& spec) const {
   config.cnn_dense = cnn_dense;
   config.lstm = lstm;
   config.normalize = normalize_obs;
-  config.actor_inputs = spec.policy_inputs;
-  if (!reward_critic_state) config.reward_critic_inputs = spec.policy_inputs;
+  config.reward_critic_state = reward_critic_state;
   return config;
 }
 

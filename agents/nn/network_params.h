@@ -7,7 +7,6 @@
 
 #include "agents/nn/actor_critic.h"
 #include "envs/core/config.h"
-#include "envs/core/env.h"
 
 namespace surgym::agents::nn {
 
@@ -19,13 +18,15 @@ struct NetworkParams {
   int lstm = 0;
   bool normalize_obs = true;
   // false: the reward critic reads only the policy's inputs, not the env's critic-only state
-  // (EnvSpec::policy_inputs); L-PPO's cost critic then has its own body that reads it all.
+  // (a Dict observation's critic_state entry); L-PPO's cost critic then has its own body that
+  // reads it all.
   bool reward_critic_state = true;
 
   static const envs::ConfigSchema<NetworkParams>& schema();
-  // The network for `spec`: its policy_inputs become the actor's inputs (and the reward
-  // critic's, without reward_critic_state). Throws envs::ConfigError for a bad `hidden`.
-  NetworkConfig network(const envs::EnvSpec& spec) const;
+  // The network's config (a critic_state entry of the env's observation goes to the critics
+  // only; to the reward critic only with reward_critic_state). Throws envs::ConfigError for a
+  // bad `hidden`.
+  NetworkConfig network() const;
   std::vector<int> hidden_sizes() const;
 };
 

@@ -119,7 +119,7 @@ Ppo::Ppo(const Config& params, const envs::EnvSpec& spec, std::uint64_t seed)
   params_.validate();
   K_ = lagrangian() ? 2 : 1;
   net_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                           params_.network(spec), K_);
+                                           params_.network(), K_);
   net_->initialize(seed);
   A_ = net_->distribution().action_size();
   adam_ = std::make_unique<nn::Adam>(net_->params().size(),
@@ -193,15 +193,9 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   finished_.clear();
   auto& dist = net_->distribution();
   const bool box = action_space_.kind() == envs::Space::Kind::kBox;
-  const int input = net_->input_size();
   for (int t = 0; t < T_; ++t) {
     const std::size_t base = static_cast<std::size_t>(t) * E_;
-    if (auto* norm = net_->normalizer()) {
-      const Eigen::Map<const Matrix, 0, Eigen::OuterStride<>> raw(
-          reinterpret_cast<const float*>(envs.observations().data()), input, E_,
-          Eigen::OuterStride<>(static_cast<Eigen::Index>(envs.obs_stride() / sizeof(float))));
-      norm->update(raw);
-    }
+    net_->update_normalizer(envs.observations().data(), envs.obs_stride(), E_);
     std::byte* stored = obs_.data() + base * obs_bytes_;
     net_->store(envs.observations().data(), envs.obs_stride(), E_, stored);
     net_->decode(stored, E_, x_);

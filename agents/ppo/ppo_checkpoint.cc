@@ -37,7 +37,7 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
 }
 
 void Ppo::initialize_from(const nn::Checkpoint& ck) {
-  if (ck.header.value("architecture", "") != net_->architecture())
+  if (!net_->accepts_architecture(ck.header.value("architecture", "")))
     throw nn::CheckpointError("the checkpoint to start from has network '" +
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               net_->architecture() + "'");
@@ -52,7 +52,7 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   if (h.value("algo", "") != params_.algo)
     throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
                               "', this run is '" + params_.algo + "'");
-  if (h.value("architecture", "") != net_->architecture())
+  if (!net_->accepts_architecture(h.value("architecture", "")))
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
                               "' does not match this run's '" + net_->architecture() + "'");
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));

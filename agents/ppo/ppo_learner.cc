@@ -80,7 +80,7 @@ LearnerType learner_type() {
   type.network = [](const envs::KeyValues& params, const envs::EnvSpec& spec) {
     const Config config = Config::schema().parse(params);
     return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                             config.network(spec), config.lagrangian() ? 2 : 1);
+                                             config.network(), config.lagrangian() ? 2 : 1);
   };
   type.num_envs = [](const envs::KeyValues& params) {
     return Config::schema().parse(params).num_envs;

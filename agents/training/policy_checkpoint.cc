@@ -28,7 +28,7 @@ std::unique_ptr<nn::ActorCritic> load_network(const CheckpointInfo& info,
                                               const envs::EnvSpec& spec) {
   auto net = learner_of(info.params).network(info.params, spec);
   const auto& h = info.checkpoint.header;
-  if (h.value("architecture", "") != net->architecture())
+  if (!net->accepts_architecture(h.value("architecture", "")))
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
                               "' does not fit " + spec.id + " as configured ('" +
                               net->architecture() + "')");
