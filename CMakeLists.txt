@@ -62,7 +62,6 @@ endfunction()
 
 add_subdirectory(envs)
 add_subdirectory(agents)
-add_subdirectory(tests/fixture)
 add_subdirectory(benchmarks)
 add_subdirectory(tools)
 

@@ -7,7 +7,7 @@
 #include "benchmarks/benchmarks.h"
 #include "benchmarks/timing.h"
 #include "envs/core/mujoco_model.h"
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::benchmarks {
 namespace {
@@ -17,15 +17,15 @@ struct Row {
   double raw_steps_per_s, env_steps_per_s, ratio;
 };
 
-Row measure(const std::string& variant, const testing::FixtureConfig& config, int rounds,
+Row measure(const std::string& variant, const envs::fixture::FixtureConfig& config, int rounds,
             int steps_per_round) {
   const bool pixels = config.obs == "pixels";
-  testing::FixtureEnv env(config);
+  envs::fixture::FixtureEnv env(config);
   std::vector<std::byte> obs(env.spec().observation_space.byte_size());
   std::vector<double> info(env.spec().info_fields.size());
   env.reset(1, obs, info);
 
-  auto raw_model = envs::load_model_string(testing::fixture_mjcf(config), "fixture.xml");
+  auto raw_model = envs::load_model_string(envs::fixture::fixture_mjcf(config), "fixture.xml");
   auto raw_data = envs::make_data(raw_model.get());
   render::Renderer raw_renderer(raw_model.get(),
                                 {config.image_size, config.image_size, config.cull_distance});
@@ -70,11 +70,11 @@ Row measure(const std::string& variant, const testing::FixtureConfig& config, in
 }  // namespace
 
 nlohmann::json run_env_overhead(const BenchOptions& options) {
-  testing::FixtureConfig bare;
+  envs::fixture::FixtureConfig bare;
   bare.max_steps = 1'000'000;  // no time-limit resets inside the timed loop
-  testing::FixtureConfig state = bare;
+  envs::fixture::FixtureConfig state = bare;
   state.num_balls = 8;
-  testing::FixtureConfig pixels = state;
+  envs::fixture::FixtureConfig pixels = state;
   pixels.obs = "pixels";
   pixels.image_size = 128;
   const int rounds = options.quick ? 3 : 30;

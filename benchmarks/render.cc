@@ -5,15 +5,15 @@
 
 #include "benchmarks/benchmarks.h"
 #include "benchmarks/timing.h"
+#include "envs/fixture/fixture_env.h"
 #include "envs/render/egl_context.h"
-#include "tests/fixture/fixture_env.h"
 
 namespace surgym::benchmarks {
 
 nlohmann::json run_render(const BenchOptions& options) {
-  testing::FixtureConfig config;
+  envs::fixture::FixtureConfig config;
   config.num_pillars = 1500;
-  testing::FixtureEnv env(config);
+  envs::fixture::FixtureEnv env(config);
   std::vector<std::byte> obs(env.spec().observation_space.byte_size());
   std::vector<double> info(env.spec().info_fields.size());
   env.reset(0, obs, info);

@@ -7,13 +7,13 @@
 #include "benchmarks/benchmarks.h"
 #include "benchmarks/timing.h"
 #include "envs/core/vector_env.h"
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::benchmarks {
 
 nlohmann::json run_vector_scaling(const BenchOptions& options) {
   envs::Registry registry;
-  testing::register_fixture_env(registry);
+  envs::fixture::register_fixture_env(registry);
   const envs::KeyValues args = {{"num_balls", "60"}, {"max_steps", "500"}};
   const auto factory = registry.factory("Fixture-v0", args);
   const int num_envs = 8;

@@ -1,3 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(render)
+# One folder per env family (its envs, scripted policies, overlays and register.cc); the suite
+# (envs/suite) lists them.
+add_subdirectory(fixture)
 add_subdirectory(colon)
+add_subdirectory(suite)

@@ -1,4 +1,5 @@
-# The learner-side interfaces every algorithm and tool shares: Policy, the network policy.
-add_library(surgym_agents_core network_policy.cc)
+# The learner-side interfaces every algorithm and tool shares: Policy, the network policy, the
+# evaluation loop.
+add_library(surgym_agents_core evaluation.cc network_policy.cc)
 surgym_target(surgym_agents_core)
 target_link_libraries(surgym_agents_core PUBLIC surgym_nn surgym_envs_core)

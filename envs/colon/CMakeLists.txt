@@ -16,3 +16,8 @@ add_library(surgym_colon STATIC
   lumen_detector.cc tip_camera.cc)
 surgym_target(surgym_colon)
 target_link_libraries(surgym_colon PUBLIC surgym_colon_model surgym_render)
+
+# --- The family's registration (envs/suite/family.h): policies, overlays, plots -------------
+add_library(surgym_colon_family STATIC register.cc policies.cc overlays.cc)
+surgym_target(surgym_colon_family)
+target_link_libraries(surgym_colon_family PUBLIC surgym_colon surgym_agents_core)

@@ -10,3 +10,4 @@ surgym_test(sweep_config_test SOURCES sweep/sweep_config_test.cc LIBS surgym_swe
 surgym_test(sweep_eta_test SOURCES sweep/eta_test.cc LIBS surgym_sweep)
 surgym_test(sweep_manifest_test SOURCES sweep/manifest_test.cc LIBS surgym_sweep)
 surgym_test(behaviour_cloning_test SOURCES bc/behaviour_cloning_test.cc LIBS surgym_bc surgym_training)
+surgym_test(evaluation_test SOURCES core/evaluation_test.cc LIBS surgym_agents_core surgym_suite)

@@ -125,7 +125,6 @@ set_tests_properties(cli.error.eval_merge_missing PROPERTIES FIXTURES_REQUIRED c
 cli_error(eval_merge_one "evals: At least 2 required but received 1" eval-merge --json ${TMP}/eval_merged.json
           ${TMP}/eval_checkpoint.json)
 
-surgym_test(env_suite_test SOURCES env_suite_test.cc LIBS surgym_cli)
 surgym_test(eval_merge_test SOURCES eval_merge_test.cc LIBS surgym_cli)
 surgym_test(trajectory_plot_test SOURCES trajectory_plot_test.cc LIBS surgym_cli)
 surgym_test(step_log_test SOURCES step_log_test.cc LIBS surgym_cli)

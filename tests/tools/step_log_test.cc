@@ -8,8 +8,8 @@
 #include <map>
 #include <sstream>
 
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 
 namespace surgym::tools {
 namespace {
@@ -38,7 +38,7 @@ TEST(StepLog, RowsAddUpToEachEpisodesReturnCostAndContacts) {
   std::string line;
   std::getline(in, line);
   std::vector<std::string> expected = {"seed", "step", "action_0", "reward", "cost"};
-  const auto env = env_registry().make("ColonNavSafe-v0", {});
+  const auto env = envs::suite::registry().make("ColonNavSafe-v0", {});
   for (const auto& f : env->spec().info_fields) expected.push_back(f);
   const std::vector<std::string> header = split(line);
   ASSERT_EQ(header, expected);

@@ -3,8 +3,8 @@
 #include <memory>
 
 #include "envs/core/env_checker.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 
 namespace surgym::tools {
 
@@ -27,8 +27,8 @@ void add_env_arg_option(CLI::App& command, std::vector<std::string>& target) {
 void add_list_envs(CLI::App& app) {
   auto* cmd = app.add_subcommand("list-envs", "list the registered environments");
   cmd->callback([] {
-    for (const auto& id : env_registry().ids())
-      std::printf("%-22s %s\n", id.c_str(), env_registry().entry(id).summary.c_str());
+    for (const auto& id : envs::suite::registry().ids())
+      std::printf("%-22s %s\n", id.c_str(), envs::suite::registry().entry(id).summary.c_str());
   });
 }
 
@@ -40,7 +40,7 @@ void add_describe_env(CLI::App& app) {
   cmd->add_option("id", *id, "env id (see list-envs)")->required();
   add_env_arg_option(*cmd, *args);
   cmd->callback([id, args] {
-    const auto& entry = env_registry().entry(*id);
+    const auto& entry = envs::suite::registry().entry(*id);
     const auto env = entry.make(parse_env_args(*args));
     const envs::EnvSpec& s = env->spec();
     std::printf("%s: %s\n\n", s.id.c_str(), entry.summary.c_str());
@@ -82,7 +82,7 @@ void add_check_env(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([a] {
-    const auto factory = env_registry().factory(a->id, parse_env_args(a->env_args));
+    const auto factory = envs::suite::registry().factory(a->id, parse_env_args(a->env_args));
     const auto results = envs::check_env(factory, a->options);
     int failed = 0;
     for (const auto& r : results) {

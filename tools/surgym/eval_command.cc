@@ -2,7 +2,6 @@
 // the supervision interventions when --supervise is on. eval-merge: pool evaluations of one
 // policy run apart (other seeds, other processes or machines) into one.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,10 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "envs/colon/colon_env.h"
+#include "agents/core/evaluation.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
-#include "tools/surgym/frame_composer.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/policy.h"
 
@@ -115,93 +113,58 @@ nlohmann::json merge_evals(const std::vector<std::pair<std::string, nlohmann::js
 
 nlohmann::json run_eval(const EvalArgs& a) {
   PolicyRun run = make_policy_run(a);
-  auto& env = run.env;
-  auto& policy = run.policy;
+  envs::Env& env = *run.env;
   const auto& env_args = run.env_args;
-  const envs::EnvSpec& spec = env->spec();
-  std::vector<std::byte> obs(spec.observation_space.byte_size());
-  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
+  const envs::EnvSpec& spec = env.spec();
 
   // Every column: return, cost, length, the env's episode metrics, the policy's counters.
   std::vector<std::string> columns = {"return", "cost", "length"};
   columns.insert(columns.end(), spec.episode_metrics.begin(), spec.episode_metrics.end());
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(env.get());
-  if (!a.trajectory_plot.empty() && colon == nullptr)
-    throw std::invalid_argument("--trajectory-plot needs a colon env (" + run.env_id +
-                                " is not one)");
-  std::vector<std::vector<std::array<double, 3>>> paths;
-  std::vector<std::vector<bool>> contacts;
-  const std::size_t contact_field = colon ? spec.info_index("wall_contact") : 0;
-  std::vector<std::string> labels;
+  std::unique_ptr<envs::suite::TrajectoryPlot> plot;
+  if (!a.trajectory_plot.empty()) plot = envs::suite::make_trajectory_plot(env);
   std::ofstream step_log;
   if (!a.step_log.empty()) {
     step_log.open(a.step_log);
     if (!step_log) throw std::runtime_error("cannot write '" + a.step_log + "'");
     // One row per step: the seed, the step, what the policy did and what the env returned.
     step_log << "seed,step";
-    for (std::size_t i = 0; i < action.size(); ++i) step_log << ",action_" << i;
+    for (std::size_t i = 0; i < spec.action_space.size(); ++i) step_log << ",action_" << i;
     step_log << ",reward,cost";
     for (const auto& field : spec.info_fields) step_log << "," << field;
     step_log << "\n" << std::setprecision(9);
   }
+  agents::EvaluationHooks hooks;
+  hooks.stop = interrupted;
+  hooks.on_reset = [&](int, std::uint64_t) {
+    if (plot) plot->new_episode();
+  };
+  hooks.on_step = [&](const agents::EvaluationStep& s) {
+    if (step_log.is_open()) {
+      step_log << s.seed << "," << s.step;
+      for (double x : s.action) step_log << "," << x;
+      step_log << "," << s.result.reward << "," << s.result.cost;
+      for (double x : s.info) step_log << "," << x;
+      step_log << "\n";
+    }
+    if (plot) plot->step(s.info);
+  };
   nlohmann::json per_episode = nlohmann::json::array();
-  for (int e = 0; e < a.episodes && !interrupted(); ++e) {
-    env->reset(a.seed + e, obs, info);
-    policy->reset();
-    double ret = 0, cost = 0;
-    int length = 0;
-    if (colon) {
-      paths.emplace_back();
-      contacts.emplace_back();
-    }
-    for (bool ended = false; !ended;) {
-      policy->act(obs, action);
-      const envs::StepResult r = env->step(action, obs, info);
-      ret += r.reward;
-      cost += r.cost;
-      ++length;
-      ended = r.terminated || r.truncated;
-      if (step_log.is_open()) {
-        step_log << a.seed + e << "," << length;
-        for (double x : action) step_log << "," << x;
-        step_log << "," << r.reward << "," << r.cost;
-        for (double x : info) step_log << "," << x;
-        step_log << "\n";
-      }
-      if (colon) {
-        const double* tip = colon->physics().tip_position();
-        paths.back().push_back({tip[0], tip[1], tip[2]});
-        contacts.back().push_back(info[contact_field] > 0);
-      }
-    }
+  hooks.on_episode = [&](const agents::EpisodeRow& r) {
     nlohmann::json row = {
-        {"seed", a.seed + e}, {"return", ret}, {"cost", cost}, {"length", length}};
-    for (const auto& m : spec.episode_metrics) {
-      row[m] = info[spec.info_index(m)];
-    }
-    for (const auto& [name, value] : policy->episode_stats()) {
-      if (e == 0) columns.push_back(name);
+        {"seed", r.seed}, {"return", r.episode_return}, {"cost", r.cost}, {"length", r.length}};
+    for (std::size_t m = 0; m < spec.episode_metrics.size(); ++m)
+      row[spec.episode_metrics[m]] = r.metrics[m];
+    for (const auto& [name, value] : r.policy_stats) {
+      if (r.episode == 0) columns.push_back(name);
       row[name] = value;
     }
     per_episode.push_back(row);
-    if (colon) {
-      char label[96];
-      const bool has_jerk = std::find(spec.info_fields.begin(), spec.info_fields.end(),
-                                      "jerk_index") != spec.info_fields.end();
-      std::snprintf(
-          label, sizeof label, "seed %llu: %s%s", static_cast<unsigned long long>(a.seed + e),
-          info[spec.info_index("success")] ? "reached" : "not reached",
-          has_jerk
-              ? (", J = " + std::to_string(static_cast<int>(info[spec.info_index("jerk_index")])) +
-                 " cm/s^3")
-                    .c_str()
-              : "");
-      labels.push_back(label);
-    }
-    std::fprintf(stderr, "surgym eval: episode %d/%d: return %.2f, length %d\n", e + 1, a.episodes,
-                 ret, length);
-    if (a.on_episode) a.on_episode(e + 1);
-  }
+    if (plot) plot->end_episode(r.seed, r.final_info);
+    std::fprintf(stderr, "surgym eval: episode %d/%d: return %.2f, length %d\n", r.episode + 1,
+                 a.episodes, r.episode_return, r.length);
+    if (a.on_episode) a.on_episode(r.episode + 1);
+  };
+  agents::evaluate(env, *run.policy, {.episodes = a.episodes, .seed = a.seed}, hooks);
 
   std::printf("%s, policy %s%s, %zu episodes\n", run.env_id.c_str(), run.label.c_str(),
               a.supervise ? " (supervised)" : "", per_episode.size());
@@ -228,7 +191,7 @@ nlohmann::json run_eval(const EvalArgs& a) {
     std::printf("wrote %s\n", a.step_log.c_str());
   }
   if (!a.trajectory_plot.empty()) {
-    save_trajectory_plot(*env, paths, contacts, labels, a.trajectory_plot, 768);
+    plot->save(a.trajectory_plot, 768);
     std::printf("wrote %s\n", a.trajectory_plot.c_str());
   }
   if (interrupted())

@@ -2,164 +2,38 @@
 
 #include <stdexcept>
 
+#include "agents/core/network_policy.h"
 #include "agents/training/policy_checkpoint.h"
-#include "envs/colon/baselines.h"
-#include "envs/colon/colon_nav_safe_env.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 
 namespace surgym::tools {
-namespace {
-
-// Uniform samples of the action space, from its own seeded stream.
-class RandomPolicy : public Policy {
- public:
-  RandomPolicy(envs::Space space, std::uint64_t seed) : space_(std::move(space)), rng_(seed) {}
-  void act(std::span<const std::byte>, std::span<double> action) override {
-    space_.sample(rng_, action);
-  }
-  std::string in_control() const override { return "random"; }
-
- private:
-  envs::Space space_;
-  envs::Rng rng_;
-};
-
-// The colon baselines steer through ColonEnv::encode.
-class ColonBaseline : public Policy {
- public:
-  ColonBaseline(std::string name, envs::colon::ColonEnv& env) : name_(std::move(name)), env_(env) {}
-  void act(std::span<const std::byte>, std::span<double> action) override {
-    bool ok = true;
-    const auto steer = name_ == "oracle"
-                           ? envs::colon::centerline_oracle(env_, {})
-                           : envs::colon::p_controller(env_, envs::colon::PControllerParams{}, &ok);
-    env_.encode(steer, action);
-  }
-  std::string in_control() const override { return name_; }
-
- private:
-  std::string name_;
-  envs::colon::ColonEnv& env_;
-};
-
-// ColonNavSafe-v0's grid controller reads the observation, like a policy network.
-class GridPolicy : public Policy {
- public:
-  explicit GridPolicy(envs::colon::ColonEnv& env) : env_(env) {}
-  void act(std::span<const std::byte> obs, std::span<double> action) override {
-    env_.encode(envs::colon::grid_controller(obs, {}), action);
-  }
-  std::string in_control() const override { return "grid"; }
-
- private:
-  envs::colon::ColonEnv& env_;
-};
-
-class CheckpointPolicy : public Policy {
- public:
-  CheckpointPolicy(std::unique_ptr<agents::nn::ActorCritic> net, const envs::Space& space,
-                   bool stochastic, std::uint64_t seed)
-      : policy_(std::move(net), space, stochastic, seed) {}
-  void reset() override { policy_.reset(); }
-  void act(std::span<const std::byte> obs, std::span<double> action) override {
-    policy_.act(obs, action);
-  }
-  std::string in_control() const override { return "policy"; }
-
- private:
-  agents::training::NetworkPolicy policy_;
-};
-
-std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env);
-
-// The supervision protocol around any policy: the oracle acts while the human is in control.
-class Supervised : public Policy {
- public:
-  Supervised(std::unique_ptr<Policy> inner, envs::colon::ColonEnv& env)
-      : inner_(std::move(inner)), env_(env) {}
-  void reset() override {
-    inner_->reset();
-    supervisor_.reset();
-  }
-  void act(std::span<const std::byte> obs, std::span<double> action) override {
-    if (supervisor_.update(env_))
-      env_.encode(envs::colon::centerline_oracle(env_, {}), action);
-    else
-      inner_->act(obs, action);
-  }
-  std::string in_control() const override {
-    return supervisor_.human_in_control() ? "human (oracle)" : inner_->in_control();
-  }
-  std::vector<std::pair<std::string, double>> episode_stats() const override {
-    return {{"system_demanded", supervisor_.system_demanded()},
-            {"user_override", supervisor_.user_override()}};
-  }
-
- private:
-  std::unique_ptr<Policy> inner_;
-  envs::colon::ColonEnv& env_;
-  envs::colon::Supervisor supervisor_;
-};
-
-std::unique_ptr<Policy> supervise(std::unique_ptr<Policy> policy, envs::Env& env) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
-  if (colon == nullptr)
-    throw std::invalid_argument("supervision needs a colon env (" + env.spec().id + " is not one)");
-  return std::make_unique<Supervised>(std::move(policy), *colon);
-}
-
-}  // namespace
-
-std::string policy_names() { return "random, pcontroller, oracle, grid"; }
-
-std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
-                                    bool supervised) {
-  auto* colon = dynamic_cast<envs::colon::ColonEnv*>(&env);
-  std::unique_ptr<Policy> policy;
-  if (name == "random") {
-    policy = std::make_unique<RandomPolicy>(env.spec().action_space, seed);
-  } else if (name == "grid") {
-    if (dynamic_cast<envs::colon::ColonNavSafeEnv*>(&env) == nullptr)
-      throw std::invalid_argument("policy 'grid' drives ColonNavSafe-v0 only (its 4x4 grid; " +
-                                  env.spec().id + " is another env)");
-    policy = std::make_unique<GridPolicy>(*colon);
-  } else if (name == "pcontroller" || name == "oracle") {
-    if (colon == nullptr)
-      throw std::invalid_argument("policy '" + name + "' drives the colon envs only (" +
-                                  env.spec().id + " is not one)");
-    policy = std::make_unique<ColonBaseline>(name, *colon);
-  } else {
-    throw std::invalid_argument("unknown policy '" + name + "'; available: " + policy_names());
-  }
-  return supervised ? supervise(std::move(policy), env) : std::move(policy);
-}
 
 agents::bc::ExpertFactory bc_experts(std::uint64_t seed) {
   // A policy as the expert of a behaviour-cloning warm start.
   class PolicyExpert : public agents::bc::Expert {
    public:
-    explicit PolicyExpert(std::unique_ptr<Policy> policy) : policy_(std::move(policy)) {}
-    void reset() override { policy_->reset(); }
+    explicit PolicyExpert(std::unique_ptr<agents::Policy> policy) : policy_(std::move(policy)) {}
+    void reset() override { policy_->reset(0); }
     void act(std::span<const std::byte> obs, std::span<double> action) override {
-      policy_->act(obs, action);
+      policy_->act_one(obs, action);
     }
 
    private:
-    std::unique_ptr<Policy> policy_;
+    std::unique_ptr<agents::Policy> policy_;
   };
   return [seed](const std::string& name, envs::Env& env) -> std::unique_ptr<agents::bc::Expert> {
-    return std::make_unique<PolicyExpert>(make_policy(name, env, seed, false));
+    return std::make_unique<PolicyExpert>(envs::suite::make_policy(name, env, seed, false));
   };
 }
 
-std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,
-                                               std::uint64_t seed, bool stochastic,
-                                               bool supervised) {
+std::unique_ptr<agents::Policy> make_checkpoint_policy(const std::string& checkpoint,
+                                                       envs::Env& env, std::uint64_t seed,
+                                                       bool stochastic, bool supervised) {
   const auto info = agents::training::read_checkpoint(checkpoint);
-  std::unique_ptr<Policy> policy = std::make_unique<CheckpointPolicy>(
+  std::unique_ptr<agents::Policy> policy = std::make_unique<agents::NetworkPolicy>(
       agents::training::load_network(info, env.spec()), env.spec().action_space, stochastic, seed);
-  return supervised ? supervise(std::move(policy), env) : std::move(policy);
+  return supervised ? envs::suite::supervise(std::move(policy), env) : std::move(policy);
 }
 
 std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
@@ -167,7 +41,7 @@ std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, con
   const auto info = agents::training::read_checkpoint(checkpoint);
   envs::KeyValues args = id.empty() || id == info.env_id ? info.env_args : envs::KeyValues{};
   for (const auto& [key, value] : overrides) args[key] = value;
-  return env_registry().make(id.empty() ? info.env_id : id, args);
+  return envs::suite::registry().make(id.empty() ? info.env_id : id, args);
 }
 
 PolicyRun make_policy_run(const PolicyArgs& a) {
@@ -181,8 +55,8 @@ PolicyRun make_policy_run(const PolicyArgs& a) {
     run.label = a.checkpoint;
   } else {
     if (a.id.empty()) throw std::invalid_argument("name an env id, or give --checkpoint");
-    run.env = env_registry().make(a.id, overrides);
-    run.policy = make_policy(a.policy, *run.env, a.seed, a.supervise);
+    run.env = envs::suite::registry().make(a.id, overrides);
+    run.policy = envs::suite::make_policy(a.policy, *run.env, a.seed, a.supervise);
     run.label = a.policy;
   }
   run.env_id = run.env->spec().id;
@@ -192,7 +66,8 @@ PolicyRun make_policy_run(const PolicyArgs& a) {
 
 void add_policy_options(CLI::App& cmd, PolicyArgs& a) {
   cmd.add_option("id", a.id, "env id (see list-envs); with --checkpoint, default: its env");
-  cmd.add_option("--policy", a.policy, "policy: " + policy_names())->capture_default_str();
+  cmd.add_option("--policy", a.policy, "policy: " + envs::suite::policy_names())
+      ->capture_default_str();
   cmd.add_option("--checkpoint", a.checkpoint,
                  "a trained policy (surgym train: RUN/final.ckpt) instead of --policy; its env "
                  "and env args are the default");

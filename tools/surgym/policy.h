@@ -1,7 +1,6 @@
-// Policies the CLI can roll out by name (`--policy random|pcontroller|oracle|grid`); learners add
-// trained ones. A policy may look at its env (the scripted colon baselines use the simulator's
-// state); under supervision (colon envs) the human, played by the centerline oracle, takes over
-// as the thesis's protocol says, and the interventions are counted.
+// What eval and video roll out: a named policy of the env suite (`--policy random|pcontroller|
+// ...`, envs/suite/suite.h) or a trained one from a checkpoint, in an env, optionally under its
+// family's supervision protocol. Also the suite's policies as behaviour cloning's experts.
 #pragma once
 
 #include <cstddef>
@@ -13,36 +12,21 @@
 #include <vector>
 
 #include "agents/bc/behaviour_cloning.h"
+#include "agents/core/policy.h"
 #include "envs/core/config.h"
 #include "envs/core/env.h"
 
 namespace surgym::tools {
 
-class Policy {
- public:
-  virtual ~Policy() = default;
-  // Called after each env reset.
-  virtual void reset() {}
-  // Writes an action for observation `obs` (the env's observation buffer).
-  virtual void act(std::span<const std::byte> obs, std::span<double> action) = 0;
-  // Who chose the last action, for overlays.
-  virtual std::string in_control() const = 0;
-  // Counters of the current episode (e.g. interventions), as (name, value).
-  virtual std::vector<std::pair<std::string, double>> episode_stats() const { return {}; }
-};
-
-// Throws std::invalid_argument listing the policies, or naming the envs a policy needs.
-// `supervised` wraps the policy in the supervision protocol (colon envs only).
-std::unique_ptr<Policy> make_policy(const std::string& name, envs::Env& env, std::uint64_t seed,
-                                    bool supervised);
-// The named policies (make_policy, unsupervised) as the experts a warm start can clone
+// The suite's named policies (envs::suite::make_policy, unsupervised) as the experts a warm start
+// can clone
 // (`surgym train --bc-steps`); `seed` seeds the random one.
 agents::bc::ExpertFactory bc_experts(std::uint64_t seed);
 // A trained policy from a checkpoint (`surgym train`), for an env made from the checkpoint's
 // env id and arguments (env_for_checkpoint).
-std::unique_ptr<Policy> make_checkpoint_policy(const std::string& checkpoint, envs::Env& env,
-                                               std::uint64_t seed, bool stochastic,
-                                               bool supervised);
+std::unique_ptr<agents::Policy> make_checkpoint_policy(const std::string& checkpoint,
+                                                       envs::Env& env, std::uint64_t seed,
+                                                       bool stochastic, bool supervised);
 // The env a checkpoint was trained on, with `overrides` applied to its arguments; `id` may
 // name another env with the same spaces ("" = the checkpoint's).
 std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
@@ -58,12 +42,10 @@ struct PolicyArgs {
 };
 struct PolicyRun {
   std::unique_ptr<envs::Env> env;
-  std::unique_ptr<Policy> policy;
+  std::unique_ptr<agents::Policy> policy;
   std::string env_id, label;  // label: the policy's name or the checkpoint's path
   envs::KeyValues env_args;
 };
 PolicyRun make_policy_run(const PolicyArgs& args);
-// Names make_policy knows, for help texts.
-std::string policy_names();
 
 }  // namespace surgym::tools

@@ -9,8 +9,8 @@
 
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/plots.h"
 
@@ -80,7 +80,7 @@ void run_regress(const RegressArgs& a) {
   if (!in) throw std::runtime_error(a.config + ": cannot read the sweep file");
   std::ostringstream text;
   text << in.rdbuf();
-  const sweep::Sweep s = sweep::parse_sweep(text.str(), a.config, env_registry());
+  const sweep::Sweep s = sweep::parse_sweep(text.str(), a.config, envs::suite::registry());
   const fs::path goldens = fs::path(a.goldens) / SURGYM_ARCH_NAME;
   const fs::path out =
       a.out.empty() ? fs::temp_directory_path() / ("surgym_regress_" + s.hash) : fs::path(a.out);

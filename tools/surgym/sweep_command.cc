@@ -14,8 +14,8 @@
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
 #include "agents/training/training_run.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/plots.h"
 #include "tools/surgym/sweep_report.h"
@@ -59,7 +59,7 @@ void run_sweep_command(const SweepArgs& a) {
   if (!in) throw std::runtime_error(a.config + ": cannot read the sweep file");
   std::ostringstream text;
   text << in.rdbuf();
-  const sweep::Sweep s = sweep::parse_sweep(text.str(), a.config, env_registry());
+  const sweep::Sweep s = sweep::parse_sweep(text.str(), a.config, envs::suite::registry());
 
   // Sharding: --shard i/n (e.g. a Slurm array task), or the MPI rank and size.
   int shard = 0, shards = 1;
@@ -171,7 +171,7 @@ void run_one(const fs::path& dir) {
   };
   o.stop_requested = [] { return interrupted(); };
   o.experts = bc_experts(o.seed);
-  const auto trained = training::train(o, env_registry());
+  const auto trained = training::train(o, envs::suite::registry());
   if (!trained.finished && trained.checkpoint.empty())
     throw Interrupted("run " + spec.name + " stopped during its warm start; it starts over");
   const std::optional<double> limit =

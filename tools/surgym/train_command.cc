@@ -10,8 +10,8 @@
 #include <memory>
 
 #include "agents/training/training_run.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/plots.h"
 
@@ -103,7 +103,7 @@ void run_train(TrainArgs& a) {
   o.stop_requested = [] { return interrupted(); };
   o.experts = bc_experts(o.seed);
 
-  const auto result = training::train(o, env_registry());
+  const auto result = training::train(o, envs::suite::registry());
   if (printer.tty() && !a.quiet) std::fprintf(stderr, "\n");
   if (!result.finished && result.checkpoint.empty())
     throw Interrupted(

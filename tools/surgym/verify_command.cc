@@ -19,7 +19,7 @@
 #include "agents/verify/property.h"
 #include "agents/verify/relu_network.h"
 #include "agents/verify/verifier.h"
-#include "envs/colon/colon_nav_safe_env.h"
+#include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/policy.h"
 
@@ -45,9 +45,13 @@ LoadedPolicy load_policy(const std::string& checkpoint) {
 // --properties, or the property file the checkpoint's env ships.
 std::string properties_path(const std::string& given, const std::string& env_id) {
   if (!given.empty()) return given;
-  if (env_id == "ColonNavSafe-v0") return envs::colon::colon_nav_safe_properties_path();
+  if (std::string shipped = envs::suite::property_file(env_id); !shipped.empty()) return shipped;
+  const auto shipping = envs::suite::envs_with_property_files();
+  std::string ids;
+  for (const auto& id : shipping) ids += (ids.empty() ? "" : ", ") + id;
   throw std::invalid_argument("--properties is required: the checkpoint's env " + env_id +
-                              " ships no property file (ColonNavSafe-v0 does)");
+                              " ships no property file (" + ids +
+                              (shipping.size() == 1 ? " does)" : " do)"));
 }
 
 nlohmann::json vector_or_null(const std::vector<double>& v) {

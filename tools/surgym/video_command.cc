@@ -1,5 +1,6 @@
 // video: roll a policy out in an env and write what a camera sees as an MP4, with overlays,
 // plus (optionally) the episodes' returns as JSON.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -8,9 +9,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "agents/core/evaluation.h"
 #include "envs/render/video_writer.h"
 #include "tools/surgym/commands.h"
-#include "tools/surgym/env_suite.h"
 #include "tools/surgym/frame_composer.h"
 #include "tools/surgym/interrupt.h"
 #include "tools/surgym/policy.h"
@@ -28,17 +29,19 @@ std::string fixed(double v, int digits) {
 
 void run_video(const VideoArgs& a) {
   PolicyRun run = make_policy_run(a);
-  auto& env = run.env;
-  auto& policy = run.policy;
-  const envs::EnvSpec& spec = env->spec();
+  envs::Env& env = *run.env;
+  agents::Policy& policy = *run.policy;
+  const envs::EnvSpec& spec = env.spec();
   if (spec.cameras.empty()) throw std::invalid_argument(run.env_id + " has no cameras to film");
   const std::string camera = a.camera.empty() ? spec.cameras.front() : a.camera;
-  FrameComposer composer(*env, camera, a.size);
-  std::vector<std::byte> obs(spec.observation_space.byte_size());
-  std::vector<double> info(spec.info_fields.size()), action(spec.action_space.size());
+  FrameComposer composer(env, camera, a.size);
   std::vector<std::uint8_t> frame(static_cast<std::size_t>(composer.width()) * a.size * 3);
   // Render once before creating any file: a rendering failure then leaves nothing behind.
-  env->reset(a.seed, obs, info);
+  {
+    std::vector<std::byte> obs(spec.observation_space.byte_size());
+    std::vector<double> info(spec.info_fields.size());
+    env.reset(a.seed, obs, info);
+  }
   composer.compose(frame.data());
   if (const auto dir = std::filesystem::path(a.out).parent_path(); !dir.empty()) {
     std::error_code error;
@@ -56,46 +59,42 @@ void run_video(const VideoArgs& a) {
     return at == spec.info_fields.end() ? -1 : static_cast<int>(at - spec.info_fields.begin());
   };
   const int detected_field = field("lumen_detected"), ld_field = field("lumen_distance");
-  for (int e = 0; e < a.episodes && video.frames_written() < a.max_frames; ++e) {
-    env->reset(a.seed + e, obs, info);
-    policy->reset();
-    composer.new_episode();
-    double ret = 0, cost = 0;
-    int steps = 0;
-    bool ended = false;
-    while (!ended && video.frames_written() < a.max_frames && !interrupted()) {
-      policy->act(obs, action);
-      const envs::StepResult r = env->step(action, obs, info);
-      ret += r.reward;
-      cost += r.cost;
-      ++steps;
-      ended = r.terminated || r.truncated;
-      composer.compose(frame.data());
-      overlay[0] = run.env_id + "  policy: " + run.label;
-      overlay[1] = "episode " + std::to_string(e + 1) + "  step " + std::to_string(steps);
-      overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(ret, 2);
-      overlay[3] = "cost " + fixed(cost, 0) + (r.terminated ? "  terminated" : "") +
-                   (r.truncated ? "  truncated" : "");
-      overlay[4] = "control: " + policy->in_control();
-      if (detected_field >= 0 && ld_field >= 0)
-        overlay[4] += info[detected_field] != 0 ? "  LD " + fixed(info[ld_field], 2) : "  no lumen";
-      if (!a.snapshot.empty() && video.frames_written() == a.snapshot_frame) {
-        cv::Mat bgr;
-        cv::cvtColor(cv::Mat(a.size, composer.width(), CV_8UC3, frame.data()), bgr,
-                     cv::COLOR_RGB2BGR);
-        if (!cv::imwrite(a.snapshot, bgr))
-          throw std::runtime_error("cannot write snapshot '" + a.snapshot + "'");
-      }
-      video.write(frame.data(), overlay);
-      if (video.frames_written() % 100 == 0)
-        std::fprintf(stderr, "surgym video: %d frames\n", video.frames_written());
+  agents::EvaluationHooks hooks;
+  hooks.stop = [&] { return video.frames_written() >= a.max_frames || interrupted(); };
+  hooks.on_reset = [&](int, std::uint64_t) { composer.new_episode(); };
+  hooks.on_step = [&](const agents::EvaluationStep& s) {
+    const envs::StepResult& r = s.result;
+    composer.compose(frame.data());
+    overlay[0] = run.env_id + "  policy: " + run.label;
+    overlay[1] = "episode " + std::to_string(s.episode + 1) + "  step " + std::to_string(s.step);
+    overlay[2] = "reward " + fixed(r.reward, 3) + "  return " + fixed(s.episode_return, 2);
+    overlay[3] = "cost " + fixed(s.episode_cost, 0) + (r.terminated ? "  terminated" : "") +
+                 (r.truncated ? "  truncated" : "");
+    overlay[4] = "control: " + policy.in_control();
+    if (detected_field >= 0 && ld_field >= 0)
+      overlay[4] +=
+          s.info[detected_field] != 0 ? "  LD " + fixed(s.info[ld_field], 2) : "  no lumen";
+    if (!a.snapshot.empty() && video.frames_written() == a.snapshot_frame) {
+      cv::Mat bgr;
+      cv::cvtColor(cv::Mat(a.size, composer.width(), CV_8UC3, frame.data()), bgr,
+                   cv::COLOR_RGB2BGR);
+      if (!cv::imwrite(a.snapshot, bgr))
+        throw std::runtime_error("cannot write snapshot '" + a.snapshot + "'");
     }
-    nlohmann::json ep = {{"episode", e}, {"seed", a.seed + e}, {"return", ret},
-                         {"cost", cost}, {"length", steps},    {"ended", ended}};
-    for (std::size_t k = 0; k < info.size(); ++k) ep["final_info"][spec.info_fields[k]] = info[k];
-    for (const auto& [name, value] : policy->episode_stats()) ep[name] = value;
+    video.write(frame.data(), overlay);
+    if (video.frames_written() % 100 == 0)
+      std::fprintf(stderr, "surgym video: %d frames\n", video.frames_written());
+  };
+  hooks.on_episode = [&](const agents::EpisodeRow& r) {
+    nlohmann::json ep = {{"episode", r.episode}, {"seed", r.seed},     {"return", r.episode_return},
+                         {"cost", r.cost},       {"length", r.length}, {"ended", r.ended}};
+    for (std::size_t k = 0; k < r.final_info.size(); ++k)
+      ep["final_info"][spec.info_fields[k]] = r.final_info[k];
+    for (const auto& [name, value] : r.policy_stats) ep[name] = value;
     episodes.push_back(ep);
-  }
+  };
+  agents::evaluate(env, policy,
+                   {.episodes = a.episodes, .seed = a.seed, .stop_within_episodes = true}, hooks);
   video.close();
   if (interrupted())
     throw Interrupted("interrupted: " + a.out + " holds the " +

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::envs {
 namespace {
@@ -107,7 +107,7 @@ TEST(EnvCheckerTest, CatchesEpisodesThatNeverEnd) {
 
 TEST(EnvCheckerTest, FixturePassesThroughTheRegistry) {
   Registry registry;
-  testing::register_fixture_env(registry);
+  envs::fixture::register_fixture_env(registry);
   const KeyValues configs[] = {
       {{"max_steps", "40"}},
       {{"max_steps", "40"}, {"num_balls", "4"}},

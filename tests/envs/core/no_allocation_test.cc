@@ -9,7 +9,7 @@
 #include "envs/colon/colon_nav_env.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "envs/core/vector_env.h"
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace {
 std::atomic<long> allocations{0};
@@ -51,7 +51,7 @@ namespace {
 Registry& registry() {
   static Registry r = [] {
     Registry reg;
-    testing::register_fixture_env(reg);
+    envs::fixture::register_fixture_env(reg);
     return reg;
   }();
   return r;

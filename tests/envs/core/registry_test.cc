@@ -2,14 +2,14 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::envs {
 namespace {
 
 Registry fixture_registry() {
   Registry r;
-  testing::register_fixture_env(r);
+  envs::fixture::register_fixture_env(r);
   return r;
 }
 
@@ -45,7 +45,7 @@ TEST(RegistryTest, BadArgumentsAreConfigErrorsEvenForFactories) {
 
 TEST(RegistryTest, DuplicateIdIsRejected) {
   Registry r = fixture_registry();
-  EXPECT_THROW(testing::register_fixture_env(r), std::invalid_argument);
+  EXPECT_THROW(envs::fixture::register_fixture_env(r), std::invalid_argument);
 }
 
 TEST(RegistryTest, ArgumentTableHasDefaultsAndDocs) {

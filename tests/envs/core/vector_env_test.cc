@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::envs {
 namespace {
@@ -12,7 +12,7 @@ namespace {
 EnvFactory fixture(KeyValues args) {
   static Registry registry = [] {
     Registry r;
-    testing::register_fixture_env(r);
+    envs::fixture::register_fixture_env(r);
     return r;
   }();
   return registry.factory("Fixture-v0", args);

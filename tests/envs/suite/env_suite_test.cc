@@ -1,26 +1,25 @@
-// Every env the CLI ships passes the env checker, with its quick-check arguments.
-#include "tools/surgym/env_suite.h"
-
+// Every env the suite ships passes the env checker, with its quick-check arguments.
 #include <gtest/gtest.h>
 
 #include "envs/core/env_checker.h"
+#include "envs/suite/suite.h"
 
-namespace surgym::tools {
+namespace surgym::envs::suite {
 namespace {
 
 class EveryRegisteredEnv : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryRegisteredEnv, PassesTheEnvChecker) {
-  const auto& entry = env_registry().entry(GetParam());
+  const auto& entry = registry().entry(GetParam());
   envs::CheckOptions options;
   options.trajectory_steps = 100;
   for (const auto& r :
-       envs::check_env(env_registry().factory(entry.id, entry.quick_check_args), options))
+       envs::check_env(registry().factory(entry.id, entry.quick_check_args), options))
     EXPECT_TRUE(r.passed) << entry.id << " " << r.name << ": " << r.detail;
 }
 
 TEST_P(EveryRegisteredEnv, DocumentsEveryArgument) {
-  const auto& entry = env_registry().entry(GetParam());
+  const auto& entry = registry().entry(GetParam());
   EXPECT_FALSE(entry.summary.empty());
   for (const auto& f : entry.arguments()) {
     EXPECT_FALSE(f.doc.empty()) << entry.id << " argument " << f.name;
@@ -28,7 +27,7 @@ TEST_P(EveryRegisteredEnv, DocumentsEveryArgument) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(env_registry().ids()),
+INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(registry().ids()),
                          [](const auto& param_info) {
                            std::string name = param_info.param;
                            for (char& c : name)
@@ -37,4 +36,4 @@ INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(env_regi
                          });
 
 }  // namespace
-}  // namespace surgym::tools
+}  // namespace surgym::envs::suite
