@@ -77,6 +77,27 @@ TEST(Suite, FamilyPoliciesActInBoundsOrRefuseTheEnv) {
   EXPECT_EQ(refused, 1);  // grid in ColonNav-v0
 }
 
+// The colon's scripted policies read one env's simulator state: a batch of two is refused.
+TEST(Suite, ScriptedPoliciesOfOneEnvRefuseABatch) {
+  auto env =
+      registry().make("ColonNavSafe-v0", registry().entry("ColonNavSafe-v0").quick_check_args);
+  const EnvSpec& spec = env->spec();
+  std::vector<std::byte> obs(2 * spec.observation_space.byte_size());
+  std::vector<double> info(spec.info_fields.size()), actions(2 * spec.action_space.size());
+  env->reset(0, std::span(obs).first(spec.observation_space.byte_size()), info);
+  const agents::ObservationBatch batch{obs.data(), spec.observation_space.byte_size(), 2};
+  for (const char* name : {"grid", "oracle"}) {
+    const auto policy = make_policy(name, *env, 0, false);
+    try {
+      policy->act(batch, actions);
+      FAIL() << name << ": expected an error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "policy '" + std::string(name) + "' drives one env, not a batch of 2");
+    }
+  }
+}
+
 TEST(Suite, PoliciesOfOtherFamiliesRefuseTheEnvByName) {
   auto env = registry().make("Fixture-v0");
   try {
