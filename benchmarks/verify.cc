@@ -24,8 +24,8 @@
 #include "agents/verify/verifier.h"
 #include "benchmarks/benchmarks.h"
 #include "benchmarks/timing.h"
-#include "envs/colon/baselines.h"
 #include "envs/colon/colon_nav_safe_env.h"
+#include "envs/suite/suite.h"
 
 namespace surgym::benchmarks {
 namespace {
@@ -64,19 +64,6 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
           {"timed_out", r.timed_out},
           {"decided", decided(r)}};
 }
-
-// The grid controller as a warm start's expert.
-class GridExpert : public agents::Policy {
- public:
-  explicit GridExpert(envs::colon::ColonNavSafeEnv& env) : env_(env) {}
-  void act(const agents::ObservationBatch& obs, std::span<double> action) override {
-    env_.encode(envs::colon::grid_controller(obs.slot(0), {}), action);
-  }
-  std::string in_control() const override { return "grid"; }
-
- private:
-  envs::colon::ColonNavSafeEnv& env_;
-};
 
 }  // namespace
 
@@ -124,10 +111,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
       if (training == 1) {
         run.params["bc_steps"] = std::to_string(total_steps);
         run.params["bc_expert"] = "grid";
-        run.experts = [](const std::string&, envs::Env& env,
-                         std::uint64_t) -> std::unique_ptr<agents::Policy> {
-          return std::make_unique<GridExpert>(
-              dynamic_cast<envs::colon::ColonNavSafeEnv&>(env.unwrapped()));
+        run.experts = [](const std::string& name, envs::Env& env, std::uint64_t seed) {
+          return envs::suite::make_policy(name, env, seed, false);
         };
       }
       std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d, %s ...\n",

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::agents {
 namespace {
@@ -12,7 +12,7 @@ namespace {
 envs::EnvFactory fixture(envs::KeyValues args) {
   static envs::Registry registry = [] {
     envs::Registry r;
-    testing::register_fixture_env(r);
+    envs::fixture::register_fixture_env(r);
     return r;
   }();
   return registry.factory("Fixture-v0", args);

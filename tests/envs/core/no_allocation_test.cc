@@ -10,7 +10,7 @@
 #include "envs/colon/colon_nav_safe_env.h"
 #include "envs/core/vector_env.h"
 #include "envs/core/wrappers.h"
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace {
 std::atomic<long> allocations{0};
@@ -52,7 +52,7 @@ namespace {
 Registry& registry() {
   static Registry r = [] {
     Registry reg;
-    testing::register_fixture_env(reg);
+    envs::fixture::register_fixture_env(reg);
     return reg;
   }();
   return r;
@@ -82,12 +82,12 @@ TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
 
 // A stack of every wrapper: ActionRepeat folds each held step's info into preallocated space.
 TEST(NoAllocationTest, WrappedEnvStep) {
-  testing::FixtureConfig config;
+  fixture::FixtureConfig config;
   config.num_balls = 3;
   config.max_steps = 100000;
   TimeLimit env(std::make_unique<ActionRepeat>(
                     std::make_unique<StallTermination>(
-                        std::make_unique<testing::FixtureEnv>(config),
+                        std::make_unique<fixture::FixtureEnv>(config),
                         StallOptions{.progress_field = "distance", .steps = 100000}),
                     3, ActionRepeatOptions{.info = {{"wall_contact", InfoReduce::kMax}}}),
                 30000);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "envs/core/env_checker.h"
-#include "tests/fixture/fixture_env.h"
+#include "envs/fixture/fixture_env.h"
 
 namespace surgym::envs {
 namespace {
@@ -426,11 +426,11 @@ TEST(WrapperTest, ResetPassesTheSeedOnOrLetsTheStreamContinue) {
 // Fixture-v0 knows nothing of the wrappers: held k steps by ActionRepeat it must be the plain
 // env seen every k steps, bitwise.
 TEST(WrapperTest, ActionRepeatOverFixtureIsThePlainEnvEveryKSteps) {
-  testing::FixtureConfig config;
+  fixture::FixtureConfig config;
   config.max_steps = 50;
   constexpr int k = 4;
-  testing::FixtureEnv plain(config);
-  ActionRepeat held(std::make_unique<testing::FixtureEnv>(config), k,
+  fixture::FixtureEnv plain(config);
+  ActionRepeat held(std::make_unique<fixture::FixtureEnv>(config), k,
                     {.info = {{"wall_contact", InfoReduce::kMax}}});
   EXPECT_EQ(held.spec().max_episode_steps, 13);
   EXPECT_EQ(held.spec().fps, plain.spec().fps / k);
@@ -471,12 +471,12 @@ TEST(WrapperTest, ActionRepeatOverFixtureIsThePlainEnvEveryKSteps) {
 // a stack of wrappers over Fixture-v0.
 TEST(WrapperTest, AWrappedFixturePassesTheEnvChecker) {
   const EnvFactory factory = [] {
-    testing::FixtureConfig config;
+    fixture::FixtureConfig config;
     config.max_steps = 60;
     return std::make_unique<TimeLimit>(
         std::make_unique<ActionRepeat>(
             std::make_unique<StallTermination>(
-                std::make_unique<testing::FixtureEnv>(config),
+                std::make_unique<fixture::FixtureEnv>(config),
                 StallOptions{.progress_field = "distance", .min_progress = 0, .steps = 1000}),
             3),
         15);

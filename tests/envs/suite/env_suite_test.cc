@@ -1,21 +1,20 @@
-// Every env the CLI ships passes the env checker, with its quick-check arguments.
-#include "tools/surgym/env_suite.h"
-
+// Every env the suite ships passes the env checker, with its quick-check arguments.
 #include <gtest/gtest.h>
 
 #include "envs/core/env_checker.h"
+#include "envs/suite/suite.h"
 
-namespace surgym::tools {
+namespace surgym::envs::suite {
 namespace {
 
 class EveryRegisteredEnv : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryRegisteredEnv, PassesTheEnvChecker) {
-  const auto& entry = env_registry().entry(GetParam());
+  const auto& entry = registry().entry(GetParam());
   envs::CheckOptions options;
   options.trajectory_steps = 100;
   const auto results =
-      envs::check_env(env_registry().factory(entry.id, entry.quick_check_args), options);
+      envs::check_env(registry().factory(entry.id, entry.quick_check_args), options);
   // The checker's 7 checks all ran: an empty list would pass the loop below.
   ASSERT_EQ(results.size(), 7u) << entry.id;
   for (const auto& r : results)
@@ -23,7 +22,7 @@ TEST_P(EveryRegisteredEnv, PassesTheEnvChecker) {
 }
 
 TEST_P(EveryRegisteredEnv, DocumentsEveryArgument) {
-  const auto& entry = env_registry().entry(GetParam());
+  const auto& entry = registry().entry(GetParam());
   EXPECT_FALSE(entry.summary.empty());
   for (const auto& f : entry.arguments()) {
     EXPECT_FALSE(f.doc.empty()) << entry.id << " argument " << f.name;
@@ -31,7 +30,7 @@ TEST_P(EveryRegisteredEnv, DocumentsEveryArgument) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(env_registry().ids()),
+INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(registry().ids()),
                          [](const auto& param_info) {
                            std::string name = param_info.param;
                            for (char& c : name)
@@ -40,4 +39,4 @@ INSTANTIATE_TEST_SUITE_P(Suite, EveryRegisteredEnv, ::testing::ValuesIn(env_regi
                          });
 
 }  // namespace
-}  // namespace surgym::tools
+}  // namespace surgym::envs::suite
