@@ -60,6 +60,7 @@ function(surgym_target name)
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(envs)
 add_subdirectory(agents)
 add_subdirectory(benchmarks)

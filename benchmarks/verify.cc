@@ -111,8 +111,8 @@ nlohmann::json run_verify(const BenchOptions& options) {
       if (training == 1) {
         run.params["bc_steps"] = std::to_string(total_steps);
         run.params["bc_expert"] = "grid";
-        run.experts = [](const std::string& name, envs::Env& env, std::uint64_t seed) {
-          return envs::suite::make_policy(name, env, seed, false);
+        run.experts = [](const std::string& name, envs::Env& env, std::uint64_t expert_seed) {
+          return envs::suite::make_policy(name, env, expert_seed, false);
         };
       }
       std::printf("training L-PPO on %s colon=S0 for %lld steps, seed %d, %s ...\n",

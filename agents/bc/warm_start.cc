@@ -7,29 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/files.h"
+#include "common/format.h"
+
 namespace surgym::agents::bc {
-namespace {
-
-namespace fs = std::filesystem;
-
-std::string cell(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.9g", value);
-  return text;
-}
-
-void write_json(const fs::path& path, const nlohmann::json& json) {
-  const fs::path tmp = fs::path(path) += ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << json.dump(2) << "\n";
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
-
-}  // namespace
-
 const envs::ConfigSchema<WarmStartParams>& WarmStartParams::schema() {
   using P = WarmStartParams;
   static const auto schema =
@@ -51,16 +32,17 @@ const envs::ConfigSchema<WarmStartParams>& WarmStartParams::schema() {
   return schema;
 }
 
-bool warm_start(const WarmStartParams& p, const WarmStartContext& c,
-                const envs::EnvFactory& factory, nn::ActorCritic& net) {
-  if (!c.experts) throw std::invalid_argument("bc_steps: no experts to clone in this program");
+bool warm_start(const WarmStartParams& p, const WarmStartContext& c, const RunContext& run,
+                nn::ActorCritic& net) {
+  if (!run.experts) throw std::invalid_argument("bc_steps: no experts to clone in this program");
+  const envs::EnvFactory& factory = *run.factory;
   const auto start = std::chrono::steady_clock::now();
   RecordOptions record;
   record.expert = p.bc_expert;
   record.steps = p.bc_steps;
   record.num_envs = c.num_envs;
-  record.threads = std::min(c.threads, c.num_envs);
-  record.seed = c.seed;
+  record.threads = std::min(run.threads, c.num_envs);
+  record.seed = run.seed;
   record.gamma = c.gamma;
   record.cost_gamma = c.cost_gamma;
   record.critics = c.critics;
@@ -71,9 +53,9 @@ bool warm_start(const WarmStartParams& p, const WarmStartContext& c,
   clone.vf_coef = c.vf_coef;
   clone.max_grad_norm = c.max_grad_norm;
   clone.bptt = c.bptt;
-  envs::Rng rng(c.seed ^ 0xB0C5EEDull);
+  envs::Rng rng(run.seed ^ 0xB0C5EEDull);
   std::function<void(const std::string&)> said;
-  if (c.progress) said = [&c](const std::string& line) { c.progress(line, true); };
+  if (run.progress) said = [&run](const std::string& line) { run.progress(line, true); };
 
   // All rounds' observations are kept: check their size before any round is recorded.
   constexpr std::size_t kMaxBytes = std::size_t(2) << 30;
@@ -94,21 +76,22 @@ bool warm_start(const WarmStartParams& p, const WarmStartContext& c,
     const std::string prefix = "behaviour cloning round " + std::to_string(round + 1) + "/" +
                                std::to_string(p.bc_rounds) + ": ";
     std::function<void(long long)> recorded;
-    if (c.progress)
+    if (run.progress)
       recorded = [&](long long steps) {
         if (steps == 0)
-          c.progress(prefix + who + " drives " + std::to_string(p.bc_steps) + " steps on " +
-                         std::to_string(c.num_envs) + " envs",
-                     true);
+          run.progress(prefix + who + " drives " + std::to_string(p.bc_steps) + " steps on " +
+                           std::to_string(c.num_envs) + " envs",
+                       true);
         else
-          c.progress(prefix + "recorded " + std::to_string(steps) + "/" +
-                         std::to_string(p.bc_steps) + " steps",
-                     false);
+          run.progress(prefix + "recorded " + std::to_string(steps) + "/" +
+                           std::to_string(p.bc_steps) + " steps",
+                       false);
       };
     record.round = round;
     record.driver = round == 0 ? nullptr : &net;
     record.max_bytes = kMaxBytes - all.obs.size();
-    const Demonstrations demos = bc::record(factory, c.experts, record, c.stop_requested, recorded);
+    const Demonstrations demos =
+        bc::record(factory, run.experts, record, run.stop_requested, recorded);
     if (demos.size() == 0) return false;
     nlohmann::json summary = {{"driver", round == 0 ? p.bc_expert : "clone"},
                               {"steps", demos.size()},
@@ -119,12 +102,13 @@ bool warm_start(const WarmStartParams& p, const WarmStartContext& c,
     std::string metrics;
     for (std::size_t m = 0; m < demos.metric_names.size(); ++m) {
       summary["episode/" + demos.metric_names[m]] = demos.metric_means[m];
-      metrics += ", " + demos.metric_names[m] + " " + cell(demos.metric_means[m]);
+      metrics += ", " + demos.metric_names[m] + " " + common::format_number(demos.metric_means[m]);
     }
     if (said)
       said(prefix + std::to_string(demos.episodes) + " episodes ended: return " +
-           cell(demos.mean_return) + ", cost " + cell(demos.mean_cost) + ", length " +
-           cell(demos.mean_length) + metrics);
+           common::format_number(demos.mean_return) + ", cost " +
+           common::format_number(demos.mean_cost) + ", length " +
+           common::format_number(demos.mean_length) + metrics);
     fit_normalizer(net, demos);
     all.append(demos);
     stats = bc::clone(net, all, clone, rng, said);
@@ -133,17 +117,18 @@ bool warm_start(const WarmStartParams& p, const WarmStartContext& c,
     summary["value_loss"] = stats.value_loss;
     rounds.push_back(summary);
   }
-  fs::create_directories(c.out);
-  write_json(c.out / "bc.json",
-             {{"expert", p.bc_expert},
-              {"steps", all.size()},
-              {"epochs", p.bc_epochs},
-              {"accuracy", stats.accuracy},
-              {"nll", stats.nll},
-              {"value_loss", stats.value_loss},
-              {"rounds", rounds},
-              {"wall_s",
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
+  std::filesystem::create_directories(run.out);
+  common::write_json_atomically(
+      run.out / "bc.json",
+      {{"expert", p.bc_expert},
+       {"steps", all.size()},
+       {"epochs", p.bc_epochs},
+       {"accuracy", stats.accuracy},
+       {"nll", stats.nll},
+       {"value_loss", stats.value_loss},
+       {"rounds", rounds},
+       {"wall_s",
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}});
   return true;
 }
 

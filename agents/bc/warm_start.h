@@ -4,12 +4,10 @@
 // labels its states (DAgger). Any learner with an actor-critic network can run one.
 #pragma once
 
-#include <cstdint>
-#include <filesystem>
-#include <functional>
 #include <string>
 
 #include "agents/bc/behaviour_cloning.h"
+#include "agents/core/learner.h"
 #include "envs/core/config.h"
 
 namespace surgym::agents::bc {
@@ -25,24 +23,21 @@ struct WarmStartParams {
   static const envs::ConfigSchema<WarmStartParams>& schema();
 };
 
-// What the warm start takes from the learner and the run.
+// What the warm start takes from the learner: the run's envs, the critics' targets, and how
+// clone() steps.
 struct WarmStartContext {
-  int num_envs = 4, threads = 1;
-  std::uint64_t seed = 1;
+  int num_envs = 4;
   double gamma = 0.99, cost_gamma = 0.99;  // the critics' discounts (their targets)
   int critics = 1;
   double vf_coef = 0.5, max_grad_norm = 0.5;
   int bptt = 16;
-  std::filesystem::path out;  // bc.json goes here
-  PolicyMaker experts;
-  std::function<void(const std::string& line, bool final)> progress;  // may be empty
-  std::function<bool()> stop_requested;                               // may be empty
 };
 
 // Clones the expert into `net` over bc_rounds rounds and writes OUT/bc.json (demonstrations and
 // how well they were cloned). False when stopped on request (nothing is kept). Throws
 // std::invalid_argument when the observations would not fit in memory or there is no expert.
+// The run gives the env factory, threads, seed, directory, experts, progress and stop.
 bool warm_start(const WarmStartParams& params, const WarmStartContext& context,
-                const envs::EnvFactory& factory, nn::ActorCritic& net);
+                const RunContext& run, nn::ActorCritic& net);
 
 }  // namespace surgym::agents::bc

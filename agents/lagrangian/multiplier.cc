@@ -27,9 +27,9 @@ const envs::ConfigSchema<Params>& Params::schema() {
                    "episodes, at every update once one has ended (OmniSafe's logger window), so "
                    "envs whose episodes end together still move it every update")
           .text("lambda_cost_metric", &P::lambda_cost_metric, "an episode metric of the env",
-                "lppo: step the multiplier on this episode metric (e.g. ColonNavSafe-v0's "
-                "collisions, its contacts without the stall charges) instead of the episode's "
-                "summed cost; the cost critic still learns the cost (empty = the cost)");
+                "lppo: step the multiplier on this episode metric of the env (describe-env lists "
+                "them) instead of the episode's summed cost; the cost critic still learns the "
+                "cost (empty = the cost)");
   return schema;
 }
 

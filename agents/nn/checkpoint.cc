@@ -4,6 +4,10 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <stdexcept>
+#include <string_view>
+
+#include "common/files.h"
 
 namespace surgym::agents::nn {
 namespace {
@@ -122,20 +126,12 @@ std::vector<std::byte> Checkpoint::serialize() const {
 
 void Checkpoint::save(const std::filesystem::path& path) const {
   const auto bytes = serialize();
-  auto tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-    if (!file) throw CheckpointError(tmp.string() + ": cannot write");
-    file.write(reinterpret_cast<const char*>(bytes.data()),
-               static_cast<std::streamsize>(bytes.size()));
-    file.flush();
-    if (!file) throw CheckpointError(tmp.string() + ": write failed (disk full?)");
+  try {
+    common::write_file_atomically(
+        path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  } catch (const std::runtime_error& e) {
+    throw CheckpointError(e.what());
   }
-  std::error_code error;
-  std::filesystem::rename(tmp, path, error);
-  if (error)
-    throw CheckpointError(path.string() + ": cannot rename into place: " + error.message());
 }
 
 Checkpoint Checkpoint::load(const std::filesystem::path& path) {

@@ -7,17 +7,14 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/files.h"
+#include "common/format.h"
+
 namespace surgym::agents::nn {
 namespace {
 
-std::string number(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.9g", v);
-  return text;
-}
-
 void row(std::ostringstream& out, const std::vector<double>& values) {
-  for (double v : values) out << number(v) << ",";
+  for (double v : values) out << common::format_number(v) << ",";
   out << "\n";
 }
 
@@ -70,25 +67,17 @@ std::string to_nnet(const ActorCritic& net, const std::string& comment) {
   for (const Linear* l : linears) {
     const auto w = l->weight();
     for (Eigen::Index r = 0; r < w.rows(); ++r) {
-      for (Eigen::Index c = 0; c < w.cols(); ++c) out << number(w(r, c)) << ",";
+      for (Eigen::Index c = 0; c < w.cols(); ++c) out << common::format_number(w(r, c)) << ",";
       out << "\n";
     }
-    for (Eigen::Index r = 0; r < w.rows(); ++r) out << number(l->bias()[r]) << ",\n";
+    for (Eigen::Index r = 0; r < w.rows(); ++r) out << common::format_number(l->bias()[r]) << ",\n";
   }
   return out.str();
 }
 
 void write_nnet(const ActorCritic& net, const std::filesystem::path& path,
                 const std::string& comment) {
-  const std::string text = to_nnet(net, comment);
-  auto tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream file(tmp);
-    file << text;
-    if (!file) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  std::filesystem::rename(tmp, path);
+  common::write_file_atomically(path, to_nnet(net, comment));
 }
 
 }  // namespace surgym::agents::nn

@@ -303,9 +303,10 @@ void policy_advantages(const Params& params, nn::Matrix& advantages, double lamb
     out = advantages.row(0).transpose();
     return;
   }
-  // A cost step is worth 1 and a reward step about 0.01 in the colon, so on raw scales the
-  // lambda that balances them is about 0.01 while its Adam steps are lambda_lr = 0.035: lambda
-  // overshoots and the cost term swamps the policy. On unit scales the balancing lambda is O(1).
+  // Reward and cost advantages can differ in scale by orders of magnitude; on raw scales the
+  // lambda that balances them is then far from O(1) while its optimiser's steps are of the
+  // order of lambda_lr, so lambda overshoots and one term swamps the other. Standardised, the
+  // balancing lambda is O(1).
   if (params.split_adv_norm)
     for (Eigen::Index k = 0; k < advantages.rows(); ++k) {
       auto row = advantages.row(k).array();

@@ -25,21 +25,14 @@ bool PpoLearner::prepare(const RunContext& c) {
                                 c.init_from.string() + " exclude each other");
   if (!c.init_from.empty()) ppo_.initialize_from(nn::Checkpoint::load(c.init_from));
   if (config_.bc_steps == 0) return true;
-  bc::WarmStartContext context;
-  context.num_envs = config_.num_envs;
-  context.threads = c.threads;
-  context.seed = c.seed;
-  context.gamma = config_.gamma;
-  context.cost_gamma = config_.cost_gamma;
-  context.critics = config_.lagrangian() ? 2 : 1;
-  context.vf_coef = config_.vf_coef;
-  context.max_grad_norm = config_.max_grad_norm;
-  context.bptt = config_.bptt;
-  context.out = c.out;
-  context.experts = c.experts;
-  context.progress = c.progress;
-  context.stop_requested = c.stop_requested;
-  return bc::warm_start(config_, context, *c.factory, ppo_.network());
+  const bc::WarmStartContext context{.num_envs = config_.num_envs,
+                                     .gamma = config_.gamma,
+                                     .cost_gamma = config_.cost_gamma,
+                                     .critics = config_.lagrangian() ? 2 : 1,
+                                     .vf_coef = config_.vf_coef,
+                                     .max_grad_norm = config_.max_grad_norm,
+                                     .bptt = config_.bptt};
+  return bc::warm_start(config_, context, c, ppo_.network());
 }
 
 void PpoLearner::log_values(std::span<double> out) const {

@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "agents/sweep/manifest.h"
+#include "common/files.h"
 
 namespace surgym::agents::sweep {
 namespace fs = std::filesystem;
@@ -39,22 +40,6 @@ RunStatus run_status(const fs::path& dir) {
   return {RunState::fresh, ""};
 }
 
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
-
-void write_json_atomic(const fs::path& path, const nlohmann::json& json) {
-  write_text_atomic(path, json.dump(2) + "\n");
-}
-
 nlohmann::json read_json(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot read");
@@ -68,9 +53,9 @@ nlohmann::json read_json(const fs::path& path) {
 constexpr const char* kEvalProgressFile = "eval_progress.json";
 
 void write_eval_progress(const fs::path& dir, const EvalProgress& p) {
-  write_json_atomic(dir / kEvalProgressFile, {{"train_seconds", p.train_seconds},
-                                              {"eval_seconds", p.eval_seconds},
-                                              {"episodes_done", p.episodes_done}});
+  common::write_json_atomically(dir / kEvalProgressFile, {{"train_seconds", p.train_seconds},
+                                                          {"eval_seconds", p.eval_seconds},
+                                                          {"episodes_done", p.episodes_done}});
 }
 
 std::optional<EvalProgress> read_eval_progress(const fs::path& dir) {
@@ -125,12 +110,12 @@ void open_sweep_dir(const fs::path& dir, const Sweep& sweep, const std::string& 
   fs::create_directories(dir / "runs");
   nlohmann::json names = nlohmann::json::array();
   for (const auto& r : sweep.runs) names.push_back(r.name);
-  write_text_atomic(dir / "sweep.toml", config_text);
-  write_json_atomic(meta, {{"format", "surgym-sweep-v1"},
-                           {"name", sweep.name},
-                           {"description", sweep.description},
-                           {"hash", sweep.hash},
-                           {"runs", names}});
+  common::write_file_atomically(dir / "sweep.toml", config_text);
+  common::write_json_atomically(meta, {{"format", "surgym-sweep-v1"},
+                                       {"name", sweep.name},
+                                       {"description", sweep.description},
+                                       {"hash", sweep.hash},
+                                       {"runs", names}});
 }
 
 void prepare_run(const fs::path& dir, const RunSpec& spec) {
@@ -141,13 +126,13 @@ void prepare_run(const fs::path& dir, const RunSpec& spec) {
                                " holds another configuration of this run name");
   } else {
     fs::create_directories(dir);
-    write_json_atomic(dir / "run.json", json);
+    common::write_json_atomically(dir / "run.json", json);
   }
   const fs::path manifest = dir / "manifest.json";
   nlohmann::json existing;
   if (std::ifstream in(manifest); in) existing = nlohmann::json::parse(in, nullptr, false);
-  write_json_atomic(manifest,
-                    relaunched_manifest(existing, build_manifest(content_hash(json.dump()))));
+  common::write_json_atomically(
+      manifest, relaunched_manifest(existing, build_manifest(content_hash(json.dump()))));
 }
 
 MergeResult merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mix) {
@@ -162,7 +147,7 @@ MergeResult merge_sweep_dirs(const fs::path& from, const fs::path& into, bool mi
   } else {
     fs::create_directories(into / "runs");
     fs::copy_file(from / "sweep.toml", into / "sweep.toml", fs::copy_options::overwrite_existing);
-    write_json_atomic(into / "sweep.json", source);
+    common::write_json_atomically(into / "sweep.json", source);
   }
   MergeResult result;
   if (!fs::exists(from / "runs")) return result;

@@ -37,10 +37,6 @@ struct RunStatus {
 std::filesystem::path run_dir(const std::filesystem::path& sweep_dir, const std::string& name);
 RunStatus run_status(const std::filesystem::path& run_dir);
 
-// Writes a file through a temporary file and a rename: readers see the old or the new one.
-void write_text_atomic(const std::filesystem::path& path, const std::string& text);
-// Writes JSON (indented) through a temporary file and a rename.
-void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& json);
 // Reads a JSON file; throws std::runtime_error naming it.
 nlohmann::json read_json(const std::filesystem::path& path);
 

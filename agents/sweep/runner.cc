@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "agents/sweep/eta.h"
+#include "common/files.h"
 
 namespace surgym::agents::sweep {
 namespace fs = std::filesystem;
@@ -213,7 +214,7 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   };
   const auto fail = [&](const RunSpec& spec, const std::string& error, double seconds,
                         int exit_code) {
-    write_json_atomic(
+    common::write_json_atomically(
         run_dir(o.dir, spec.name) / "failed.json",
         {{"run", spec.name}, {"error", error}, {"exit_code", exit_code}, {"seconds", seconds}});
     outcome[spec.name] = RunState::failed;
@@ -315,8 +316,9 @@ RunnerResult run_sweep(const Sweep& sweep, const RunnerOptions& o) {
   // Under MPI, every rank marks its shard finished; rank 0 waits for all of them.
   if (!o.job_id.empty() && !result.stopped) {
     fs::create_directories(o.dir / "shards");
-    write_json_atomic(o.dir / "shards" / (o.job_id + "-" + std::to_string(o.shard) + ".json"),
-                      {{"job", o.job_id}, {"shard", o.shard}, {"shards", o.shards}});
+    common::write_json_atomically(
+        o.dir / "shards" / (o.job_id + "-" + std::to_string(o.shard) + ".json"),
+        {{"job", o.job_id}, {"shard", o.shard}, {"shards", o.shards}});
     if (o.shard == 0 && o.shards > 1) {
       print("sweep " + sweep.name + ": rank 0 waits for the other ranks");
       for (;;) {

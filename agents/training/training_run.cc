@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "agents/learners/learners.h"
+#include "common/files.h"
+#include "common/format.h"
 #include "envs/core/vector_env.h"
 
 namespace surgym::agents::training {
@@ -25,12 +27,8 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::string cell(double value) {
-  if (!std::isfinite(value)) return "";
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.9g", value);
-  return text;
-}
+// A CSV cell: empty where there is no number (no episode ended in the rollout).
+std::string cell(double value) { return std::isfinite(value) ? common::format_number(value) : ""; }
 
 std::string duration_text(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
@@ -41,16 +39,6 @@ std::string duration_text(double s) {
   else
     std::snprintf(text, sizeof(text), "%lldm%02llds", t / 60, t % 60);
   return text;
-}
-
-void write_json(const fs::path& path, const nlohmann::json& json) {
-  const fs::path tmp = fs::path(path) += ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << json.dump(2) << "\n";
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
 }
 
 // The CSV log: a fixed column list, one flushed row per update.
@@ -77,13 +65,9 @@ class ProgressLog {
                                  " rows, the checkpoint is at update " + std::to_string(keep_rows));
     }
     // Rows after the checkpoint are dropped: the resumed run writes them again.
-    const fs::path tmp = fs::path(path) += ".tmp";
-    {
-      std::ofstream out(tmp);
-      out << header() << "\n";
-      for (const auto& line : kept) out << line << "\n";
-    }
-    fs::rename(tmp, path);
+    std::string text = header() + "\n";
+    for (const auto& line : kept) text += line + "\n";
+    common::write_file_atomically(path, text);
     out_.open(path, std::ios::app);
     if (!out_) throw std::runtime_error(path.string() + ": cannot write");
   }
@@ -120,10 +104,10 @@ struct RunTime {
 };
 
 void save_run_time(const fs::path& path, long long update, const RunTime& t) {
-  write_json(path, {{"update", update},
-                    {"wall_s", t.wall_s},
-                    {"rollout_s", t.rollout_s},
-                    {"update_s", t.update_s}});
+  common::write_json_atomically(path, {{"update", update},
+                                       {"wall_s", t.wall_s},
+                                       {"rollout_s", t.rollout_s},
+                                       {"update_s", t.update_s}});
 }
 
 // The time of the updates before a resume: time.json when it belongs to the checkpoint; else
@@ -262,7 +246,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     }
   }
   fs::create_directories(o.out);
-  write_json(config_path, config);
+  common::write_json_atomically(config_path, config);
 
   const envs::EnvSpec& spec = vector.spec();
   std::vector<std::string> columns = {"global_step",          "update",
@@ -377,15 +361,15 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   if (result.finished) {
     double mean_ret = 0;
     for (double r : recent_returns) mean_ret += r / double(recent_returns.size());
-    write_json(summary_path,
-               {{"global_step", result.global_step},
-                {"updates", result.updates},
-                {"wall_s", result.wall_s},
-                {"rollout_s", result.rollout_s},
-                {"update_s", result.update_s},
-                {"update_share", result.update_share()},
-                {"recent_episodic_return",
-                 recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}});
+    common::write_json_atomically(
+        summary_path, {{"global_step", result.global_step},
+                       {"updates", result.updates},
+                       {"wall_s", result.wall_s},
+                       {"rollout_s", result.rollout_s},
+                       {"update_s", result.update_s},
+                       {"update_share", result.update_share()},
+                       {"recent_episodic_return",
+                        recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}});
   }
   return result;
 }

@@ -4,7 +4,7 @@
 add_library(surgym_colon_model STATIC centerline.cc colon_spec.cc colon_generator.cc)
 surgym_target(surgym_colon_model)
 target_link_libraries(surgym_colon_model
-  PUBLIC surgym_envs_core
+  PUBLIC surgym_common surgym_envs_core
   PRIVATE nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 # Where the committed presets live (models/colon/specs/Ck.json -> models/colon/Ck/).
 target_compile_definitions(surgym_colon_model PUBLIC

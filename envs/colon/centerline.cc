@@ -9,26 +9,21 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "common/format.h"
+#include "common/vec3.h"
+
 namespace surgym::envs::colon {
 namespace {
+
+using common::dot;
+using common::lerp;
+using common::norm;
 
 constexpr char kHeader[] = "s,x,y,z,tx,ty,tz,radius";
 constexpr const char* kColumns[] = {"s", "x", "y", "z", "tx", "ty", "tz", "radius"};
 // Segments searched either side of a projection hint: a tip moves far less than this
 // (20 samples of a 5 mm centerline = 10 cm) between two calls.
 constexpr int kHintWindow = 20;
-
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-Vec3 lerp(const Vec3& a, const Vec3& b, double t) {
-  return {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
-}
-
-std::string number(double v) {
-  char text[32];
-  const auto result = std::to_chars(text, text + sizeof text, v);  // shortest exact round trip
-  return std::string(text, result.ptr);
-}
 
 // Empty when the samples are valid; else what is wrong, and *bad = the offending sample.
 std::string check_samples(const std::vector<CenterlineSample>& samples, std::size_t* bad) {
@@ -43,14 +38,15 @@ std::string check_samples(const std::vector<CenterlineSample>& samples, std::siz
                      c.tangent[2], c.radius}) {
       if (!std::isfinite(v)) return "a value is not finite";
     }
-    if (i == 0 && c.s != 0) return "s is " + number(c.s) + ", the first sample must have s = 0";
+    if (i == 0 && c.s != 0)
+      return "s is " + common::format_exact(c.s) + ", the first sample must have s = 0";
     if (i > 0 && !(c.s > samples[i - 1].s)) {
-      return "s " + number(c.s) + " is not greater than the previous sample's " +
-             number(samples[i - 1].s);
+      return "s " + common::format_exact(c.s) + " is not greater than the previous sample's " +
+             common::format_exact(samples[i - 1].s);
     }
     if (std::abs(norm(c.tangent) - 1) > 1e-6)
-      return "tangent is not a unit vector (length " + number(norm(c.tangent)) + ")";
-    if (!(c.radius > 0)) return "radius " + number(c.radius) + " is not positive";
+      return "tangent is not a unit vector (length " + common::format_exact(norm(c.tangent)) + ")";
+    if (!(c.radius > 0)) return "radius " + common::format_exact(c.radius) + " is not positive";
   }
   return "";
 }
@@ -130,9 +126,10 @@ void Centerline::save(const std::string& path) const {
   std::ostringstream text;
   text << kHeader << '\n';
   for (const CenterlineSample& c : samples_) {
-    text << number(c.s) << ',' << number(c.point[0]) << ',' << number(c.point[1]) << ','
-         << number(c.point[2]) << ',' << number(c.tangent[0]) << ',' << number(c.tangent[1]) << ','
-         << number(c.tangent[2]) << ',' << number(c.radius) << '\n';
+    text << common::format_exact(c.s) << ',' << common::format_exact(c.point[0]) << ','
+         << common::format_exact(c.point[1]) << ',' << common::format_exact(c.point[2]) << ','
+         << common::format_exact(c.tangent[0]) << ',' << common::format_exact(c.tangent[1]) << ','
+         << common::format_exact(c.tangent[2]) << ',' << common::format_exact(c.radius) << '\n';
   }
   std::ofstream out(path, std::ios::binary);
   out << text.str();

@@ -7,9 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "common/vec3.h"
+
 namespace surgym::envs::colon {
 
-using Vec3 = std::array<double, 3>;
+using Vec3 = common::Vec3;
 
 struct CenterlineSample {
   double s = 0;       // arc length from the rectum (m)

@@ -18,10 +18,19 @@
 #include <stdexcept>
 #include <vector>
 
+#include "common/format.h"
+#include "common/vec3.h"
 #include "envs/core/rng.h"
 
 namespace surgym::envs::colon {
 namespace {
+
+using common::add;
+using common::cross;
+using common::dot;
+using common::normalized;
+using common::scale;
+using common::sub;
 
 namespace fs = std::filesystem;
 constexpr double kPi = std::numbers::pi;
@@ -58,18 +67,6 @@ constexpr double kOuterGap = 0.009;
 // attenuation leaves the wall a lumen radius away bright and the lumen 15 cm ahead dark.
 constexpr double kTipFovy = 100;
 constexpr double kOverviewFovy = 40;
-
-// ---------------------------------------------------------------------------------------------
-// Small vector helpers.
-
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 scale(const Vec3& a, double k) { return {k * a[0], k * a[1], k * a[2]}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec3 normalized(const Vec3& a) { return scale(a, 1 / std::sqrt(dot(a, a))); }
 
 // Numbers in the MJCF: 6 significant digits (micrometres for a colon-sized model); the wall
 // boxes' 4 (10 micrometres) keep the file small.

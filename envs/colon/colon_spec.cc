@@ -10,34 +10,25 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/format.h"
+#include "common/vec3.h"
 #include "envs/core/rng.h"
 
 namespace surgym::envs::colon {
 namespace {
 
-using nlohmann::json;
+using common::add_scaled;
+using common::distance;
+using common::dot;
+using common::sub;
 
-std::string number(double v) {
-  char text[32];
-  const auto result = std::to_chars(text, text + sizeof text, v);  // shortest exact round trip
-  return std::string(text, result.ptr);
-}
+using nlohmann::json;
 
 // 3 significant digits, for messages.
 std::string brief(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%.3g", v);
   return text;
-}
-
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 add_scaled(const Vec3& a, const Vec3& b, double k) {
-  return {a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]};
-}
-double distance(const Vec3& a, const Vec3& b) {
-  const Vec3 d = sub(a, b);
-  return std::sqrt(dot(d, d));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,8 +168,9 @@ std::string line_column(const std::string& text, std::size_t byte) {
 
 void check_range(double value, double low, double high, const std::string& field) {
   if (!(value >= low && value <= high)) {
-    throw std::invalid_argument(field + ": " + number(value) + " is outside [" + number(low) +
-                                ", " + number(high) + "]");
+    throw std::invalid_argument(field + ": " + common::format_exact(value) + " is outside [" +
+                                common::format_exact(low) + ", " + common::format_exact(high) +
+                                "]");
   }
 }
 
@@ -250,7 +242,8 @@ void save_colon_spec(const ColonSpec& spec, const std::string& path) {
   // Written by hand rather than json::dump: one control point per line reads far better.
   std::ostringstream o;
   auto vec = [](const Vec3& v) {
-    return "[" + number(v[0]) + ", " + number(v[1]) + ", " + number(v[2]) + "]";
+    return "[" + common::format_exact(v[0]) + ", " + common::format_exact(v[1]) + ", " +
+           common::format_exact(v[2]) + "]";
   };
   o << "{\n  \"name\": " << json(spec.name).dump() << ",\n";
   if (!spec.description.empty())
@@ -258,20 +251,21 @@ void save_colon_spec(const ColonSpec& spec, const std::string& path) {
   o << "  \"control_points\": [\n";
   for (std::size_t i = 0; i < spec.control_points.size(); ++i) {
     const ControlPoint& p = spec.control_points[i];
-    o << "    {\"position\": " << vec(p.position) << ", \"radius\": " << number(p.radius);
+    o << "    {\"position\": " << vec(p.position)
+      << ", \"radius\": " << common::format_exact(p.radius);
     if (!p.label.empty()) o << ", \"label\": " << json(p.label).dump();
     o << "}" << (i + 1 < spec.control_points.size() ? "," : "") << "\n";
   }
   o << "  ],\n";
-  o << "  \"folds\": {\"spacing\": " << number(spec.folds.spacing)
-    << ", \"depth\": " << number(spec.folds.depth) << ", \"width\": " << number(spec.folds.width)
-    << "},\n";
-  o << "  \"wall\": {\"ring_spacing\": " << number(spec.wall.ring_spacing)
-    << ", \"stiffness\": " << number(spec.wall.stiffness)
-    << ", \"damping\": " << number(spec.wall.damping)
-    << ", \"ring_mass\": " << number(spec.wall.ring_mass) << "},\n";
+  o << "  \"folds\": {\"spacing\": " << common::format_exact(spec.folds.spacing)
+    << ", \"depth\": " << common::format_exact(spec.folds.depth)
+    << ", \"width\": " << common::format_exact(spec.folds.width) << "},\n";
+  o << "  \"wall\": {\"ring_spacing\": " << common::format_exact(spec.wall.ring_spacing)
+    << ", \"stiffness\": " << common::format_exact(spec.wall.stiffness)
+    << ", \"damping\": " << common::format_exact(spec.wall.damping)
+    << ", \"ring_mass\": " << common::format_exact(spec.wall.ring_mass) << "},\n";
   o << "  \"texture_seed\": " << spec.texture_seed << ",\n";
-  o << "  \"sample_spacing\": " << number(spec.sample_spacing) << "\n}\n";
+  o << "  \"sample_spacing\": " << common::format_exact(spec.sample_spacing) << "\n}\n";
   std::ofstream out(path, std::ios::binary);
   out << o.str();
   if (!out.flush()) throw std::runtime_error(path + ": cannot write the colon spec");

@@ -79,7 +79,8 @@ void VectorEnv::reset(std::optional<std::uint64_t> seed) {
   run(Job::kReset);
 }
 
-void VectorEnv::reset_planned(EpisodePlanner planner, std::span<const std::uint64_t> first_episodes) {
+void VectorEnv::reset_planned(EpisodePlanner planner,
+                              std::span<const std::uint64_t> first_episodes) {
   if (!first_episodes.empty() && first_episodes.size() != static_cast<std::size_t>(num_envs_))
     throw std::invalid_argument("VectorEnv::reset_planned: one first episode per env needed");
   planner_ = std::move(planner);

@@ -54,6 +54,14 @@ StepResult Wrapper::do_step(std::span<const double> action, std::span<std::byte>
   return inner_->step(action, obs, info);
 }
 
+bool Wrapper::do_compute_reward(std::span<const double> achieved_goal,
+                                std::span<const double> desired_goal, std::span<const double> info,
+                                std::span<double> rewards) const {
+  if (!inner_->is_goal_env()) return false;
+  inner_->compute_reward(achieved_goal, desired_goal, info, rewards);
+  return true;
+}
+
 TimeLimit::TimeLimit(std::unique_ptr<Env> inner, int max_steps) : Wrapper(std::move(inner)) {
   // Env::step truncates at the spec's limit: lowering it here is the whole wrapper.
   mutable_spec() = time_limit_spec(this->inner(), max_steps);

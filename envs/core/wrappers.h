@@ -41,6 +41,10 @@ class Wrapper : public Env {
   void do_reset(const Options& options, std::span<std::byte> obs, std::span<double> info) override;
   StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
                      std::span<double> info) override;
+  // A goal env stays one under wrappers: its reward is the inner env's.
+  bool do_compute_reward(std::span<const double> achieved_goal,
+                         std::span<const double> desired_goal, std::span<const double> info,
+                         std::span<double> rewards) const override;
 
  private:
   std::unique_ptr<Env> inner_;

@@ -10,6 +10,8 @@
 #include "agents/training/policy_checkpoint.h"
 #include "envs/core/env_checker.h"
 #include "envs/core/vector_env.h"
+#include "envs/core/wrappers.h"
+#include "envs/fixture/fixture_env.h"
 #include "tests/agents/goal_env.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
@@ -40,6 +42,22 @@ TEST(GoalEnv, IsAGoalEnvWithTwoElementGoals) {
   auto env = point_goal();
   EXPECT_TRUE(env->is_goal_env());
   EXPECT_EQ(env->goal_size(), 2u);
+}
+
+TEST(GoalEnv, StaysAGoalEnvUnderWrappers) {
+  envs::TimeLimit wrapped(point_goal("sparse"), 5);
+  ASSERT_TRUE(wrapped.is_goal_env());
+  const std::vector<double> achieved = {0, 0, 1, 1}, desired = {0, 0, -1, -1}, info(2, 0.0);
+  std::vector<double> direct(2), through(2);
+  point_goal("sparse")->compute_reward(achieved, desired, info, direct);
+  wrapped.compute_reward(achieved, desired, info, through);
+  EXPECT_EQ(through, direct);
+  EXPECT_NE(direct[0], direct[1]);  // one on its goal, one far from it
+  // A wrapper around an env that is not a goal env is none either.
+  envs::Registry registry;
+  envs::fixture::register_fixture_env(registry);
+  envs::TimeLimit fixture(registry.make("Fixture-v0"), 5);
+  EXPECT_FALSE(fixture.is_goal_env());
 }
 
 TEST(GoalEnv, BatchedComputeRewardMatchesPerSample) {

@@ -15,6 +15,7 @@
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
 #include "agents/training/training_run.h"
+#include "common/files.h"
 #include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/interrupt.h"
@@ -219,13 +220,13 @@ void run_one(const fs::path& dir) {
     if (interrupted()) throw Interrupted("run " + spec.name + " stopped while filming");
   }
   const auto summary = sweep::read_json(o.out / "summary.json");
-  sweep::write_json_atomic(dir / "result.json",
-                           {{"format", "surgym-sweep-result-v1"},
-                            {"run", spec.name},
-                            {"global_step", summary["global_step"]},
-                            {"recent_episodic_return", summary["recent_episodic_return"]},
-                            {"train_seconds", summary["wall_s"]},
-                            {"evaluations", evaluations}});
+  common::write_json_atomically(dir / "result.json",
+                                {{"format", "surgym-sweep-result-v1"},
+                                 {"run", spec.name},
+                                 {"global_step", summary["global_step"]},
+                                 {"recent_episodic_return", summary["recent_episodic_return"]},
+                                 {"train_seconds", summary["wall_s"]},
+                                 {"evaluations", evaluations}});
   std::printf("run %s: done\n", spec.name.c_str());
 }
 

@@ -11,6 +11,7 @@
 #include "agents/sweep/manifest.h"
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/statistics.h"
+#include "common/format.h"
 #include "tools/surgym/plots.h"
 
 namespace surgym::tools {
@@ -40,12 +41,6 @@ std::string number(double v) {
     std::snprintf(text, sizeof text, "%.3e", v);
   else
     std::snprintf(text, sizeof text, "%.4g", v);
-  return text;
-}
-
-std::string csv_number(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.9g", v);
   return text;
 }
 
@@ -277,7 +272,7 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
             << "," << s.n;
         for (double v : {s.mean, s.std, s.median, s.iqm, s.iqm_ci.low, s.iqm_ci.high, s.mean_ci.low,
                          s.mean_ci.high})
-          csv << "," << csv_number(v);
+          csv << "," << common::format_number(v);
         csv << "\n";
         strata[{key.algo, key.grid}][metric].push_back(values);
       }
@@ -302,7 +297,7 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
         agg << evaluation << "," << algo_grid.first << "," << algo_grid.second << "," << metric
             << "," << per_task.size() << "," << s.n;
         for (double v : {s.mean, s.mean_ci.low, s.mean_ci.high, s.iqm, s.iqm_ci.low, s.iqm_ci.high})
-          agg << "," << csv_number(v);
+          agg << "," << common::format_number(v);
         agg << "\n";
       }
     if (header) md << "\n";

@@ -19,6 +19,7 @@
 #include "agents/verify/property.h"
 #include "agents/verify/relu_network.h"
 #include "agents/verify/verifier.h"
+#include "common/files.h"
 #include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/policy.h"
@@ -318,11 +319,11 @@ void run_select(const SelectArgs& a) {
     per_policy.push_back({{"run", p.run}, {"group", p.group}, {"properties", verdicts}});
   }
   if (!a.json.empty()) {
-    sweep::write_json_atomic(a.json, {{"sweep", a.sweep_dir},
-                                      {"properties", path},
-                                      {"method", a.search.method},
-                                      {"groups", summary},
-                                      {"policies", per_policy}});
+    common::write_json_atomically(a.json, {{"sweep", a.sweep_dir},
+                                           {"properties", path},
+                                           {"method", a.search.method},
+                                           {"groups", summary},
+                                           {"policies", per_policy}});
     std::printf("wrote %s\n", a.json.c_str());
   }
 }
@@ -355,7 +356,7 @@ void run_export(const ExportArgs& a) {
   std::filesystem::create_directories(a.vnnlib_dir);
   for (const auto& property : properties) {
     const auto path = std::filesystem::path(a.vnnlib_dir) / (property.name + ".vnnlib");
-    agents::sweep::write_text_atomic(path, verify::to_vnnlib(property, *net));
+    common::write_file_atomically(path, verify::to_vnnlib(property, *net));
     std::printf("wrote %s\n", path.string().c_str());
   }
 }
