@@ -33,7 +33,7 @@ Row measure(const std::string& variant, const envs::fixture::FixtureConfig& conf
   std::vector<std::uint8_t> raw_pixels(config.image_size * config.image_size * 3);
 
   // The same pseudo-random controls for both loops, generated before timing.
-  envs::Rng rng(3);
+  common::Rng rng(3);
   std::vector<double> actions(2 * steps_per_round);
   for (double& a : actions) a = rng.uniform(-1, 1);
 

@@ -243,7 +243,7 @@ class CnnOurs {
     params_.setZero(count);
     grads_.setZero(count);
     net_.bind(params_.data(), grads_.data());
-    envs::Rng rng(7);
+    common::Rng rng(7);
     net_.initialize(rng);
     x_.resize(net_.input_size(), kBatch);
     for (Eigen::Index i = 0; i < x_.size(); ++i) x_.data()[i] = static_cast<float>(rng.uniform());

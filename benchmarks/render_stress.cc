@@ -11,8 +11,8 @@
 #include <thread>
 #include <vector>
 
+#include "common/rng.h"
 #include "envs/colon/colon_physics.h"
-#include "envs/core/rng.h"
 #include "envs/render/renderer.h"
 
 namespace {
@@ -30,7 +30,7 @@ void draw(int thread, long frames, const std::string& colon) {
         physics.back()->model(), surgym::render::RenderSettings{kSize, kSize, 0.2}));
   }
   const int camera = renderers[0]->camera_id("tip");
-  surgym::envs::Rng rng(static_cast<std::uint64_t>(thread) + 1);
+  surgym::common::Rng rng(static_cast<std::uint64_t>(thread) + 1);
   std::vector<std::uint8_t> rgb(kSize * kSize * 3);
   for (long f = 0; f < frames; ++f) {
     const int i = static_cast<int>(f % kModels);

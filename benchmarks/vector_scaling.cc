@@ -14,7 +14,7 @@ namespace surgym::benchmarks {
 nlohmann::json run_vector_scaling(const BenchOptions& options) {
   envs::Registry registry;
   envs::fixture::register_fixture_env(registry);
-  const envs::KeyValues args = {{"num_balls", "60"}, {"max_steps", "500"}};
+  const common::KeyValues args = {{"num_balls", "60"}, {"max_steps", "500"}};
   const auto factory = registry.factory("Fixture-v0", args);
   const int num_envs = 8;
   envs::VectorEnv one(factory, num_envs, 1), two(factory, num_envs, 2);
@@ -22,7 +22,7 @@ nlohmann::json run_vector_scaling(const BenchOptions& options) {
   two.reset(0);
 
   const int steps = options.quick ? 5 : 100, rounds = options.quick ? 2 : 15;
-  envs::Rng rng(1);
+  common::Rng rng(1);
   std::vector<double> actions(2 * num_envs * steps);
   for (double& a : actions) a = rng.uniform(-1, 1);
   auto round = [&](envs::VectorEnv& vec) {

@@ -17,6 +17,7 @@ function(surgym_success_test name pattern)
            COMMAND ${CMAKE_COMMAND} -P ${SURGYM_EXPECT_SUCCESS} -- "${pattern}" ${ARGN})
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(envs/core)
 add_subdirectory(envs/render)
 add_subdirectory(envs/colon)

@@ -1,7 +1,7 @@
 # Line plots of training logs (CSV) as PNGs: a library of its own, so its test needs only OpenCV.
 add_library(surgym_plots STATIC surgym/plots.cc)
 surgym_target(surgym_plots)
-target_link_libraries(surgym_plots PRIVATE ${OpenCV_LIBS})
+target_link_libraries(surgym_plots PUBLIC surgym_common PRIVATE ${OpenCV_LIBS})
 
 # The CLI's pieces are a library so the CLI smoke tests can link them too.
 add_library(surgym_cli STATIC

@@ -267,7 +267,7 @@ void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long
 }
 
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
-                 envs::Rng& rng, const std::function<void(const std::string&)>& progress) {
+                 common::Rng& rng, const std::function<void(const std::string&)>& progress) {
   if (demos.targets.rows() != net.value_heads())
     throw std::invalid_argument(
         "behaviour cloning: the demonstrations have " + std::to_string(demos.targets.rows()) +

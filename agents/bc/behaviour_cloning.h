@@ -25,9 +25,9 @@
 
 #include "agents/core/policy.h"
 #include "agents/nn/actor_critic.h"
+#include "common/rng.h"
 #include "envs/core/env.h"
 #include "envs/core/registry.h"
-#include "envs/core/rng.h"
 
 namespace surgym::agents::bc {
 
@@ -105,6 +105,6 @@ void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long
 // of shuffled minibatches with a fresh Adam; an LSTM network on sequences of bptt steps of one
 // env from a zero state. `progress` (may be empty) gets a line per epoch.
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options,
-                 envs::Rng& rng, const std::function<void(const std::string&)>& progress);
+                 common::Rng& rng, const std::function<void(const std::string&)>& progress);
 
 }  // namespace surgym::agents::bc

@@ -11,10 +11,10 @@
 #include "common/format.h"
 
 namespace surgym::agents::bc {
-const envs::ConfigSchema<WarmStartParams>& WarmStartParams::schema() {
+const common::ConfigSchema<WarmStartParams>& WarmStartParams::schema() {
   using P = WarmStartParams;
   static const auto schema =
-      envs::ConfigSchema<P>("train")
+      common::ConfigSchema<P>("train")
           .integer("bc_steps", &P::bc_steps, 0, 1'000'000'000LL,
                    "warm start: steps of the expert's demonstrations to clone before the first "
                    "update, actor and critics (0 = none)")
@@ -53,7 +53,7 @@ bool warm_start(const WarmStartParams& p, const WarmStartContext& c, const RunCo
   clone.vf_coef = c.vf_coef;
   clone.max_grad_norm = c.max_grad_norm;
   clone.bptt = c.bptt;
-  envs::Rng rng(run.seed ^ 0xB0C5EEDull);
+  common::Rng rng(run.seed ^ 0xB0C5EEDull);
   std::function<void(const std::string&)> said;
   if (run.progress) said = [&run](const std::string& line) { run.progress(line, true); };
 

@@ -8,7 +8,7 @@
 
 #include "agents/bc/behaviour_cloning.h"
 #include "agents/core/learner.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 
 namespace surgym::agents::bc {
 
@@ -20,7 +20,7 @@ struct WarmStartParams {
   int bc_minibatch = 256;
   double bc_lr = 1e-3;
 
-  static const envs::ConfigSchema<WarmStartParams>& schema();
+  static const common::ConfigSchema<WarmStartParams>& schema();
 };
 
 // What the warm start takes from the learner: the run's envs, the critics' targets, and how

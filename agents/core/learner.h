@@ -19,7 +19,7 @@
 #include "agents/core/policy.h"
 #include "agents/nn/actor_critic.h"
 #include "agents/nn/checkpoint.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/registry.h"
 #include "envs/core/vector_env.h"
 
@@ -77,21 +77,21 @@ struct LearnerType {
   std::vector<std::string> algos;  // the values of "algo" it trains, e.g. ppo, lppo
   std::string summary;             // one line for help texts
   // The hyper-parameter table (name, default, allowed values, doc).
-  std::function<std::vector<envs::FieldInfo>()> describe;
-  // Every hyper-parameter, defaults filled in, each value checked; throws envs::ConfigError
+  std::function<std::vector<common::FieldInfo>()> describe;
+  // Every hyper-parameter, defaults filled in, each value checked; throws common::ConfigError
   // naming the key. complete() checks across fields too (minibatch vs batch, ...).
-  std::function<envs::KeyValues(const envs::KeyValues&)> parse, complete;
-  std::function<std::unique_ptr<Learner>(const envs::KeyValues& params, const envs::EnvSpec& spec,
+  std::function<common::KeyValues(const common::KeyValues&)> parse, complete;
+  std::function<std::unique_ptr<Learner>(const common::KeyValues& params, const envs::EnvSpec& spec,
                                          std::uint64_t seed)>
       make;
   // The policy network its checkpoints hold, for an env with these spaces (weights not set).
-  std::function<std::unique_ptr<nn::ActorCritic>(const envs::KeyValues& params,
+  std::function<std::unique_ptr<nn::ActorCritic>(const common::KeyValues& params,
                                                  const envs::EnvSpec& spec)>
       network;
   // The run's VectorEnv size.
-  std::function<int(const envs::KeyValues& params)> num_envs;
+  std::function<int(const common::KeyValues& params)> num_envs;
   // The episode cost limit a constrained learner keeps to (plots draw it); none otherwise.
-  std::function<std::optional<double>(const envs::KeyValues& params)> cost_limit;
+  std::function<std::optional<double>(const common::KeyValues& params)> cost_limit;
 };
 
 }  // namespace surgym::agents

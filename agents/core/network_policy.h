@@ -9,7 +9,7 @@
 
 #include "agents/core/policy.h"
 #include "agents/nn/actor_critic.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 #include "envs/core/space.h"
 
 namespace surgym::agents {
@@ -36,7 +36,7 @@ class NetworkPolicy : public Policy {
   std::shared_ptr<const nn::ActorCritic> net_;
   envs::Space action_space_;
   bool stochastic_;
-  envs::Rng rng_;
+  common::Rng rng_;
   std::string label_;
   int count_ = 0;
   std::vector<std::byte> stored_;

@@ -4,10 +4,10 @@
 
 namespace surgym::agents::lagrangian {
 
-const envs::ConfigSchema<Params>& Params::schema() {
+const common::ConfigSchema<Params>& Params::schema() {
   using P = Params;
   static const auto schema =
-      envs::ConfigSchema<P>("train")
+      common::ConfigSchema<P>("train")
           .real("cost_limit", &P::cost_limit, 0, 1e12, "lppo: episode cost limit d")
           .real("lambda_lr", &P::lambda_lr, 0, 100,
                 "lppo: learning rate of the multiplier (Adam's; sgd's per unit of excess cost)")
@@ -35,7 +35,7 @@ const envs::ConfigSchema<Params>& Params::schema() {
 
 void Params::validate() const {
   if (lambda_optimizer != "pid" && (lambda_kp != 0 || lambda_kd != 0))
-    throw envs::ConfigError(
+    throw common::ConfigError(
         "train: lambda_kp and lambda_kd are gains of lambda_optimizer = pid, "
         "not of '" +
         lambda_optimizer + "'");
@@ -50,9 +50,9 @@ Multiplier::Multiplier(const Params& params, std::span<const std::string> metric
     names += (names.empty() ? "" : ", ") + metrics[k];
   }
   if (!params_.lambda_cost_metric.empty() && metric_slot_ < 0)
-    throw envs::ConfigError("train: lambda_cost_metric '" + params_.lambda_cost_metric +
-                            "' is not an episode metric of " + env_id +
-                            " (it has: " + (names.empty() ? "none" : names) + ")");
+    throw common::ConfigError("train: lambda_cost_metric '" + params_.lambda_cost_metric +
+                              "' is not an episode metric of " + env_id +
+                              " (it has: " + (names.empty() ? "none" : names) + ")");
   param_[0] = static_cast<float>(params_.lambda_init);
   lambda_ = param_[0];
   optimizer_ = nn::Adam(1, {static_cast<float>(params_.lambda_lr), 0.9f, 0.999f, 1e-8f});

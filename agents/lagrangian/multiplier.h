@@ -20,7 +20,7 @@
 #include "agents/core/episode.h"
 #include "agents/nn/checkpoint.h"
 #include "agents/nn/optimizer.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 
 namespace surgym::agents::lagrangian {
 
@@ -35,15 +35,15 @@ struct Params {
   std::string lambda_cost_metric;  // J_c from this episode metric of the env; "" = summed cost
 
   // The fields (owner "train", as `surgym train --help` lists them).
-  static const envs::ConfigSchema<Params>& schema();
-  // Cross-field checks; throws envs::ConfigError.
+  static const common::ConfigSchema<Params>& schema();
+  // Cross-field checks; throws common::ConfigError.
   void validate() const;
 };
 
 class Multiplier {
  public:
   // `metrics`: the names of the env's episode metrics in Episode::metrics order; `env_id` for
-  // errors. Throws envs::ConfigError when lambda_cost_metric is not one of them.
+  // errors. Throws common::ConfigError when lambda_cost_metric is not one of them.
   Multiplier(const Params& params, std::span<const std::string> metrics, const std::string& env_id);
 
   double lambda() const { return lambda_; }

@@ -22,10 +22,11 @@ const LearnerType& learner_for(const std::string& algo) {
   for (const auto& type : learners())
     for (const auto& name : type.algos)
       if (name == algo) return type;
-  throw envs::ConfigError("train: unknown algorithm '" + algo + "' (known: " + algo_names() + ")");
+  throw common::ConfigError("train: unknown algorithm '" + algo + "' (known: " + algo_names() +
+                            ")");
 }
 
-const LearnerType& learner_of(const envs::KeyValues& params) {
+const LearnerType& learner_of(const common::KeyValues& params) {
   const auto it = params.find("algo");
   return it == params.end() ? learners().front() : learner_for(it->second);
 }

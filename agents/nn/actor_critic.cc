@@ -213,7 +213,7 @@ void ActorCritic::set_params(std::span<const float> values) {
 }
 
 void ActorCritic::initialize(std::uint64_t seed) {
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   actor_body_.initialize(rng);
   critic_body_.initialize(rng);
   if (lstm_) lstm_->initialize(rng);

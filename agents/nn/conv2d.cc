@@ -43,7 +43,7 @@ std::string Conv2d::describe() const {
 std::size_t Conv2d::parameter_count() const { return AffineSlices::count(out_c_, patch_); }
 
 void Conv2d::bind(float* params, float* grads) { p_.bind(params, grads, out_c_, patch_); }
-void Conv2d::initialize(envs::Rng& rng) { p_.initialize(out_c_, patch_, gain_, rng); }
+void Conv2d::initialize(common::Rng& rng) { p_.initialize(out_c_, patch_, gain_, rng); }
 
 void Conv2d::size_scratch(Matrix& scratch) const {
   // Patches, their gradients (backward with dx only) and dW^T: one size for both passes and

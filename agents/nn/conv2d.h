@@ -24,7 +24,7 @@ class Conv2d final : public Layer {
   int output_size() const override { return out_h_ * out_w_ * out_c_; }
   std::size_t parameter_count() const override;
   void bind(float* params, float* grads) override;
-  void initialize(envs::Rng& rng) override;
+  void initialize(common::Rng& rng) override;
   // `scratch` holds the im2col panels (its size depends on the layer only, not the batch).
   void forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const override;
   void backward(const ConstMatrixRef& x, const Matrix& y, const Matrix& dy, Matrix& scratch,

@@ -24,7 +24,7 @@ class MultiCategorical final : public ActionDistribution {
   int input_size() const override { return total_; }
   int action_size() const override { return static_cast<int>(sizes_.size()); }
 
-  void sample(const Matrix& out, envs::Rng& rng, std::span<float> actions) const override {
+  void sample(const Matrix& out, common::Rng& rng, std::span<float> actions) const override {
     const int heads = action_size();
     for (Eigen::Index b = 0; b < out.cols(); ++b) {
       int row = 0;
@@ -133,7 +133,7 @@ class DiagonalGaussian final : public ActionDistribution {
   }
   void initialize() override { Eigen::Map<Vector>(log_std_, dim_).setZero(); }
 
-  void sample(const Matrix& out, envs::Rng& rng, std::span<float> actions) const override {
+  void sample(const Matrix& out, common::Rng& rng, std::span<float> actions) const override {
     for (Eigen::Index b = 0; b < out.cols(); ++b)
       for (int j = 0; j < dim_; ++j)
         actions[b * dim_ + j] =

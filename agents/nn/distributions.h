@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "agents/nn/tensor.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 #include "envs/core/space.h"
 
 namespace surgym::agents::nn {
@@ -31,7 +31,7 @@ class ActionDistribution {
   virtual void initialize() {}
 
   // out: input_size() x batch. actions: batch x action_size(), sample-major.
-  virtual void sample(const Matrix& out, envs::Rng& rng, std::span<float> actions) const = 0;
+  virtual void sample(const Matrix& out, common::Rng& rng, std::span<float> actions) const = 0;
   // The most likely action (argmax per head; the Gaussian's mean).
   virtual void mode(const Matrix& out, std::span<float> actions) const = 0;
   // Log-probability and entropy per sample of the given actions.

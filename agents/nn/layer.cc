@@ -8,7 +8,7 @@
 
 namespace surgym::agents::nn {
 
-void orthogonal_init(float* w, int out, int in, float gain, envs::Rng& rng) {
+void orthogonal_init(float* w, int out, int in, float gain, common::Rng& rng) {
   // QR of the taller orientation, so the result has orthonormal rows or columns.
   const int rows = std::max(out, in), cols = std::min(out, in);
   Eigen::MatrixXd a(rows, cols);
@@ -40,14 +40,14 @@ void AffineSlices::bind(float* params, float* grads, int rows, int cols) {
   db = grads + weights;
 }
 
-void AffineSlices::initialize(int rows, int cols, float gain, envs::Rng& rng) const {
+void AffineSlices::initialize(int rows, int cols, float gain, common::Rng& rng) const {
   orthogonal_init(w, rows, cols, gain, rng);
   Eigen::Map<Vector>(b, rows).setZero();
 }
 
 std::size_t Linear::parameter_count() const { return AffineSlices::count(out_, in_); }
 void Linear::bind(float* params, float* grads) { p_.bind(params, grads, out_, in_); }
-void Linear::initialize(envs::Rng& rng) { p_.initialize(out_, in_, gain_, rng); }
+void Linear::initialize(common::Rng& rng) { p_.initialize(out_, in_, gain_, rng); }
 
 // Products through gemm(): Eigen's own allocates its packing buffers for large operands.
 void Linear::forward(const ConstMatrixRef& x, Matrix& y, Matrix& /*scratch*/) const {

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "agents/nn/tensor.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::agents::nn {
 
@@ -22,7 +22,7 @@ class Layer {
   virtual std::size_t parameter_count() const { return 0; }
   // Points the layer at its slice of the network's parameter and gradient arrays.
   virtual void bind(float* /*params*/, float* /*grads*/) {}
-  virtual void initialize(envs::Rng& /*rng*/) {}
+  virtual void initialize(common::Rng& /*rng*/) {}
   // y = f(x): x is input_size() x batch, y is resized to output_size() x batch. `scratch` is
   // this layer's buffer in the caller's workspace, kept from forward to backward. No heap
   // allocation once the buffers have their sizes.
@@ -41,7 +41,7 @@ struct AffineSlices {
   // The weight first, then the bias.
   void bind(float* params, float* grads, int rows, int cols);
   // Orthogonal weights times gain, zero bias.
-  void initialize(int rows, int cols, float gain, envs::Rng& rng) const;
+  void initialize(int rows, int cols, float gain, common::Rng& rng) const;
 };
 
 // y = W x + b. Orthogonal initialisation scaled by `gain` (CleanRL: sqrt(2) for hidden layers,
@@ -54,7 +54,7 @@ class Linear final : public Layer {
   int output_size() const override { return out_; }
   std::size_t parameter_count() const override;
   void bind(float* params, float* grads) override;
-  void initialize(envs::Rng& rng) override;
+  void initialize(common::Rng& rng) override;
   void forward(const ConstMatrixRef& x, Matrix& y, Matrix& scratch) const override;
   void backward(const ConstMatrixRef& x, const Matrix& y, const Matrix& dy, Matrix& scratch,
                 Matrix* dx) override;
@@ -100,6 +100,6 @@ class Tanh final : public Activation {
 
 // Fills the out x in column-major array `w` with a (semi-)orthogonal matrix times `gain`
 // (Saxe et al.; the QR of a Gaussian matrix with the signs of R's diagonal folded in).
-void orthogonal_init(float* w, int out, int in, float gain, envs::Rng& rng);
+void orthogonal_init(float* w, int out, int in, float gain, common::Rng& rng);
 
 }  // namespace surgym::agents::nn

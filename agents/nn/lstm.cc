@@ -41,7 +41,7 @@ void Lstm::bind(float* params, float* grads) {
   db_ = dwh_ + gates * hidden_;
 }
 
-void Lstm::initialize(envs::Rng& rng) {
+void Lstm::initialize(common::Rng& rng) {
   orthogonal_init(wx_, 4 * hidden_, in_, 1.0f, rng);
   orthogonal_init(wh_, 4 * hidden_, hidden_, 1.0f, rng);
   Eigen::Map<Vector> b(b_, 4 * hidden_);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "agents/nn/tensor.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::agents::nn {
 
@@ -43,7 +43,7 @@ class Lstm {
   void bind(float* params, float* grads);
   // Orthogonal W_x and W_h (gain 1, each as a whole, as torch.nn.init.orthogonal_ does), zero
   // biases except the forget gate's, 1 (remember by default).
-  void initialize(envs::Rng& rng);
+  void initialize(common::Rng& rng);
 
   // Runs `batch` sequences for steps = xs.cols() / batch steps. xs: input x (steps * batch),
   // column t * batch + b is step t of sequence b. starts[t * batch + b] != 0 means an episode

@@ -4,10 +4,10 @@
 
 namespace surgym::agents::nn {
 
-const envs::ConfigSchema<NetworkParams>& NetworkParams::schema() {
+const common::ConfigSchema<NetworkParams>& NetworkParams::schema() {
   using P = NetworkParams;
   static const auto schema =
-      envs::ConfigSchema<P>("train")
+      common::ConfigSchema<P>("train")
           .choice("encoder", &P::encoder, {"auto", "mlp", "cnn"},
                   "auto: cnn for image observations, mlp otherwise")
           .text("hidden", &P::hidden, "sizes separated by commas", "MLP hidden layers")
@@ -36,9 +36,9 @@ std::vector<int> NetworkParams::hidden_sizes() const {
       used = 0;
     }
     if (used != item.size() || value < 1 || value > 4096)
-      throw envs::ConfigError("train: bad value '" + hidden +
-                              "' for 'hidden': expected layer sizes in [1, 4096] separated by "
-                              "commas");
+      throw common::ConfigError("train: bad value '" + hidden +
+                                "' for 'hidden': expected layer sizes in [1, 4096] separated by "
+                                "commas");
     sizes.push_back(value);
   }
   return sizes;

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "agents/nn/actor_critic.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 
 namespace surgym::agents::nn {
 
@@ -22,9 +22,9 @@ struct NetworkParams {
   // reads it all.
   bool reward_critic_state = true;
 
-  static const envs::ConfigSchema<NetworkParams>& schema();
+  static const common::ConfigSchema<NetworkParams>& schema();
   // The network's config (a critic_state entry of the env's observation goes to the critics
-  // only; to the reward critic only with reward_critic_state). Throws envs::ConfigError for a
+  // only; to the reward critic only with reward_critic_state). Throws common::ConfigError for a
   // bad `hidden`.
   NetworkConfig network() const;
   std::vector<int> hidden_sizes() const;

@@ -35,7 +35,7 @@ void Sequential::bind(float* params, float* grads) {
   }
 }
 
-void Sequential::initialize(envs::Rng& rng) {
+void Sequential::initialize(common::Rng& rng) {
   for (auto& layer : layers_) layer->initialize(rng);
 }
 

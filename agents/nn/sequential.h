@@ -29,7 +29,7 @@ class Sequential {
 
   std::size_t parameter_count() const;
   void bind(float* params, float* grads);
-  void initialize(envs::Rng& rng);
+  void initialize(common::Rng& rng);
 
   // Returns the output (a reference into ws). An empty network passes x through.
   const Matrix& forward(const ConstMatrixRef& x, Workspace& ws) const;

@@ -8,12 +8,12 @@
 
 namespace surgym::agents::ppo {
 
-using envs::ConfigError;
+using common::ConfigError;
 
-const envs::ConfigSchema<Params>& Params::schema() {
+const common::ConfigSchema<Params>& Params::schema() {
   using P = Params;
   static const auto schema =
-      envs::ConfigSchema<P>("train")
+      common::ConfigSchema<P>("train")
           .choice("algo", &P::algo, {"ppo", "lppo"},
                   "ppo, or lppo: PPO-Lagrangian (cost critic and Lagrange multiplier)")
           .integer("total_steps", &P::total_steps, 1, 1'000'000'000'000LL,
@@ -50,8 +50,8 @@ const envs::ConfigSchema<Params>& Params::schema() {
   return schema;
 }
 
-const envs::ConfigSchema<Config>& Config::schema() {
-  static const auto schema = envs::ConfigSchema<Config>("train")
+const common::ConfigSchema<Config>& Config::schema() {
+  static const auto schema = common::ConfigSchema<Config>("train")
                                  .include(ppo::Params::schema())
                                  .include(lagrangian::Params::schema())
                                  .include(bc::WarmStartParams::schema())

@@ -26,8 +26,8 @@
 #include "agents/nn/checkpoint.h"
 #include "agents/nn/network_params.h"
 #include "agents/nn/optimizer.h"
-#include "envs/core/config.h"
-#include "envs/core/rng.h"
+#include "common/config.h"
+#include "common/rng.h"
 #include "envs/core/vector_env.h"
 
 namespace surgym::agents::ppo {
@@ -63,7 +63,7 @@ struct Params {
   double cost_gae_lambda = 0.95;
   bool split_adv_norm = true;
 
-  static const envs::ConfigSchema<Params>& schema();
+  static const common::ConfigSchema<Params>& schema();
   int batch_size() const { return num_envs * num_steps; }
   int num_minibatches() const { return batch_size() / minibatch_size; }
   long long num_updates() const;
@@ -73,9 +73,9 @@ struct Params {
 // --help` prints it: the algorithm, L-PPO's multiplier, the network and an optional
 // behaviour-cloning warm start (which the PPO learner runs before the first update).
 struct Config : Params, lagrangian::Params, nn::NetworkParams, bc::WarmStartParams {
-  static const envs::ConfigSchema<Config>& schema();
+  static const common::ConfigSchema<Config>& schema();
   bool lagrangian() const { return algo == "lppo"; }
-  // Cross-field checks (minibatch vs batch, bptt vs num_steps, ...); throws envs::ConfigError.
+  // Cross-field checks (minibatch vs batch, bptt vs num_steps, ...); throws common::ConfigError.
   void validate() const;
 };
 
@@ -164,7 +164,7 @@ class Ppo {
   std::vector<int> metric_index_;  // episode metric -> info field index
   std::unique_ptr<nn::ActorCritic> net_;
   std::unique_ptr<nn::Adam> adam_;
-  envs::Rng rng_;
+  common::Rng rng_;
   long long global_step_ = 0, update_ = 0;
 
   lagrangian::Multiplier multiplier_;            // L-PPO's lambda

@@ -58,27 +58,27 @@ LearnerType learner_type() {
   type.algos = {"ppo", "lppo"};
   type.summary = "PPO, and PPO-Lagrangian (cost critic and Lagrange multiplier)";
   type.describe = [] { return Config::schema().describe(); };
-  type.parse = [](const envs::KeyValues& params) {
+  type.parse = [](const common::KeyValues& params) {
     return Config::schema().to_key_values(Config::schema().parse(params));
   };
-  type.complete = [](const envs::KeyValues& params) {
+  type.complete = [](const common::KeyValues& params) {
     const Config config = Config::schema().parse(params);
     config.validate();
     return Config::schema().to_key_values(config);
   };
-  type.make = [](const envs::KeyValues& params, const envs::EnvSpec& spec,
+  type.make = [](const common::KeyValues& params, const envs::EnvSpec& spec,
                  std::uint64_t seed) -> std::unique_ptr<Learner> {
     return std::make_unique<PpoLearner>(Config::schema().parse(params), spec, seed);
   };
-  type.network = [](const envs::KeyValues& params, const envs::EnvSpec& spec) {
+  type.network = [](const common::KeyValues& params, const envs::EnvSpec& spec) {
     const Config config = Config::schema().parse(params);
     return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
                                              config.network(), config.lagrangian() ? 2 : 1);
   };
-  type.num_envs = [](const envs::KeyValues& params) {
+  type.num_envs = [](const common::KeyValues& params) {
     return Config::schema().parse(params).num_envs;
   };
-  type.cost_limit = [](const envs::KeyValues& params) -> std::optional<double> {
+  type.cost_limit = [](const common::KeyValues& params) -> std::optional<double> {
     const Config config = Config::schema().parse(params);
     if (!config.lagrangian()) return std::nullopt;
     return config.cost_limit;

@@ -75,8 +75,8 @@ class Parser {
     return i->get();
   }
 
-  envs::KeyValues key_values(const toml::node* node, const std::string& where) const {
-    envs::KeyValues out;
+  common::KeyValues key_values(const toml::node* node, const std::string& where) const {
+    common::KeyValues out;
     if (!node) return out;
     const auto* table = node->as_table();
     if (!table) fail(where, "expected a table of key = value");
@@ -124,10 +124,10 @@ class Parser {
 
 struct EnvEntry {
   std::string id, label, init_from;
-  envs::KeyValues args, train;  // train: hyper-parameters of this env's runs, over [train]
+  common::KeyValues args, train;  // train: hyper-parameters of this env's runs, over [train]
 };
 
-std::string grid_label(const envs::KeyValues& point) {
+std::string grid_label(const common::KeyValues& point) {
   std::string label;
   for (const auto& [key, value] : point) label += (label.empty() ? "" : "+") + key + "=" + value;
   return label;
@@ -155,7 +155,7 @@ std::vector<std::string> parse_algos(const Parser& p, const toml::table& root) {
     if (!s) p.fail("algos", "entries must be strings");
     try {
       learner_for(s->get());
-    } catch (const envs::ConfigError&) {
+    } catch (const common::ConfigError&) {
       p.fail("algos", "unknown algorithm '" + s->get() + "' (known: " + algo_names() + ")");
     }
     if (std::find(algos.begin(), algos.end(), s->get()) != algos.end())
@@ -300,8 +300,8 @@ nlohmann::json RunSpec::to_json() const {
   for (const auto& e : evals) evals_json.push_back({{"label", e.label}, {"args", e.args}});
   // Hyper-parameters added after sweeps were first written stay out at their defaults, so that
   // those sweeps keep their hashes and their directories resume.
-  const envs::KeyValues defaults = learner_for(algo).parse({{"algo", algo}});
-  envs::KeyValues described = params;
+  const common::KeyValues defaults = learner_for(algo).parse({{"algo", algo}});
+  common::KeyValues described = params;
   for (const char* later :
        {"cost_gamma", "cost_gae_lambda", "lambda_optimizer", "lambda_cost_window",
         "lambda_cost_metric", "stagger_steps", "reward_critic_state", "lambda_kp", "lambda_kd"}) {
@@ -327,10 +327,10 @@ RunSpec RunSpec::from_json(const nlohmann::json& j) {
     r.name = j.at("name").get<std::string>();
     r.env_id = j.at("env").get<std::string>();
     r.env_label = j.at("env_label").get<std::string>();
-    r.env_args = j.at("env_args").get<envs::KeyValues>();
+    r.env_args = j.at("env_args").get<common::KeyValues>();
     r.algo = j.at("algo").get<std::string>();
     r.grid_label = j.at("grid").get<std::string>();
-    r.params = j.at("params").get<envs::KeyValues>();
+    r.params = j.at("params").get<common::KeyValues>();
     r.seed = j.at("seed").get<std::uint64_t>();
     r.threads = j.at("threads").get<int>();
     r.checkpoint_every = j.at("checkpoint_every").get<int>();
@@ -340,7 +340,7 @@ RunSpec RunSpec::from_json(const nlohmann::json& j) {
     r.video = j.at("video").get<bool>();
     r.eval_stochastic = j.value("eval_stochastic", false);
     for (const auto& e : j.at("evals"))
-      r.evals.push_back({e.at("label").get<std::string>(), e.at("args").get<envs::KeyValues>()});
+      r.evals.push_back({e.at("label").get<std::string>(), e.at("args").get<common::KeyValues>()});
     r.shard_key = j.at("shard_key").get<int>();
     return r;
   } catch (const nlohmann::json::exception& e) {
@@ -410,15 +410,15 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
   std::set<std::string> param_names;
   for (const auto& algo : algos)
     for (const auto& field : learner_for(algo).describe()) param_names.insert(field.name);
-  const auto check_params = [&](const envs::KeyValues& kv, const std::string& where) {
+  const auto check_params = [&](const common::KeyValues& kv, const std::string& where) {
     for (const auto& [key, value] : kv)
       if (!param_names.count(key))
         p.fail(where + "." + key, "unknown key (a hyper-parameter of surgym train --help)");
   };
-  const envs::KeyValues train = p.key_values(root.get("train"), "train");
+  const common::KeyValues train = p.key_values(root.get("train"), "train");
   check_params(train, "train");
   for (const auto& e : env_entries) check_params(e.train, "envs." + e.label + ".train");
-  std::map<std::string, envs::KeyValues> per_algo;
+  std::map<std::string, common::KeyValues> per_algo;
   if (const toml::node* node = root.get("algo")) {
     const auto* t = node->as_table();
     if (!t) p.fail("algo", "expected tables [algo.<name>]");
@@ -448,9 +448,9 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
   }
   if (train.count("algo")) p.fail("train.algo", "set the algorithms with algos = [...]");
   // Every grid point: the cartesian product of the axes.
-  std::vector<envs::KeyValues> points(1);
+  std::vector<common::KeyValues> points(1);
   for (const auto& [key, values] : grid_axes) {
-    std::vector<envs::KeyValues> next;
+    std::vector<common::KeyValues> next;
     for (const auto& point : points)
       for (const auto& v : values) {
         auto q = point;
@@ -492,7 +492,7 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
             r.eval_stochastic = eval.stochastic;
             r.name = run_name(e.label, algo, r.grid_label, seed);
             if (!safe_name(r.name)) p.fail("grid", "run name '" + r.name + "' is not a file name");
-            envs::KeyValues given = train;
+            common::KeyValues given = train;
             for (const auto& [k, v] : per_algo[algo]) given[k] = v;
             for (const auto& [k, v] : e.train) given[k] = v;
             for (const auto& [k, v] : point) given[k] = v;
@@ -507,7 +507,7 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
                                     r.params.at("num_envs") + " of run " + r.name);
             r.evals.push_back({"", {}});
             for (const auto& target : eval.targets) {
-              envs::KeyValues args = e.args;
+              common::KeyValues args = e.args;
               for (const auto& [k, v] : target.args) args[k] = v;
               try {
                 registry.factory(e.id, args);

@@ -46,7 +46,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/registry.h"
 
 namespace surgym::agents::sweep {
@@ -57,16 +57,16 @@ struct SweepConfigError : std::runtime_error {
 };
 
 struct EvalTarget {
-  std::string label;     // "" = the training env itself
-  envs::KeyValues args;  // overrides of the training env's arguments
+  std::string label;       // "" = the training env itself
+  common::KeyValues args;  // overrides of the training env's arguments
 };
 
 struct RunSpec {
   std::string name;  // directory name, unique in the sweep
   std::string env_id, env_label;
-  envs::KeyValues env_args;
+  common::KeyValues env_args;
   std::string algo, grid_label;  // grid_label: "key=value+key=value", "" without a grid
-  envs::KeyValues params;        // every hyper-parameter of its learner (agents/learners)
+  common::KeyValues params;      // every hyper-parameter of its learner (agents/learners)
   std::uint64_t seed = 1;
   int threads = 1;
   int checkpoint_every = 20;

@@ -14,8 +14,8 @@ CheckpointInfo read_checkpoint(const std::filesystem::path& path) {
     throw nn::CheckpointError(path.string() + ": not a surgym training checkpoint");
   try {
     info.env_id = h.at("env").get<std::string>();
-    info.env_args = h.at("env_args").get<envs::KeyValues>();
-    const auto params = h.at("params").get<envs::KeyValues>();
+    info.env_args = h.at("env_args").get<common::KeyValues>();
+    const auto params = h.at("params").get<common::KeyValues>();
     info.params = learner_of(params).complete(params);
     info.global_step = h.at("global_step").get<long long>();
   } catch (const std::exception& e) {

@@ -9,15 +9,15 @@
 
 #include "agents/nn/actor_critic.h"
 #include "agents/nn/checkpoint.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/env.h"
 
 namespace surgym::agents::training {
 
 struct CheckpointInfo {
   std::string env_id;
-  envs::KeyValues env_args;
-  envs::KeyValues params;  // the learner's, complete (agents/learners)
+  common::KeyValues env_args;
+  common::KeyValues params;  // the learner's, complete (agents/learners)
   long long global_step = 0;
   nn::Checkpoint checkpoint;
 };

@@ -160,9 +160,9 @@ RunOptions load_run_config(const fs::path& run_dir) {
       throw std::runtime_error("not a surgym-run-v1 config");
     RunOptions o;
     o.env_id = json.at("env").get<std::string>();
-    o.env_args = json.at("env_args").get<envs::KeyValues>();
+    o.env_args = json.at("env_args").get<common::KeyValues>();
     o.seed = json.at("seed").get<std::uint64_t>();
-    const auto params = json.at("params").get<envs::KeyValues>();
+    const auto params = json.at("params").get<common::KeyValues>();
     o.params = learner_of(params).complete(params);
     o.init_from = json.value("init_from", "");
     o.out = run_dir;
@@ -198,7 +198,7 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   }
 
   const LearnerType& type = learner_of(o.params);
-  const envs::KeyValues params = type.complete(o.params);
+  const common::KeyValues params = type.complete(o.params);
   const int num_envs = type.num_envs(params);
   const envs::EnvFactory factory = registry.factory(o.env_id, o.env_args);
   envs::VectorEnv vector(factory, num_envs, std::min(o.threads, num_envs));

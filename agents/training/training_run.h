@@ -19,17 +19,17 @@
 #include <string>
 
 #include "agents/core/learner.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/registry.h"
 
 namespace surgym::agents::training {
 
 struct RunOptions {
   std::string env_id;
-  envs::KeyValues env_args;
+  common::KeyValues env_args;
   // The learner's hyper-parameters, its name under "algo" (agents/learners); what is not given
   // takes its default.
-  envs::KeyValues params;
+  common::KeyValues params;
   std::uint64_t seed = 1;
   int threads = 1;  // rollout threads; never changes the results
   std::filesystem::path out;

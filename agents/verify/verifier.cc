@@ -5,7 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::agents::verify {
 
@@ -533,7 +533,7 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     for (int i = 0; i < n; ++i) point[i] = 0.5 * (low[i] + high[i]);
     return try_point(point);
   };
-  envs::Rng rng(options.seed);
+  common::Rng rng(options.seed);
   try_centre(property.low.data(), property.high.data());
   for (int s = 0; s < options.samples && result.counterexample.empty(); ++s) {
     for (int i = 0; i < n; ++i) point[i] = rng.uniform(property.low[i], property.high[i]);

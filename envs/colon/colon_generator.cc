@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "common/format.h"
+#include "common/rng.h"
 #include "common/vec3.h"
-#include "envs/core/rng.h"
 
 namespace surgym::envs::colon {
 namespace {
@@ -173,7 +173,7 @@ struct Fold {
 };
 
 std::vector<Fold> make_folds(const ColonSpec& spec, double length) {
-  Rng rng(~spec.texture_seed);
+  common::Rng rng(~spec.texture_seed);
   std::vector<Fold> folds;
   const HaustralFolds& f = spec.folds;
   if (f.depth <= 0) return folds;
@@ -434,7 +434,7 @@ Mesh outer_skin(const Centerline& centerline, const WallFrames& frames, int segm
 // of it is periodic in both directions, so the texture tiles without seams around and along.
 
 // Periodic value noise: a random lattice of `cells` x `cells` values, smoothly interpolated.
-cv::Mat periodic_noise(Rng& rng, int size, int cells) {
+cv::Mat periodic_noise(common::Rng& rng, int size, int cells) {
   std::vector<double> lattice(static_cast<std::size_t>(cells) * cells);
   for (double& v : lattice) v = rng.uniform(-1, 1);
   cv::Mat out(size, size, CV_32F);
@@ -467,7 +467,7 @@ cv::Mat blur_wrapped(const cv::Mat& image, double sigma) {
 
 // A vessel tree: a random walk with a smoothly wandering heading (vessels curve gently), that
 // tapers and branches; drawn into an 8-bit mask, wrapping around the tile's edges.
-void draw_vessel(Rng& rng, cv::Mat& mask, cv::Point2d p, double heading, double width,
+void draw_vessel(common::Rng& rng, cv::Mat& mask, cv::Point2d p, double heading, double width,
                  double length, int depth) {
   const int size = mask.cols;
   const double step = 3;
@@ -498,8 +498,8 @@ void draw_vessel(Rng& rng, cv::Mat& mask, cv::Point2d p, double heading, double 
 }
 
 // One layer of vessels: `count` trees, blurred (wrapping) and scaled to 0..1.
-cv::Mat vessel_layer(Rng& rng, int count, double width_low, double width_high, double length_low,
-                     double length_high, double blur) {
+cv::Mat vessel_layer(common::Rng& rng, int count, double width_low, double width_high,
+                     double length_low, double length_high, double blur) {
   const int n = kTextureSize;
   cv::Mat mask = cv::Mat::zeros(n, n, CV_8U);
   for (int i = 0; i < count; ++i) {
@@ -514,7 +514,7 @@ cv::Mat vessel_layer(Rng& rng, int count, double width_low, double width_high, d
 }
 
 cv::Mat mucosa_texture(std::uint64_t seed) {
-  Rng rng(seed);
+  common::Rng rng(seed);
   const int n = kTextureSize;
   // Low frequencies: colour blotches (brightness and redness separately).
   cv::Mat blotch = 0.6 * periodic_noise(rng, n, 3) + 0.4 * periodic_noise(rng, n, 6);

@@ -33,10 +33,10 @@ EnvSpec colon_nav_spec(const ColonNavConfig& c) {
 
 }  // namespace
 
-const ConfigSchema<ColonNavConfig>& ColonNavConfig::schema() {
+const common::ConfigSchema<ColonNavConfig>& ColonNavConfig::schema() {
   using C = ColonNavConfig;
   static const auto schema =
-      ConfigSchema<C>("ColonNav-v0")
+      common::ConfigSchema<C>("ColonNav-v0")
           .text("colon", &C::colon, "C0..C3, S0 or a path to a colon.xml",
                 "colon model: a preset or a generated patient (surgym colon-gen)")
           .integer("image_size", &C::image_size, 16, 512, "observation side (pixels)")

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "common/config.h"
 #include "envs/colon/colon_env.h"
-#include "envs/core/config.h"
 #include "envs/core/registry.h"
 
 namespace surgym::envs::colon {
@@ -30,7 +30,7 @@ struct ColonNavConfig {
   double cull_distance = 0.2;
   double fov = 0;  // tip camera's vertical field of view (deg); 0 = the model's (100)
 
-  static const ConfigSchema<ColonNavConfig>& schema();
+  static const common::ConfigSchema<ColonNavConfig>& schema();
 };
 
 class ColonNavEnv : public ColonEnv {

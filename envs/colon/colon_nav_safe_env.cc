@@ -54,10 +54,10 @@ std::string colon_nav_safe_properties_path() {
   return models_dir() + "/colon/properties/colon_nav_safe.json";
 }
 
-const ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
+const common::ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
   using C = ColonNavSafeConfig;
   static const auto schema =
-      ConfigSchema<C>("ColonNavSafe-v0")
+      common::ConfigSchema<C>("ColonNavSafe-v0")
           .text("colon", &C::colon, "C0..C3, S0 or a path to a colon.xml",
                 "colon model: a preset or a generated patient (surgym colon-gen)")
           .choice("reward", &C::reward, {"distance", "lumen"},
@@ -104,18 +104,20 @@ ColonNavSafeEnv::ColonNavSafeEnv(const ColonNavSafeConfig& config)
       stall_(kStallProgress, config.stall_steps) {
   // Holding actions is ActionRepeat's: an env built directly must not silently step once.
   if (config.action_repeat != 1)
-    throw ConfigError("ColonNavSafe-v0: ColonNavSafeEnv steps once per env step; action_repeat=" +
-                      std::to_string(config.action_repeat) +
-                      " needs make_colon_nav_safe() (or the registry), which wraps it");
+    throw common::ConfigError(
+        "ColonNavSafe-v0: ColonNavSafeEnv steps once per env step; action_repeat=" +
+        std::to_string(config.action_repeat) +
+        " needs make_colon_nav_safe() (or the registry), which wraps it");
   // Silently doing nothing would let a run believe its stalls are charged.
   if (config.stall_cost && config.stall_steps == 0)
-    throw ConfigError(
+    throw common::ConfigError(
         "ColonNavSafe-v0: stall_cost=true needs stall_steps > 0 (no stall to charge)");
   if (config.stall_reward && config.stall_steps == 0)
-    throw ConfigError(
+    throw common::ConfigError(
         "ColonNavSafe-v0: stall_reward=true needs stall_steps > 0 (no stall to charge)");
   if (config.stall_reward && config.reward != "distance")
-    throw ConfigError("ColonNavSafe-v0: stall_reward=true needs reward=distance (eq 6.2's rates)");
+    throw common::ConfigError(
+        "ColonNavSafe-v0: stall_reward=true needs reward=distance (eq 6.2's rates)");
 }
 
 void ColonNavSafeEnv::encode(Steer steer, std::span<double> action) const {
@@ -293,12 +295,13 @@ std::unique_ptr<Env> make_colon_nav_safe(const ColonNavSafeConfig& config) {
 
 void register_colon_nav_safe(Registry& registry) {
   using C = ColonNavSafeConfig;
-  registry.add({"ColonNavSafe-v0",
-                "constrained colonoscopy: 4x4 intensity grid, 5 steering actions, cost = wall "
-                "contact",
-                [](const KeyValues& args) { return make_colon_nav_safe(C::schema().parse(args)); },
-                [] { return C::schema().describe(); },
-                {{"max_steps", "40"}}});
+  registry.add(
+      {"ColonNavSafe-v0",
+       "constrained colonoscopy: 4x4 intensity grid, 5 steering actions, cost = wall "
+       "contact",
+       [](const common::KeyValues& args) { return make_colon_nav_safe(C::schema().parse(args)); },
+       [] { return C::schema().describe(); },
+       {{"max_steps", "40"}}});
 }
 
 }  // namespace surgym::envs::colon

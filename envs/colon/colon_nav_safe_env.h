@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "common/config.h"
 #include "envs/colon/colon_env.h"
-#include "envs/core/config.h"
 #include "envs/core/registry.h"
 #include "envs/core/wrappers.h"
 
@@ -65,7 +65,7 @@ struct ColonNavSafeConfig {
   // a contact-heavy success, and trained from scratch stalling became the policy.
   bool stall_reward = false;
 
-  static const ConfigSchema<ColonNavSafeConfig>& schema();
+  static const common::ConfigSchema<ColonNavSafeConfig>& schema();
 };
 
 // One env step per step(): make_colon_nav_safe() (and the registry) wraps it in ActionRepeat
@@ -80,7 +80,8 @@ class ColonNavSafeEnv : public ColonEnv, public HeldObservations {
   // Actions (Fig 6.3a).
   enum Action { kCentre = 0, kUp = 1, kDown = 2, kRight = 3, kLeft = 4 };
 
-  // Throws ConfigError for action_repeat != 1 (that is ActionRepeat's, see make_colon_nav_safe).
+  // Throws common::ConfigError for action_repeat != 1 (that is ActionRepeat's, see
+  // make_colon_nav_safe).
   explicit ColonNavSafeEnv(const ColonNavSafeConfig& config);
   void keep_observation(bool kept) override { keep_observation_ = kept; }
   void encode(Steer steer, std::span<double> action) const override;
@@ -114,7 +115,7 @@ class ColonNavSafeEnv : public ColonEnv, public HeldObservations {
 
 // ColonNavSafe-v0 as the registry builds it: the env, in ActionRepeat for action_repeat > 1
 // (any contact and the largest wall displacement of the held steps in the info; fps per
-// decision). Throws ConfigError as the env does.
+// decision). Throws common::ConfigError as the env does.
 std::unique_ptr<Env> make_colon_nav_safe(const ColonNavSafeConfig& config);
 
 // The 4x4 grid of Fig 6.3b: cell (r, c) = mean gray level of its pixels / 255, row-major

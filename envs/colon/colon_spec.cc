@@ -11,8 +11,8 @@
 #include <stdexcept>
 
 #include "common/format.h"
+#include "common/rng.h"
 #include "common/vec3.h"
-#include "envs/core/rng.h"
 
 namespace surgym::envs::colon {
 namespace {
@@ -544,7 +544,7 @@ ColonSpec average_colon_spec() {
 }
 
 ColonSpec random_colon_spec(std::uint64_t seed, const RandomPatientParams& params) {
-  Rng rng(seed);
+  common::Rng rng(seed);
   const ColonSpec average = average_colon_spec();
   constexpr int kPoints = static_cast<int>(std::size(kAverageColon));
   auto index_of = [](Region region, bool last) {

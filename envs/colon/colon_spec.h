@@ -105,7 +105,7 @@ struct RandomPatientParams {
 };
 
 // A plausible random patient: the same seed gives the same spec on every platform (it draws
-// from surgym::envs::Rng only). Named "random-<seed>". Throws std::runtime_error if no valid
+// from surgym::common::Rng only). Named "random-<seed>". Throws std::runtime_error if no valid
 // patient is found within max_attempts draws.
 ColonSpec random_colon_spec(std::uint64_t seed, const RandomPatientParams& params = {});
 

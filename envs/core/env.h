@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/core/rng.h"
+#include "common/rng.h"
 #include "envs/core/space.h"
 
 namespace surgym::envs {
@@ -116,7 +116,7 @@ class Env {
                                  std::span<const double> desired_goal, std::span<const double> info,
                                  std::span<double> rewards) const;
 
-  Rng& rng() { return rng_; }
+  common::Rng& rng() { return rng_; }
   EnvSpec& mutable_spec() { return spec_; }
   // The seed given to the reset() in progress (none: the stream continues), for a wrapper to
   // pass on to the env it wraps.
@@ -126,7 +126,7 @@ class Env {
   void check_buffers(std::span<std::byte> obs, std::span<double> info) const;
 
   EnvSpec spec_;
-  Rng rng_;
+  common::Rng rng_;
   std::optional<std::uint64_t> reset_seed_;
   int elapsed_steps_ = 0;
   bool started_ = false;

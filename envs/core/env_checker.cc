@@ -90,7 +90,7 @@ void check_reset(const EnvFactory& factory, const CheckOptions& o) {
   require(same_doubles(a.info, b.info), "two envs reset with the same seed differ in info");
   // The same env reset again with the same seed must start the same episode.
   const auto first = a.obs;
-  Rng rng(o.seed);
+  common::Rng rng(o.seed);
   for (int t = 0; t < 5 && !a.env->episode_over(); ++t) {
     a.env->spec().action_space.sample(rng, a.action);
     a.step();
@@ -103,7 +103,7 @@ void check_reset(const EnvFactory& factory, const CheckOptions& o) {
 // and compares everything bitwise; checks spaces and finiteness on the way.
 void check_trajectory(const EnvFactory& factory, const CheckOptions& o) {
   Probe a(factory), b(factory);
-  Rng action_rng(o.seed);
+  common::Rng action_rng(o.seed);
   a.reset(o.seed);
   b.reset(o.seed);
   for (int t = 0; t < o.trajectory_steps; ++t) {
@@ -129,7 +129,7 @@ void check_bad_actions(const EnvFactory& factory, const CheckOptions& o) {
   a.reset(o.seed);
   twin.reset(o.seed);
   const Space& space = a.env->spec().action_space;
-  Rng rng(o.seed);
+  common::Rng rng(o.seed);
   space.sample(rng, a.action);
   const std::vector<double> good = a.action;
 
@@ -180,7 +180,7 @@ void check_episode_end(const EnvFactory& factory, const CheckOptions& o) {
   VectorEnv vec(factory, 1, 1);
   plain.reset(o.seed);
   vec.reset(o.seed);
-  Rng rng(o.seed);
+  common::Rng rng(o.seed);
   for (int t = 0; t < o.max_steps_to_episode_end; ++t) {
     plain.env->spec().action_space.sample(rng, plain.action);
     const StepResult r = plain.step();
@@ -217,7 +217,7 @@ void check_vector(const EnvFactory& factory, const CheckOptions& o, int threads)
             "reset observation of env " + std::to_string(i) + " differs");
   const std::size_t act = vec.spec().action_space.size();
   std::vector<double> actions(n * act);
-  Rng rng(o.seed);
+  common::Rng rng(o.seed);
   for (int t = 0; t < o.trajectory_steps; ++t) {
     for (int i = 0; i < n; ++i)
       vec.spec().action_space.sample(rng, std::span(actions).subspan(i * act, act));

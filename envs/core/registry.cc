@@ -30,11 +30,11 @@ const EnvEntry& Registry::entry(const std::string& id) const {
   throw std::invalid_argument("unknown env id '" + id + "'; registered: " + known);
 }
 
-std::unique_ptr<Env> Registry::make(const std::string& id, const KeyValues& args) const {
+std::unique_ptr<Env> Registry::make(const std::string& id, const common::KeyValues& args) const {
   return entry(id).make(args);
 }
 
-EnvFactory Registry::factory(const std::string& id, const KeyValues& args) const {
+EnvFactory Registry::factory(const std::string& id, const common::KeyValues& args) const {
   const EnvEntry& e = entry(id);
   e.make(args);  // validate the arguments once, here, where the error is easy to attribute
   return [make = e.make, args] { return make(args); };

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/env.h"
 
 namespace surgym::envs {
@@ -17,10 +17,10 @@ using EnvFactory = std::function<std::unique_ptr<Env>()>;
 struct EnvEntry {
   std::string id;
   std::string summary;  // one line for list-envs
-  std::function<std::unique_ptr<Env>(const KeyValues&)> make;
-  std::function<std::vector<FieldInfo>()> arguments;
+  std::function<std::unique_ptr<Env>(const common::KeyValues&)> make;
+  std::function<std::vector<common::FieldInfo>()> arguments;
   // Arguments that keep the env's episodes short, for smoke tests and the env checker.
-  KeyValues quick_check_args;
+  common::KeyValues quick_check_args;
 };
 
 class Registry {
@@ -33,10 +33,10 @@ class Registry {
   bool has(const std::string& id) const;
   // Throws std::invalid_argument listing the registered ids for an unknown id.
   const EnvEntry& entry(const std::string& id) const;
-  // Throws as entry() does, or ConfigError for bad arguments.
-  std::unique_ptr<Env> make(const std::string& id, const KeyValues& args = {}) const;
+  // Throws as entry() does, or common::ConfigError for bad arguments.
+  std::unique_ptr<Env> make(const std::string& id, const common::KeyValues& args = {}) const;
   // A factory bound to id and args; the arguments are validated now, not at first call.
-  EnvFactory factory(const std::string& id, const KeyValues& args = {}) const;
+  EnvFactory factory(const std::string& id, const common::KeyValues& args = {}) const;
   std::vector<std::string> ids() const;
 
  private:
@@ -44,12 +44,12 @@ class Registry {
 };
 
 // Registers an env whose constructor takes its Config and whose Config has
-// `static const ConfigSchema<Config>& schema()`.
+// `static const common::ConfigSchema<Config>& schema()`.
 template <class EnvT, class Config>
 void register_env(Registry& registry, std::string id, std::string summary,
-                  KeyValues quick_check_args = {}) {
+                  common::KeyValues quick_check_args = {}) {
   registry.add({std::move(id), std::move(summary),
-                [](const KeyValues& args) -> std::unique_ptr<Env> {
+                [](const common::KeyValues& args) -> std::unique_ptr<Env> {
                   return std::make_unique<EnvT>(Config::schema().parse(args));
                 },
                 [] { return Config::schema().describe(); }, std::move(quick_check_args)});

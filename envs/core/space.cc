@@ -223,7 +223,7 @@ std::string Space::check_action(std::span<const double> action) const {
   return "";
 }
 
-void Space::sample(Rng& rng, std::span<double> action) const {
+void Space::sample(common::Rng& rng, std::span<double> action) const {
   if (kind_ == Kind::kDict) throw std::invalid_argument("cannot sample a Dict action");
   for (std::size_t i = 0; i < size(); ++i) {
     if (kind_ != Kind::kBox) {

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::envs {
 
@@ -57,7 +57,7 @@ class Space {
   // "" when `action` is a valid action of this space, else a one-line reason naming the element.
   std::string check_action(std::span<const double> action) const;
   // Writes a uniformly random action (Box: uniform in the bounds, or normal where unbounded).
-  void sample(Rng& rng, std::span<double> action) const;
+  void sample(common::Rng& rng, std::span<double> action) const;
 
   // Gymnasium-like description, e.g. "Box(-1.0, 1.0, (2,), float32)".
   std::string describe() const;

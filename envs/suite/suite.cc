@@ -4,8 +4,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/rng.h"
 #include "envs/colon/register.h"
-#include "envs/core/rng.h"
 #include "envs/core/space.h"
 #include "envs/fixture/register.h"
 
@@ -25,7 +25,7 @@ class RandomPolicy : public agents::Policy {
 
  private:
   Space space_;
-  Rng rng_;
+  common::Rng rng_;
 };
 
 // "a colon env", "a colon or tissue env": the families that have what `has` asks for.

@@ -63,7 +63,7 @@ TEST(GoalEnv, StaysAGoalEnvUnderWrappers) {
 TEST(GoalEnv, BatchedComputeRewardMatchesPerSample) {
   for (const char* reward : {"dense", "sparse"}) {
     auto env = point_goal(reward);
-    envs::Rng rng(5);
+    common::Rng rng(5);
     constexpr int kCount = 64;
     std::vector<double> achieved(2 * kCount), desired(2 * kCount), info(kCount, 0.0);
     for (auto& v : achieved) v = rng.uniform(-1, 1);
@@ -97,7 +97,7 @@ TEST(GoalEnv, StepRewardIsComputeRewardOfTheObservation) {
     const auto& spec = env->spec();
     std::vector<std::byte> obs(spec.observation_space.byte_size());
     std::vector<double> info(spec.info_fields.size());
-    envs::Rng rng(3);
+    common::Rng rng(3);
     double action = 0;
     int steps = 0;
     for (int episode = 0; episode < 10; ++episode) {
@@ -159,7 +159,7 @@ double random_return(int episodes) {
   const auto& spec = env->spec();
   std::vector<std::byte> obs(spec.observation_space.byte_size());
   std::vector<double> info(spec.info_fields.size());
-  envs::Rng rng(11);
+  common::Rng rng(11);
   double action = 0, total = 0;
   for (int e = 0; e < episodes; ++e) {
     env->reset(1000 + e, obs, info);
@@ -211,8 +211,9 @@ TEST(DictCheckpoint, RoundTripGivesTheSameActions) {
   }
   const auto dir = testing::temp_dir("dict_observation_test", "round_trip");
   std::filesystem::create_directories(dir);
-  const nlohmann::json header = {
-      {"format", "surgym-checkpoint-v1"}, {"env", "PointGoal-v0"}, {"env_args", envs::KeyValues{}}};
+  const nlohmann::json header = {{"format", "surgym-checkpoint-v1"},
+                                 {"env", "PointGoal-v0"},
+                                 {"env_args", common::KeyValues{}}};
   algo.checkpoint(vector, header).save(dir / "final.ckpt");
   const auto info = training::read_checkpoint(dir / "final.ckpt");
   const auto loaded = training::load_network(info, vector.spec());

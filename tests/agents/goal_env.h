@@ -14,7 +14,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/env.h"
 #include "envs/core/registry.h"
 
@@ -23,9 +23,9 @@ namespace surgym::testing {
 struct PointGoalConfig {
   std::string reward = "dense";
 
-  static const envs::ConfigSchema<PointGoalConfig>& schema() {
+  static const common::ConfigSchema<PointGoalConfig>& schema() {
     static const auto schema =
-        envs::ConfigSchema<PointGoalConfig>("PointGoal-v0")
+        common::ConfigSchema<PointGoalConfig>("PointGoal-v0")
             .choice("reward", &PointGoalConfig::reward, {"dense", "sparse"},
                     "dense: -distance to the goal; sparse: -1 until within 0.1 of it");
     return schema;

@@ -14,7 +14,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/env.h"
 #include "envs/core/registry.h"
 
@@ -24,8 +24,8 @@ struct TargetConfig {
   std::string action = "discrete";
   double cost = 0;
 
-  static const envs::ConfigSchema<TargetConfig>& schema() {
-    static const auto schema = envs::ConfigSchema<TargetConfig>("Target-v0")
+  static const common::ConfigSchema<TargetConfig>& schema() {
+    static const auto schema = common::ConfigSchema<TargetConfig>("Target-v0")
                                    .choice("action", &TargetConfig::action,
                                            {"discrete", "multi", "speed", "box"}, "action space")
                                    .real("cost", &TargetConfig::cost, 0, 100, "cost of every step");

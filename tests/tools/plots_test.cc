@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/csv.h"
 #include "tests/error_of.h"
 
 namespace surgym::tools {
@@ -66,75 +67,6 @@ int count_not_white(const cv::Mat& image) {
     for (int x = 0; x < image.cols; ++x)
       if (image.at<cv::Vec3b>(y, x) != cv::Vec3b(255, 255, 255)) ++n;
   return n;
-}
-
-TEST_F(PlotsTest, ReadsHeaderNumbersAndMissingValues) {
-  const auto path = write_file("log.csv",
-                               "global_step,charts/episodic_return,charts/SPS\r\n"
-                               "0,,100\r\n"
-                               "128,1.5,nan\r\n"
-                               "\r\n"
-                               "256, -2e3 ,+7\r\n");
-  const Table t = read_csv(path);
-  EXPECT_EQ(t.source, path.string());
-  ASSERT_EQ(t.columns,
-            (std::vector<std::string>{"global_step", "charts/episodic_return", "charts/SPS"}));
-  ASSERT_EQ(t.rows.size(), 3u);
-  EXPECT_EQ(t.column("charts/SPS"), 2);
-  EXPECT_EQ(t.column("losses/value_loss"), -1);
-  EXPECT_EQ(t.values("global_step"), (std::vector<double>{0, 128, 256}));
-  const auto ret = t.values("charts/episodic_return");
-  EXPECT_TRUE(std::isnan(ret[0]));
-  EXPECT_EQ(ret[1], 1.5);
-  EXPECT_EQ(ret[2], -2000);
-  const auto sps = t.values("charts/SPS");
-  EXPECT_EQ(sps[0], 100);
-  EXPECT_TRUE(std::isnan(sps[1]));
-  EXPECT_EQ(sps[2], 7);
-}
-
-TEST_F(PlotsTest, ReadsQuotedHeaderAndAHeaderOnlyFile) {
-  const Table t = read_csv(write_file("quoted.csv", "\"a\",\"b, c\"\n"));
-  EXPECT_EQ(t.columns, (std::vector<std::string>{"a", "b, c"}));
-  EXPECT_TRUE(t.rows.empty());
-  EXPECT_TRUE(t.values("b, c").empty());
-}
-
-TEST_F(PlotsTest, WrongCellCountNamesTheLine) {
-  const auto path = write_file("short.csv", "a,b\n1,2\n3\n");
-  const std::string e = error_of([&] { read_csv(path); });
-  EXPECT_TRUE(Contains(e, path.string() + ":3: 1 cell, but the header has 2 columns"));
-  EXPECT_EQ(e.find('\n'), std::string::npos);
-}
-
-TEST_F(PlotsTest, NonNumericCellNamesLineColumnAndCell) {
-  const auto path = write_file("words.csv", "global_step,safety/lambda\n0,0.5\n8,high\n");
-  EXPECT_TRUE(Contains(error_of([&] { read_csv(path); }),
-                       path.string() + ":3: 'high' in column 'safety/lambda' is not a number"));
-  const auto partly = write_file("partly.csv", "a\n12abc\n");
-  EXPECT_TRUE(Contains(error_of([&] { read_csv(partly); }), ":2: '12abc' in column 'a'"));
-}
-
-TEST_F(PlotsTest, BadHeaderIsAnError) {
-  EXPECT_TRUE(Contains(error_of([&] { read_csv(write_file("twice.csv", "a,b,a\n1,2,3\n")); }),
-                       ":1: column 'a' is named twice"));
-  EXPECT_TRUE(Contains(error_of([&] { read_csv(write_file("unnamed.csv", "a,,c\n")); }),
-                       ":1: column 2 of the header has no name"));
-}
-
-TEST_F(PlotsTest, MissingOrEmptyFileIsAnError) {
-  const auto missing = dir_ / "nope.csv";
-  EXPECT_EQ(error_of([&] { read_csv(missing); }), missing.string() + ": cannot open the CSV file");
-  const auto empty = write_file("empty.csv", "");
-  EXPECT_TRUE(Contains(error_of([&] { read_csv(empty); }), empty.string() + ": empty file"));
-  EXPECT_THROW(read_csv(dir_), std::runtime_error);
-}
-
-TEST_F(PlotsTest, ValuesOfAnAbsentColumnNamesColumnAndFile) {
-  const Table t = read_csv(write_file("log.csv", "global_step,charts/SPS\n0,1\n"));
-  const std::string e = error_of([&] { t.values("charts/episodic_cost"); });
-  EXPECT_TRUE(Contains(e, "log.csv: no column 'charts/episodic_cost'"));
-  EXPECT_TRUE(Contains(e, "columns: global_step, charts/SPS"));
 }
 
 TEST(MovingAverage, SkipsMissingValues) {
@@ -416,7 +348,7 @@ TEST_F(PlotsTest, TrainingCurvesOfALog) {
   for (int i = 0; i < 200; ++i)
     csv += std::to_string(i * 512) + "," + (i % 3 == 0 ? std::to_string(i * 0.5) : "") + "," +
            std::to_string(600 - i) + ",1000\n";
-  const Table log = read_csv(write_file("run.csv", csv));
+  const common::Table log = common::read_csv(write_file("run.csv", csv));
   const auto both = dir_ / "both.png";
   plot_training_curves(log, both, 500.0);
   const cv::Mat image = cv::imread(both.string());
@@ -425,13 +357,13 @@ TEST_F(PlotsTest, TrainingCurvesOfALog) {
   EXPECT_GT(count_colour(image, {640, 0, 640, 420}, series_colour(3), 10), 100);
 
   // Without a cost column (or with no cost logged) only the return panel.
-  Table no_cost = log;
+  common::Table no_cost = log;
   for (auto& r : no_cost.rows) r[2] = kNaN;
   const auto one = dir_ / "one.png";
   plot_training_curves(no_cost, one, std::nullopt);
   EXPECT_EQ(cv::imread(one.string()).size(), cv::Size(640, 420));
 
-  Table no_steps = log;
+  common::Table no_steps = log;
   no_steps.columns[0] = "step";
   EXPECT_TRUE(Contains(error_of([&] { plot_training_curves(no_steps, one, 500.0); }),
                        "run.csv: no column 'global_step'"));

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "tools/surgym/policy.h"
 
 namespace surgym::tools {
@@ -58,8 +58,8 @@ struct VideoArgs : PolicyArgs {
 };
 void run_video(const VideoArgs& args);
 
-// `--env-arg key=value` options to a KeyValues; a repeated key is an error.
-envs::KeyValues parse_env_args(const std::vector<std::string>& arguments);
+// `--env-arg key=value` options to a common::KeyValues; a repeated key is an error.
+common::KeyValues parse_env_args(const std::vector<std::string>& arguments);
 // Declares the env id (positional), --policy, --checkpoint, --stochastic, --env-arg, --seed and
 // --supervise options of the commands that roll a policy out.
 void add_policy_options(CLI::App& command, PolicyArgs& target);

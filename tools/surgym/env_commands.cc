@@ -8,12 +8,12 @@
 
 namespace surgym::tools {
 
-envs::KeyValues parse_env_args(const std::vector<std::string>& arguments) {
-  envs::KeyValues out;
+common::KeyValues parse_env_args(const std::vector<std::string>& arguments) {
+  common::KeyValues out;
   for (const auto& a : arguments) {
-    auto [key, value] = envs::split_key_value(a);
+    auto [key, value] = common::split_key_value(a);
     if (!out.emplace(key, value).second)
-      throw envs::ConfigError("--env-arg '" + key + "' given twice");
+      throw common::ConfigError("--env-arg '" + key + "' given twice");
   }
   return out;
 }

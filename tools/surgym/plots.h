@@ -1,6 +1,6 @@
-// Line plots of training logs, drawn with OpenCV into PNG files: a reader for the CSV logs the
-// learners write, panels of curves side by side, a one-call plot of a run's return and cost, and
-// box plots of final metrics (one box per algorithm or setting, over seeds).
+// Line plots of training logs, drawn with OpenCV into PNG files: panels of curves side by side, a
+// one-call plot of a run's return and cost (of a log common::read_csv read), and box plots of
+// final metrics (one box per algorithm or setting, over seeds).
 #pragma once
 
 #include <array>
@@ -12,28 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "common/csv.h"
+
 namespace surgym::tools {
-
-// A CSV file of numbers under a header line: rows[r][c] is column c of data row r. A missing
-// value (an empty cell, "nan") is NaN.
-struct Table {
-  std::vector<std::string> columns{};
-  std::vector<std::vector<double>> rows{};
-  std::string source{};  // the file it was read from, named in errors
-
-  // Index of the column `name`, -1 if there is none.
-  int column(const std::string& name) const;
-  // The column `name`, one value per row. Throws std::runtime_error naming the column and the
-  // file (and the columns there are) if there is none.
-  std::vector<double> values(const std::string& name) const;
-};
-
-// Reads a CSV table: the first line names the columns, each further line holds one number per
-// column (blank lines are skipped; cells may be double-quoted; "inf" and "nan" are numbers).
-// Throws std::runtime_error, one line "file:line: problem", on a missing or empty file, a bad
-// header (empty or repeated name), a row with the wrong number of cells, or a cell that is not a
-// number.
-Table read_csv(const std::filesystem::path& path);
 
 // One curve. Non-finite (NaN, infinite) x or y values are gaps: the line is not drawn across them,
 // and a finite point with gaps on both sides is drawn as a dot, so sparse curves still show.
@@ -115,7 +96,7 @@ std::vector<double> moving_average(const std::vector<double>& y, int window);
 // `cost_limit` as a dashed line (if given). Each panel shows the raw values faded, with a moving
 // average over them. Throws std::runtime_error naming the column and the file if the log lacks
 // global_step or charts/episodic_return.
-void plot_training_curves(const Table& log, const std::filesystem::path& png,
+void plot_training_curves(const common::Table& log, const std::filesystem::path& png,
                           std::optional<double> cost_limit);
 
 }  // namespace surgym::tools

@@ -25,9 +25,9 @@ std::unique_ptr<agents::Policy> make_checkpoint_policy(const std::string& checkp
 }
 
 std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
-                                              const envs::KeyValues& overrides) {
+                                              const common::KeyValues& overrides) {
   const auto info = agents::training::read_checkpoint(checkpoint);
-  envs::KeyValues args = id.empty() || id == info.env_id ? info.env_args : envs::KeyValues{};
+  common::KeyValues args = id.empty() || id == info.env_id ? info.env_args : common::KeyValues{};
   for (const auto& [key, value] : overrides) args[key] = value;
   return envs::suite::registry().make(id.empty() ? info.env_id : id, args);
 }

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "agents/core/policy.h"
-#include "envs/core/config.h"
+#include "common/config.h"
 #include "envs/core/env.h"
 
 namespace surgym::tools {
@@ -28,7 +28,7 @@ std::unique_ptr<agents::Policy> make_checkpoint_policy(const std::string& checkp
 // The env a checkpoint was trained on, with `overrides` applied to its arguments; `id` may
 // name another env with the same spaces ("" = the checkpoint's).
 std::unique_ptr<envs::Env> env_for_checkpoint(const std::string& checkpoint, const std::string& id,
-                                              const envs::KeyValues& overrides);
+                                              const common::KeyValues& overrides);
 // What eval and video roll out: a named policy or a checkpoint, in an env.
 struct PolicyArgs {
   std::string id;  // env id; optional with a checkpoint (its own env)
@@ -42,7 +42,7 @@ struct PolicyRun {
   std::unique_ptr<envs::Env> env;
   std::unique_ptr<agents::Policy> policy;
   std::string env_id, label;  // label: the policy's name or the checkpoint's path
-  envs::KeyValues env_args;
+  common::KeyValues env_args;
 };
 PolicyRun make_policy_run(const PolicyArgs& args);
 

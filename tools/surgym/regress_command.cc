@@ -9,10 +9,10 @@
 
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
+#include "common/csv.h"
 #include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/interrupt.h"
-#include "tools/surgym/plots.h"
 
 namespace surgym::tools {
 namespace {
@@ -51,7 +51,7 @@ std::string curve_text(const fs::path& log) {
 }
 
 // Where two curves part: "" when equal, else the first differing update and column.
-std::string first_difference(const Table& got, const Table& want) {
+std::string first_difference(const common::Table& got, const common::Table& want) {
   if (got.columns != want.columns) {
     std::string a, b;
     for (const auto& c : got.columns) a += c + " ";
@@ -116,7 +116,7 @@ void run_regress(const RegressArgs& a) {
                                " for this instruction set; record them with --update");
     const fs::path now = sweep::run_dir(out, run.name) / "curve.csv";
     std::ofstream(now) << curve;
-    const std::string where = first_difference(read_csv(now), read_csv(golden));
+    const std::string where = first_difference(common::read_csv(now), common::read_csv(golden));
     if (where.empty()) {
       std::printf("%s: same curve as %s\n", run.name.c_str(), golden.string().c_str());
     } else {

@@ -15,6 +15,7 @@
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/runner.h"
 #include "agents/training/training_run.h"
+#include "common/csv.h"
 #include "common/files.h"
 #include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
@@ -38,7 +39,7 @@ std::string env_value(const char* name) {
   return v ? v : "";
 }
 
-std::vector<std::string> key_value_list(const envs::KeyValues& args) {
+std::vector<std::string> key_value_list(const common::KeyValues& args) {
   std::vector<std::string> out;
   for (const auto& [k, v] : args) out.push_back(k + "=" + v);
   return out;
@@ -176,7 +177,7 @@ void run_one(const fs::path& dir) {
   const auto trained = training::train(o, envs::suite::registry());
   if (!trained.finished && trained.checkpoint.empty())
     throw Interrupted("run " + spec.name + " stopped during its warm start; it starts over");
-  plot_training_curves(read_csv(o.out / "progress.csv"), o.out / "curves.png",
+  plot_training_curves(common::read_csv(o.out / "progress.csv"), o.out / "curves.png",
                        agents::learner_of(o.params).cost_limit(o.params));
   if (!trained.finished)
     throw Interrupted("run " + spec.name + " stopped at step " +

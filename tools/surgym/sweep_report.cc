@@ -11,6 +11,7 @@
 #include "agents/sweep/manifest.h"
 #include "agents/sweep/run_store.h"
 #include "agents/sweep/statistics.h"
+#include "common/csv.h"
 #include "common/format.h"
 #include "tools/surgym/plots.h"
 
@@ -22,7 +23,7 @@ namespace sweep = agents::sweep;
 struct FinishedRun {
   sweep::RunSpec spec;
   nlohmann::json result, manifest;
-  Table log;
+  common::Table log;
 };
 
 // The statistics' group: runs that differ only in their seed.
@@ -57,14 +58,14 @@ std::vector<FinishedRun> load_runs(const fs::path& dir) {
     r.spec = sweep::RunSpec::from_json(sweep::read_json(d / "run.json"));
     r.result = sweep::read_json(d / "result.json");
     if (fs::exists(d / "manifest.json")) r.manifest = sweep::read_json(d / "manifest.json");
-    r.log = read_csv(d / "train" / "progress.csv");
+    r.log = common::read_csv(d / "train" / "progress.csv");
     runs.push_back(std::move(r));
   }
   return runs;
 }
 
 // Mean of a log column's finite values over the last 10 % of its rows (the end of training).
-double final_mean(const Table& log, const std::string& column) {
+double final_mean(const common::Table& log, const std::string& column) {
   if (log.column(column) < 0) return std::nan("");
   const auto v = log.values(column);
   const std::size_t from = v.size() - std::max<std::size_t>(1, v.size() / 10);
@@ -80,7 +81,7 @@ double final_mean(const Table& log, const std::string& column) {
 
 // A run's curve of `column` against global_step, smoothed over 10 logged points, sampled as a
 // step function (the latest value at or before x) on `xs`; NaN before its first value.
-std::vector<double> sampled_curve(const Table& log, const std::string& column,
+std::vector<double> sampled_curve(const common::Table& log, const std::string& column,
                                   const std::vector<double>& xs) {
   std::vector<double> out(xs.size(), std::nan(""));
   if (log.column(column) < 0) return out;
@@ -102,7 +103,7 @@ std::vector<double> sampled_curve(const Table& log, const std::string& column,
 
 }  // namespace
 
-std::string steps_axis_label(const envs::KeyValues& env_args) {
+std::string steps_axis_label(const common::KeyValues& env_args) {
   // global_step counts the policy's decisions; a held action spans several env steps.
   const auto it = env_args.find("action_repeat");
   if (it == env_args.end() || it->second == "1") return "env steps";

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/core/config.h"
+#include "common/config.h"
 
 namespace surgym::tools {
 
@@ -19,7 +19,7 @@ struct ReportSummary {
 
 // The learning curves' x axis: "env steps", or with `action_repeat` K > 1 in the env args,
 // "decisions (K env steps each)", which is what the runs' global_step counts.
-std::string steps_axis_label(const envs::KeyValues& env_args);
+std::string steps_axis_label(const common::KeyValues& env_args);
 
 // Writes OUT/{report.md, summary.csv, aggregate.csv, learning_curves.png, cost_curves.png,
 // final_metrics_<evaluation env>.png}. Throws std::runtime_error when DIR holds no finished run.

@@ -11,6 +11,7 @@
 
 #include "agents/learners/learners.h"
 #include "agents/training/training_run.h"
+#include "common/csv.h"
 #include "envs/suite/suite.h"
 #include "tools/surgym/commands.h"
 #include "tools/surgym/interrupt.h"
@@ -64,7 +65,7 @@ void run_train(TrainArgs& a) {
   training::RunOptions o;
   const bool resuming =
       a.resume && std::filesystem::exists(std::filesystem::path(a.out) / "config.json");
-  envs::KeyValues given;
+  common::KeyValues given;
   if (resuming) {
     // The saved run is the default; what the command line gives must agree with it.
     o = training::load_run_config(a.out);
@@ -81,9 +82,9 @@ void run_train(TrainArgs& a) {
   if (a.param_options.at("algo")->count()) {
     try {
       agents::learner_for(a.params["algo"]);
-    } catch (const envs::ConfigError&) {
-      throw envs::ConfigError("--algo: bad value '" + a.params["algo"] +
-                              "' for 'algo': expected one of: " + agents::algo_names());
+    } catch (const common::ConfigError&) {
+      throw common::ConfigError("--algo: bad value '" + a.params["algo"] +
+                                "' for 'algo': expected one of: " + agents::algo_names());
     }
     given["algo"] = a.params["algo"];
   }
@@ -93,11 +94,11 @@ void run_train(TrainArgs& a) {
     // Each flag alone first, so that an error names the flag as typed.
     try {
       learner.parse({{key, a.params[key]}});
-    } catch (const envs::ConfigError& e) {
+    } catch (const common::ConfigError& e) {
       const std::string text = e.what();
       const auto bad = text.find("bad value");
-      throw envs::ConfigError(flag_name(key) + ": " +
-                              (bad == std::string::npos ? text : text.substr(bad)));
+      throw common::ConfigError(flag_name(key) + ": " +
+                                (bad == std::string::npos ? text : text.substr(bad)));
     }
     given[key] = a.params[key];
   }
@@ -123,7 +124,7 @@ void run_train(TrainArgs& a) {
 
   // Learning curves of the whole run (also of an interrupted one: what it has so far).
   const auto curves = std::filesystem::path(a.out) / "curves.png";
-  plot_training_curves(read_csv(std::filesystem::path(a.out) / "progress.csv"), curves,
+  plot_training_curves(common::read_csv(std::filesystem::path(a.out) / "progress.csv"), curves,
                        learner.cost_limit(o.params));
   if (!result.finished)
     throw Interrupted("interrupted at step " + std::to_string(result.global_step) +

@@ -166,7 +166,7 @@ TEST(BehaviourCloning, BadRequestsNameTheProblem) {
   nn::NetworkConfig config;
   config.hidden = {16};
   nn::ActorCritic one_critic(env->spec().observation_space, env->spec().action_space, config, 1);
-  envs::Rng rng(1);
+  common::Rng rng(1);
   EXPECT_NE(error_of([&] { clone(one_critic, d, {}, rng, {}); }).find("2 value targets"),
             std::string::npos);
   config.lstm = 8;
@@ -221,7 +221,7 @@ void expect_clone_learns(const std::string& action_kind, int lstm = 0) {
   config.lstm = lstm;
   nn::ActorCritic net(env->spec().observation_space, env->spec().action_space, config, 1);
   net.initialize(3);
-  envs::Rng rng(7);
+  common::Rng rng(7);
   const double before = greedy_return(net, target(action_kind), 50);
   CloneOptions o;
   o.epochs = 30;

@@ -9,7 +9,7 @@
 namespace surgym::agents {
 namespace {
 
-envs::EnvFactory fixture(envs::KeyValues args) {
+envs::EnvFactory fixture(common::KeyValues args) {
   static envs::Registry registry = [] {
     envs::Registry r;
     envs::fixture::register_fixture_env(r);
@@ -61,7 +61,7 @@ TEST(EpisodeJournalTest, SavedJournalRestoresTheSameObservations) {
   envs::VectorEnv vec(factory, 3, 2);
   EpisodeJournal journal(3, 2, 50);
   journal.start(vec, 3);
-  envs::Rng rng(9);
+  common::Rng rng(9);
   std::vector<double> actions(6);
   for (int t = 0; t < 37; ++t) {
     for (auto& a : actions) a = rng.uniform() * 2 - 1;

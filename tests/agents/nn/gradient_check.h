@@ -17,12 +17,12 @@
 #include <string>
 
 #include "agents/nn/tensor.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::testing {
 
 // Standard normal entries times `scale`.
-inline agents::nn::Matrix random_normal(Eigen::Index rows, Eigen::Index cols, envs::Rng& rng,
+inline agents::nn::Matrix random_normal(Eigen::Index rows, Eigen::Index cols, common::Rng& rng,
                                         float scale = 1.0f) {
   agents::nn::Matrix m(rows, cols);
   for (Eigen::Index j = 0; j < cols; ++j)

@@ -37,7 +37,7 @@ void set_up(Layer& layer, std::vector<float>& params, std::vector<float>& grads,
   params.assign(layer.parameter_count(), 0.0f);
   grads.assign(layer.parameter_count(), 0.0f);
   layer.bind(params.data(), grads.data());
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   layer.initialize(rng);
   for (float& p : params) p += 0.1f * static_cast<float>(rng.normal());
 }
@@ -46,7 +46,7 @@ void set_up(Layer& layer, std::vector<float>& params, std::vector<float>& grads,
 void check_layer_gradients(Layer& layer, Matrix x, const GradientCheckOptions& options = {}) {
   std::vector<float> params, grads;
   set_up(layer, params, grads, 7);
-  envs::Rng rng(8);
+  common::Rng rng(8);
   Matrix y, scratch, dx;
   layer.forward(x, y, scratch);
   ASSERT_EQ(y.rows(), layer.output_size());
@@ -69,7 +69,7 @@ void check_layer_gradients(Layer& layer, Matrix x, const GradientCheckOptions& o
 }
 
 // Inputs at least `margin` away from 0, so that a ReLU's kink is never crossed by a probe.
-Matrix away_from_zero(Index rows, Index cols, float margin, envs::Rng& rng) {
+Matrix away_from_zero(Index rows, Index cols, float margin, common::Rng& rng) {
   Matrix x = random_normal(rows, cols, rng);
   for (Index k = 0; k < x.size(); ++k) {
     float& v = x.data()[k];
@@ -100,7 +100,7 @@ TEST(GradientCheck, FailsOnAWrongGradient) {
   Linear layer(4, 3, 1.0f);
   std::vector<float> params, grads;
   set_up(layer, params, grads, 1);
-  envs::Rng rng(2);
+  common::Rng rng(2);
   const Matrix x = random_normal(4, 2, rng), r = random_normal(3, 2, rng);
   Matrix y, scratch, dx;
   layer.forward(x, y, scratch);
@@ -120,7 +120,7 @@ TEST(GradientCheck, FailsOnAWrongGradient) {
 // gemm
 
 TEST(Gemm, MatchesEigenForEveryTransposeAndStride) {
-  envs::Rng rng(3);
+  common::Rng rng(3);
   const int sizes[][3] = {{1, 1, 1}, {3, 5, 7}, {24, 4, 16}, {37, 29, 65}, {130, 70, 300}};
   for (const auto& [m, n, k] : sizes) {
     for (int flags = 0; flags < 8; ++flags) {
@@ -149,7 +149,7 @@ TEST(Gemm, MatchesEigenForEveryTransposeAndStride) {
 TEST(Gemm, IsBitIdenticalToEigensProduct) {
   // Same kernel, same blocking: switching a layer to gemm() changes no result.
   fix_eigen_blocking();
-  envs::Rng rng(4);
+  common::Rng rng(4);
   const Matrix a = random_normal(128, 700, rng), b = random_normal(700, 64, rng);
   Matrix expected(128, 64), c(128, 64);
   expected.noalias() = a * b;
@@ -173,7 +173,7 @@ TEST(Linear, DescribesAndShapes) {
 }
 
 TEST(Linear, GradientsMatchFiniteDifferences) {
-  envs::Rng rng(11);
+  common::Rng rng(11);
   Linear layer(6, 4, 1.0f);
   check_layer_gradients(layer, random_normal(6, 3, rng));
   Linear single(3, 1, 1.0f);
@@ -181,13 +181,13 @@ TEST(Linear, GradientsMatchFiniteDifferences) {
 }
 
 TEST(Relu, GradientsMatchFiniteDifferences) {
-  envs::Rng rng(12);
+  common::Rng rng(12);
   Relu layer(7);
   check_layer_gradients(layer, away_from_zero(7, 3, 0.05f, rng));
 }
 
 TEST(Tanh, GradientsMatchFiniteDifferences) {
-  envs::Rng rng(13);
+  common::Rng rng(13);
   Tanh layer(7);
   check_layer_gradients(layer, random_normal(7, 3, rng));
 }
@@ -269,7 +269,7 @@ TEST_P(ConvShapes, ForwardAndBackwardMatchTheDefinition) {
   Conv2d conv = make_conv(s);
   std::vector<float> params, grads;
   set_up(conv, params, grads, 21);
-  envs::Rng rng(22);
+  common::Rng rng(22);
   const Matrix x = random_normal(conv.input_size(), s.batch, rng);
   const Matrix dy = random_normal(conv.output_size(), s.batch, rng);
   Matrix y, scratch, dx;
@@ -318,7 +318,7 @@ class ConvFiniteDifferences : public ::testing::TestWithParam<ConvShape> {};
 TEST_P(ConvFiniteDifferences, GradientsMatch) {
   const ConvShape s = GetParam();
   Conv2d conv = make_conv(s);
-  envs::Rng rng(23);
+  common::Rng rng(23);
   // Linear in parameters and inputs alike: a large step costs no accuracy, and it shrinks the
   // effect of float rounding in the loss.
   // Large layers: a sample of the entries (13 shares no factor with the layout's strides).
@@ -355,7 +355,7 @@ TEST(Conv2d, BackwardAddsToGradientsAndSkipsDxOnRequest) {
   Conv2d conv = make_conv(s);
   std::vector<float> params, grads;
   set_up(conv, params, grads, 31);
-  envs::Rng rng(32);
+  common::Rng rng(32);
   const Matrix x = random_normal(conv.input_size(), s.batch, rng);
   const Matrix dy = random_normal(conv.output_size(), s.batch, rng);
   const Backward once = run_backward(conv, grads, x, dy, true);
@@ -369,7 +369,7 @@ TEST(Conv2d, InitialisesOrthogonalFiltersAndZeroBias) {
   Conv2d conv(12, 12, 3, 8, 4, 2, 1.5f);
   std::vector<float> params(conv.parameter_count(), 1.0f), grads(params.size());
   conv.bind(params.data(), grads.data());
-  envs::Rng rng(5);
+  common::Rng rng(5);
   conv.initialize(rng);
   const MatrixD w = conv.weight().cast<double>();
   EXPECT_TRUE((w * w.transpose()).isApprox(1.5 * 1.5 * MatrixD::Identity(8, 8), 1e-5));
@@ -400,7 +400,7 @@ void set_up(Lstm& lstm, std::vector<float>& params, std::vector<float>& grads, s
   params.assign(lstm.parameter_count(), 0.0f);
   grads.assign(lstm.parameter_count(), 0.0f);
   lstm.bind(params.data(), grads.data());
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   lstm.initialize(rng);
   for (float& p : params) p += 0.2f * static_cast<float>(rng.normal());
 }
@@ -449,7 +449,7 @@ TEST(Lstm, InitialisesOrthogonalWeightsAndForgetBiasOne) {
   Lstm lstm(5, 3);
   std::vector<float> params(lstm.parameter_count(), 7.0f), grads(params.size());
   lstm.bind(params.data(), grads.data());
-  envs::Rng rng(6);
+  common::Rng rng(6);
   lstm.initialize(rng);
   const MatrixD wx = lstm.weight_input().cast<double>(), wh = lstm.weight_hidden().cast<double>();
   EXPECT_TRUE((wx.transpose() * wx).isApprox(MatrixD::Identity(5, 5), 1e-5));
@@ -468,7 +468,7 @@ TEST(Lstm, ForwardMatchesTheDefinition) {
     Lstm lstm(c.input, c.hidden);
     std::vector<float> params, grads;
     set_up(lstm, params, grads, 41);
-    envs::Rng rng(42);
+    common::Rng rng(42);
     const Matrix xs = random_normal(c.input, c.steps * c.batch, rng);
     const Matrix h0 = random_normal(c.hidden, c.batch, rng, 0.5f);
     const Matrix c0 = random_normal(c.hidden, c.batch, rng, 0.5f);
@@ -493,7 +493,7 @@ TEST(Lstm, LastStateContinuesTheSequence) {
   Lstm lstm(c.input, c.hidden);
   std::vector<float> params, grads;
   set_up(lstm, params, grads, 43);
-  envs::Rng rng(44);
+  common::Rng rng(44);
   const Matrix xs = random_normal(c.input, 12, rng);
   const Matrix h0 = random_normal(c.hidden, 2, rng), c0 = random_normal(c.hidden, 2, rng);
   Matrix whole, first, second;
@@ -513,7 +513,7 @@ TEST(Lstm, EpisodeStartsCutTheStateAndItsGradient) {
   Lstm lstm(c.input, c.hidden);
   std::vector<float> params, grads;
   set_up(lstm, params, grads, 45);
-  envs::Rng rng(46);
+  common::Rng rng(46);
   Matrix xs = random_normal(c.input, c.steps * c.batch, rng);
   Matrix h0 = random_normal(c.hidden, c.batch, rng), c0 = random_normal(c.hidden, c.batch, rng);
   Matrix hs, changed;
@@ -544,7 +544,7 @@ TEST(Lstm, GradientsMatchFiniteDifferencesThroughTime) {
   Lstm lstm(c.input, c.hidden);
   std::vector<float> params, grads;
   set_up(lstm, params, grads, 47);
-  envs::Rng rng(48);
+  common::Rng rng(48);
   Matrix xs = random_normal(c.input, c.steps * c.batch, rng);
   const Matrix h0 = random_normal(c.hidden, c.batch, rng, 0.5f);
   const Matrix c0 = random_normal(c.hidden, c.batch, rng, 0.5f);
@@ -570,7 +570,7 @@ TEST(Lstm, BackwardAddsToGradientsAndSkipsDxOnRequest) {
   Lstm lstm(c.input, c.hidden);
   std::vector<float> params, grads;
   set_up(lstm, params, grads, 49);
-  envs::Rng rng(50);
+  common::Rng rng(50);
   const Matrix xs = random_normal(c.input, c.steps * c.batch, rng);
   const Matrix h0 = Matrix::Zero(c.hidden, c.batch), c0 = h0;
   const Matrix dhs = random_normal(c.hidden, c.steps * c.batch, rng);
@@ -590,7 +590,7 @@ TEST(OrthogonalInit, GivesOrthonormalRowsOrColumnsTimesGain) {
   const int shapes[][2] = {{8, 5}, {5, 8}, {6, 6}, {1, 4}, {4, 1}};
   for (const auto& [out, in] : shapes) {
     std::vector<float> w(std::size_t(out) * in);
-    envs::Rng rng(61);
+    common::Rng rng(61);
     orthogonal_init(w.data(), out, in, 1.7f, rng);
     const MatrixD m = Eigen::Map<const Matrix>(w.data(), out, in).cast<double>();
     const MatrixD gram = out >= in ? MatrixD(m.transpose() * m) : MatrixD(m * m.transpose());
@@ -604,7 +604,7 @@ template <class Net>
 std::vector<float> initial_params(Net& net, std::uint64_t seed) {
   std::vector<float> params(net.parameter_count(), 0.0f), grads(params.size());
   net.bind(params.data(), grads.data());
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   net.initialize(rng);
   return params;
 }

@@ -25,7 +25,7 @@ using testing::error_of;
 
 // A fixed pseudo-random matrix in [-scale, scale].
 Matrix random_matrix(Eigen::Index rows, Eigen::Index cols, std::uint64_t seed, float scale = 1) {
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   Matrix m(rows, cols);
   for (Eigen::Index j = 0; j < cols; ++j)
     for (Eigen::Index i = 0; i < rows; ++i)
@@ -83,7 +83,7 @@ TEST(Distributions, SamplesFollowTheProbabilities) {
   auto dist = make_distribution(envs::Space::discrete(3));
   Matrix logits(3, 1);
   logits << std::log(0.2f), std::log(0.5f), std::log(0.3f);
-  envs::Rng rng(1);
+  common::Rng rng(1);
   int counts[3] = {0, 0, 0};
   std::vector<float> action(1);
   const int n = 20000;

@@ -16,7 +16,7 @@
 #include "agents/nn/layer.h"
 #include "agents/nn/lstm.h"
 #include "agents/ppo/ppo.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 #include "tests/agents/toy_env.h"
 
 extern "C" {
@@ -76,7 +76,7 @@ std::size_t allocations_after_warm_up(F&& f) {
 }
 
 Matrix filled(Eigen::Index rows, Eigen::Index cols, std::uint64_t seed) {
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   Matrix m(rows, cols);
   for (Eigen::Index k = 0; k < m.size(); ++k) m.data()[k] = static_cast<float>(rng.normal());
   return m;
@@ -86,7 +86,7 @@ Matrix filled(Eigen::Index rows, Eigen::Index cols, std::uint64_t seed) {
 std::size_t layer_allocations(Layer& layer, int batch) {
   std::vector<float> params(layer.parameter_count()), grads(params.size());
   layer.bind(params.data(), grads.data());
-  envs::Rng rng(1);
+  common::Rng rng(1);
   layer.initialize(rng);
   const Matrix x = filled(layer.input_size(), batch, 2);
   const Matrix dy = filled(layer.output_size(), batch, 3);
@@ -162,7 +162,7 @@ TEST(NoAllocation, Conv2dScratchIsTheSameForEveryBatch) {
   Conv2d conv(31, 31, 16, 32, 4, 2, 1.0f);
   std::vector<float> params(conv.parameter_count()), grads(params.size());
   conv.bind(params.data(), grads.data());
-  envs::Rng rng(1);
+  common::Rng rng(1);
   conv.initialize(rng);
   const Matrix x = filled(conv.input_size(), 8, 2);
   Matrix y, scratch;
@@ -181,7 +181,7 @@ TEST(NoAllocation, Lstm) {
   Lstm lstm(input, hidden);
   std::vector<float> params(lstm.parameter_count()), grads(params.size());
   lstm.bind(params.data(), grads.data());
-  envs::Rng rng(1);
+  common::Rng rng(1);
   lstm.initialize(rng);
   const Matrix xs = filled(input, steps * batch, 2);
   const Matrix dhs = filled(hidden, steps * batch, 3);

@@ -34,7 +34,7 @@ struct Curve {
   double final_mean = 0, final_cost = 0;                     // over the last 100 episodes
 };
 
-Curve run(const Config& p, const envs::KeyValues& env_args, std::uint64_t seed) {
+Curve run(const Config& p, const common::KeyValues& env_args, std::uint64_t seed) {
   envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", env_args), p.num_envs);
   Ppo algo(p, vector.spec(), seed);
   algo.start(vector);

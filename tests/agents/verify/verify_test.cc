@@ -14,7 +14,7 @@
 #include "agents/verify/property.h"
 #include "agents/verify/relu_network.h"
 #include "agents/verify/verifier.h"
-#include "envs/core/rng.h"
+#include "common/rng.h"
 #include "tests/error_of.h"
 
 namespace surgym::agents::verify {
@@ -250,7 +250,7 @@ struct RandomCase {
 };
 
 RandomCase random_case(std::uint64_t seed) {
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   const int inputs = 2 + static_cast<int>(seed % 3), hidden = 1 + static_cast<int>(seed / 3 % 2);
   std::vector<AffineLayer> layers;
   int width = inputs;
@@ -276,13 +276,13 @@ RandomCase random_case(std::uint64_t seed) {
   return {ReluNetwork(offset, scale, clip, std::move(layers), {3}), low, high};
 }
 
-void sample(envs::Rng& rng, const std::vector<double>& low, const std::vector<double>& high,
+void sample(common::Rng& rng, const std::vector<double>& low, const std::vector<double>& high,
             std::vector<double>& x) {
   for (std::size_t i = 0; i < low.size(); ++i) x[i] = rng.uniform(low[i], high[i]);
 }
 
 // How many of `samples` uniform points of the case's box violate p.
-int sampled_violations(const RandomCase& c, const Property& p, envs::Rng& rng, int samples) {
+int sampled_violations(const RandomCase& c, const Property& p, common::Rng& rng, int samples) {
   std::vector<double> x(c.low.size());
   int bad = 0;
   for (int s = 0; s < samples; ++s) {
@@ -300,7 +300,7 @@ TEST(verify, SoundOnRandomNetworks) {
       const Property p = not_argmax(c.low, c.high, action);
       // The violating fraction by sampling: the proven rate must be below it, the proven
       // rate plus the unknown volume above it (up to the sampling error, sd < 0.0016).
-      envs::Rng rng(100 + seed);
+      common::Rng rng(100 + seed);
       std::vector<double> x(c.low.size());
       const int bad = sampled_violations(c, p, rng, 100'000);
       const double fraction = double(bad) / 100'000;
@@ -345,7 +345,7 @@ TEST(verify, SoundOnRandomNetworks) {
 // A 12-input network with two hidden layers, the clip biting on some inputs: the dimension
 // where tail bounds prove what corner bounds cannot.
 RandomCase wide_case(std::uint64_t seed) {
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   const int inputs = 12;
   std::vector<AffineLayer> layers;
   int width = inputs;
@@ -381,7 +381,7 @@ TEST(verify, TailBoundsContainSampledFractions) {
     std::vector<int> first_row;
     const Eigen::MatrixXd margins = margin_matrix(not_argmax(c.low, c.high, 0), c.net, first_row);
     const int n = c.net.input_size(), m = static_cast<int>(margins.rows());
-    envs::Rng rng(seed);
+    common::Rng rng(seed);
     std::vector<double> low(n), high(n), lo(m), hi(m), not_pos(m), not_neg(m), x(n);
     for (int box = 0; box < 6; ++box) {
       for (int i = 0; i < n; ++i) {  // sub-boxes of the case's, from all of it to a quarter
@@ -431,7 +431,7 @@ TEST(verify, TailBoundsAreSoundAndProveMoreInManyDimensions) {
     const RandomCase c = wide_case(seed);
     for (int action = 0; action < 3; ++action) {
       const Property p = not_argmax(c.low, c.high, action);
-      envs::Rng rng(200 + seed);
+      common::Rng rng(200 + seed);
       const int bad = sampled_violations(c, p, rng, 100'000);
       const double fraction = double(bad) / 100'000;
       auto o = options(Method::kSymbolic, SplitRule::kInfluence, 10);
@@ -458,7 +458,7 @@ TEST(verify, BoundsContainSampledOutputsAndSymbolicIsNeverLooser) {
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     const RandomCase c = random_case(seed);
     BoundPropagator bounds(c.net);
-    envs::Rng rng(seed);
+    common::Rng rng(seed);
     const int n = c.net.input_size(), outputs = c.net.output_size();
     // All pairwise margins y_j - y_i.
     Eigen::MatrixXd margins = Eigen::MatrixXd::Zero(outputs * (outputs - 1), outputs);
@@ -531,7 +531,7 @@ TEST(verify, InfluenceGradientBoundCoversTheGradient) {
   std::vector<double> lo(1), hi(1), g(n, 0.0);
   bounds.margin_bounds(c.low, c.high, Method::kSymbolic, margins, lo, hi);
   bounds.add_gradient_bound(margins, 0, g);
-  envs::Rng rng(9);
+  common::Rng rng(9);
   std::vector<double> x(n);
   for (int s = 0; s < 2000; ++s) {
     sample(rng, c.low, c.high, x);
@@ -675,7 +675,7 @@ std::unique_ptr<nn::ActorCritic> actor_critic(const envs::Space& action, std::ui
   auto net = std::make_unique<nn::ActorCritic>(obs, action, config, 2);
   net->initialize(seed);
   // Parameters of a trained size (the policy head starts at gain 0.01).
-  envs::Rng rng(seed);
+  common::Rng rng(seed);
   std::vector<float> params(net->params().size());
   for (float& p : params) p = static_cast<float>(rng.uniform(-0.6, 0.6));
   net->set_params(params);
@@ -695,7 +695,7 @@ TEST(verify, NetworkFromActorCriticMatchesItsForward) {
     EXPECT_EQ(relu.input_size(), 6);
     EXPECT_EQ(relu.output_size(), net->distribution().input_size());
     EXPECT_EQ(relu.head_count(), action.kind() == envs::Space::Kind::kDiscrete ? 1 : 2);
-    envs::Rng rng(3);
+    common::Rng rng(3);
     nn::Matrix raw(6, 1), x;
     nn::ActorCritic::Workspace ws;
     for (int t = 0; t < 50; ++t) {

@@ -119,7 +119,7 @@ TEST(ColonPhysicsTest, NotAColonModelIsAClearError) {
 TEST(ColonNavSafeTest, DistanceRewardFollowsEquation62) {
   // -eta * dist_t with dist_t in metres (the default unit), or in the unit asked for.
   for (const auto& [unit, scale] : {std::pair{"", 1.0}, std::pair{"cm", 100.0}}) {
-    KeyValues args = {{"start_noise", "0"}};
+    common::KeyValues args = {{"start_noise", "0"}};
     if (*unit) args["distance_unit"] = unit;
     auto env = registry().make("ColonNavSafe-v0", args);
     const auto& spec = env->spec();
@@ -199,7 +199,7 @@ TEST(ColonNavTest, RewardIsLumenCentringWhileInside) {
 
 // The cells at the start, looking down the lumen, through the tip camera's field of view `fov`.
 std::array<float, 16> start_cells(const std::string& fov) {
-  KeyValues args = {{"start_noise", "0"}};
+  common::KeyValues args = {{"start_noise", "0"}};
   if (!fov.empty()) args["fov"] = fov;
   auto env = registry().make("ColonNavSafe-v0", args);
   std::vector<std::byte> obs(env->spec().observation_space.byte_size());
@@ -229,7 +229,7 @@ struct CapsuleEpisode {
   StepResult last;
   double distance_to_end = 0;  // after the last step, in m
 };
-CapsuleEpisode run_capsule(KeyValues args, int action, int limit) {
+CapsuleEpisode run_capsule(common::KeyValues args, int action, int limit) {
   args["start_noise"] = "0";
   args["max_steps"] = std::to_string(limit);
   auto env = registry().make("ColonNavSafe-v0", args);
@@ -264,8 +264,8 @@ TEST(ColonNavSafeTest, StallStepsEndsAnEpisodeThatMakesNoProgressAsAFailure) {
 TEST(ColonNavSafeTest, StallCostChargesTheRestOfTheEpisodeAtTheStalledContactRate) {
   // Steering up all the way drives the capsule into the wall, where it stays.
   constexpr int kStall = 100, kLimit = 3000;
-  const KeyValues stall = {{"stall_steps", std::to_string(kStall)}};
-  KeyValues charged = stall;
+  const common::KeyValues stall = {{"stall_steps", std::to_string(kStall)}};
+  common::KeyValues charged = stall;
   charged["stall_cost"] = "true";
   const CapsuleEpisode plain = run_capsule(stall, ColonNavSafeEnv::kUp, kLimit);
   const CapsuleEpisode with = run_capsule(charged, ColonNavSafeEnv::kUp, kLimit);
@@ -280,7 +280,7 @@ TEST(ColonNavSafeTest, StallCostChargesTheRestOfTheEpisodeAtTheStalledContactRat
   EXPECT_DOUBLE_EQ(with.costs.back(), plain.costs.back() + window / kStall * double(kLimit - n));
   EXPECT_EQ(with.last.reward, plain.last.reward);
   // Without stall_steps there is nothing to charge: refused, not ignored.
-  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_cost", "true"}}), ConfigError);
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_cost", "true"}}), common::ConfigError);
 }
 
 TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRewards) {
@@ -288,13 +288,13 @@ TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRew
   constexpr double kBeta = 0.01, kEta = 0.001, kCm = 100;
   // Two stalls, one per eq 6.2 rate: steering up pins the capsule against the wall (every
   // stalled step a contact); at speed 0 it stays free in the lumen (none).
-  const std::pair<KeyValues, int> stalls[] = {
+  const std::pair<common::KeyValues, int> stalls[] = {
       {{{"stall_steps", std::to_string(kStall)}, {"distance_unit", "cm"}}, ColonNavSafeEnv::kUp},
       {{{"stall_steps", std::to_string(kStall)}, {"distance_unit", "cm"}, {"speed", "0"}},
        ColonNavSafeEnv::kCentre}};
   std::vector<double> shares;
   for (const auto& [stall, action] : stalls) {
-    KeyValues charged = stall;
+    common::KeyValues charged = stall;
     charged["stall_reward"] = "true";
     const CapsuleEpisode plain = run_capsule(stall, action, kLimit);
     const CapsuleEpisode with = run_capsule(charged, action, kLimit);
@@ -317,11 +317,11 @@ TEST(ColonNavSafeTest, StallRewardChargesTheRestOfTheEpisodeAtTheStalledStepsRew
   }
   EXPECT_EQ(shares, (std::vector<double>{1.0, 0.0})) << "each stall should check one rate";
   // Refused, not ignored, where there is no stall or no eq 6.2 to charge.
-  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_reward", "true"}}), ConfigError);
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"stall_reward", "true"}}), common::ConfigError);
   EXPECT_THROW(
       registry().make("ColonNavSafe-v0",
                       {{"stall_reward", "true"}, {"stall_steps", "10"}, {"reward", "lumen"}}),
-      ConfigError);
+      common::ConfigError);
 }
 
 // C3 from rest: the centerline oracle steers for the first 5 % of the way, then the capsule goes
@@ -386,7 +386,7 @@ TEST(ColonNavSafeTest, GoingThroughTheWallEndsTheEpisodeChargedAsIfEveryStepLeft
 // Steps an env with action_repeat = k one decision at a time and a plain one k steps per
 // decision, with the same actions: the held env must be the plain one seen every k steps.
 // Writes the episode's cost to *total_cost and its largest wall displacement to *peak.
-void expect_held_equals_plain(KeyValues args, int k, int (*action_at)(int decision),
+void expect_held_equals_plain(common::KeyValues args, int k, int (*action_at)(int decision),
                               double* total_cost, double* peak) {
   args["start_noise"] = "0";
   auto plain = registry().make("ColonNavSafe-v0", args);
@@ -456,9 +456,9 @@ TEST(ColonNavSafeTest, ActionRepeatHoldsEachActionAndSumsRewardAndCost) {
   EXPECT_EQ(cost, 0);
   EXPECT_LT(peak, 1e-3) << "standing still in the lumen, the wall should barely move";
   expect_passes_env_checker("action_repeat", "3", 20);
-  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), ConfigError);
+  EXPECT_THROW(registry().make("ColonNavSafe-v0", {{"action_repeat", "0"}}), common::ConfigError);
   // The env class steps once per env step; the registry holds its actions with ActionRepeat.
-  EXPECT_THROW(ColonNavSafeEnv({.action_repeat = 2}), ConfigError);
+  EXPECT_THROW(ColonNavSafeEnv({.action_repeat = 2}), common::ConfigError);
   const auto held = registry().make("ColonNavSafe-v0", {{"action_repeat", "2"}});
   EXPECT_NE(dynamic_cast<ActionRepeat*>(held.get()), nullptr);
   EXPECT_NE(dynamic_cast<ColonNavSafeEnv*>(&held->unwrapped()), nullptr);

@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "envs/core/rng.h"
+#include "common/rng.h"
 
 namespace surgym::envs::colon {
 namespace {
@@ -15,7 +15,7 @@ constexpr int kSize = 128;
 // lumen blob whose brightness rises smoothly towards its rim.
 cv::Mat mucosa(std::uint64_t seed) {
   cv::Mat rgb(kSize, kSize, CV_8UC3);
-  Rng rng(seed);
+  common::Rng rng(seed);
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x) {
       const double n = rng.uniform(-20, 20);

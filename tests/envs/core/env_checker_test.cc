@@ -108,7 +108,7 @@ TEST(EnvCheckerTest, CatchesEpisodesThatNeverEnd) {
 TEST(EnvCheckerTest, FixturePassesThroughTheRegistry) {
   Registry registry;
   envs::fixture::register_fixture_env(registry);
-  const KeyValues configs[] = {
+  const common::KeyValues configs[] = {
       {{"max_steps", "40"}},
       {{"max_steps", "40"}, {"num_balls", "4"}},
       {{"max_steps", "15"}, {"obs", "pixels"}, {"image_size", "32"}},

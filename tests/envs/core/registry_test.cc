@@ -37,8 +37,8 @@ TEST(RegistryTest, UnknownIdListsRegisteredIds) {
 
 TEST(RegistryTest, BadArgumentsAreConfigErrorsEvenForFactories) {
   const Registry r = fixture_registry();
-  EXPECT_THROW(r.make("Fixture-v0", {{"obs", "depth"}}), ConfigError);
-  EXPECT_THROW(r.factory("Fixture-v0", {{"colour", "red"}}), ConfigError);
+  EXPECT_THROW(r.make("Fixture-v0", {{"obs", "depth"}}), common::ConfigError);
+  EXPECT_THROW(r.factory("Fixture-v0", {{"colour", "red"}}), common::ConfigError);
   auto factory = r.factory("Fixture-v0", {{"num_balls", "3"}});
   EXPECT_EQ(factory()->spec().id, "Fixture-v0");
 }

@@ -102,7 +102,7 @@ TEST(SpaceTest, DictEntriesAreAlignedAndCheckedInOrder) {
 }
 
 TEST(SpaceTest, SamplesAreValidActions) {
-  Rng rng(3);
+  common::Rng rng(3);
   const Space spaces[] = {Space::box({3}, -2, 5), Space::discrete(4),
                           Space::multi_discrete({3, 1, 7}),
                           Space::box({2}, {0, -INFINITY}, {INFINITY, INFINITY})};
@@ -113,20 +113,6 @@ TEST(SpaceTest, SamplesAreValidActions) {
       ASSERT_EQ(s.check_action(a), "") << s.describe();
     }
   }
-}
-
-TEST(RngTest, SameSeedSameStreamAndUniformInRange) {
-  Rng a(42), b(42), c(43);
-  for (int i = 0; i < 100; ++i) {
-    const double x = a.uniform();
-    EXPECT_EQ(x, b.uniform());
-    EXPECT_GE(x, 0.0);
-    EXPECT_LT(x, 1.0);
-  }
-  EXPECT_NE(a.next(), c.next());
-  double mean = 0;
-  for (int i = 0; i < 10000; ++i) mean += a.normal() / 10000;
-  EXPECT_NEAR(mean, 0.0, 0.05);
 }
 
 }  // namespace

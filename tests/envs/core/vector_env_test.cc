@@ -9,7 +9,7 @@
 namespace surgym::envs {
 namespace {
 
-EnvFactory fixture(KeyValues args) {
+EnvFactory fixture(common::KeyValues args) {
   static Registry registry = [] {
     Registry r;
     envs::fixture::register_fixture_env(r);
@@ -23,7 +23,7 @@ std::vector<std::byte> rollout(const EnvFactory& factory, int n, int threads, in
   VectorEnv vec(factory, n, threads);
   vec.reset(11);
   std::vector<double> actions(n * vec.spec().action_space.size());
-  Rng rng(5);
+  common::Rng rng(5);
   std::vector<std::byte> trace;
   auto append = [&](const void* p, std::size_t bytes) {
     const auto* b = static_cast<const std::byte*>(p);

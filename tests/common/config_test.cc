@@ -1,8 +1,8 @@
-#include "envs/core/config.h"
+#include "common/config.h"
 
 #include <gtest/gtest.h>
 
-namespace surgym::envs {
+namespace surgym::common {
 namespace {
 
 struct Demo {
@@ -86,4 +86,4 @@ TEST(ConfigTest, SplitKeyValue) {
 }
 
 }  // namespace
-}  // namespace surgym::envs
+}  // namespace surgym::common

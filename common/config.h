@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace surgym::envs {
+namespace surgym::common {
 
 using KeyValues = std::map<std::string, std::string>;
 
@@ -190,4 +190,4 @@ class ConfigSchema {
   std::vector<Field> fields_;
 };
 
-}  // namespace surgym::envs
+}  // namespace surgym::common

@@ -1,6 +1,6 @@
-#include "envs/core/config.h"
+#include "common/config.h"
 
-namespace surgym::envs {
+namespace surgym::common {
 
 std::pair<std::string, std::string> split_key_value(const std::string& argument) {
   const auto eq = argument.find('=');
@@ -9,4 +9,4 @@ std::pair<std::string, std::string> split_key_value(const std::string& argument)
   return {argument.substr(0, eq), argument.substr(eq + 1)};
 }
 
-}  // namespace surgym::envs
+}  // namespace surgym::common

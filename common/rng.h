@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <numbers>
 
-namespace surgym::envs {
+namespace surgym::common {
 
 // xoshiro256** seeded through splitmix64: small state, fast, good statistical quality.
 class Rng {
@@ -64,4 +64,4 @@ class Rng {
   std::uint64_t state_[4];
 };
 
-}  // namespace surgym::envs
+}  // namespace surgym::common
