@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "tests/error_of.h"
-#include "tests/temp_files.h"
+#include "tests/temp_dir_test.h"
 
 namespace surgym::common {
 namespace {
@@ -22,22 +22,9 @@ using surgym::testing::error_of;
   return ::testing::AssertionFailure() << "'" << text << "' lacks '" << part << "'";
 }
 
-// Each test gets its own folder: the tests run as parallel processes.
-class CsvTest : public ::testing::Test {
+class CsvTest : public surgym::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = surgym::testing::temp_dir(
-        "csv_test", ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::filesystem::path write_file(const std::string& name, const std::string& text) {
-    const auto path = dir_ / name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-  }
-  std::filesystem::path dir_;
+  std::string prefix() const override { return "csv_test"; }
 };
 
 TEST_F(CsvTest, ReadsHeaderNumbersAndMissingValues) {

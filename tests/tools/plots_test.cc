@@ -1,7 +1,6 @@
 #include "tools/surgym/plots.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -15,6 +14,7 @@
 
 #include "common/csv.h"
 #include "tests/error_of.h"
+#include "tests/temp_dir_test.h"
 
 namespace surgym::tools {
 namespace {
@@ -28,23 +28,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   return ::testing::AssertionFailure() << "'" << text << "' lacks '" << part << "'";
 }
 
-// Each test gets its own folder: the tests run as parallel processes.
-class PlotsTest : public ::testing::Test {
+class PlotsTest : public surgym::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("plots_test_" + std::to_string(getpid()) + "_" + info->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::filesystem::path write_file(const std::string& name, const std::string& text) {
-    const auto path = dir_ / name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-  }
-  std::filesystem::path dir_;
+  std::string prefix() const override { return "plots_test"; }
 };
 
 // How many pixels of `region` of a BGR image are within `tolerance` of the RGB colour `rgb`.
