@@ -165,9 +165,9 @@ endforeach()
 # cli_verify.error.select_cnn, which needs E1's; verify.UnsupportedNetworksAreNamed stays).
 set_tests_properties(cli.sweep_E1_smoke cli.sweep_E2_E3_smoke PROPERTIES LABELS release-only)
 # A published sweep's hash is pinned: a new hyper-parameter that changes it would make its
-# directory (docs/results/E5_C3_grid) refuse to resume.
+# directory (docs/results/E5/ablations/E5_C3_grid) refuse to resume.
 cli_success(sweep_hash_pinned "sweep E5_C3_grid \\(hash 493335cf0ff0b2e2\\): 6 runs" sweep
-            ${PROJECT_SOURCE_DIR}/benchmarks/experiments/E5_C3_grid.toml
+            ${PROJECT_SOURCE_DIR}/benchmarks/experiments/ablations/E5/E5_C3_grid.toml
             --out ${TMP}/sweep_hash_pinned --list)
 cli_error(sweep_unknown_env "unknown env 'Nope-v0'" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_env.toml --out ${TMP}/sweep_bad)
 cli_error(sweep_bad_seeds "seeds: '5..2' is not a range" sweep ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bad_seeds.toml --out ${TMP}/sweep_bad)
