@@ -18,6 +18,7 @@ function(surgym_success_test name pattern)
 endfunction()
 
 add_subdirectory(common)
+add_subdirectory(docs)
 add_subdirectory(envs/core)
 add_subdirectory(envs/render)
 add_subdirectory(envs/colon)
