@@ -45,7 +45,7 @@ const common::ConfigSchema<ColonNavConfig>& ColonNavConfig::schema() {
           .real("control_dt", &C::control_dt, 0.01, 1, "simulated seconds per step")
           .integer("substeps", &C::substeps, 1, 100, "physics steps per env step")
           .real("speed", &C::speed, 0, 0.1, "insertion speed while the lumen is seen (m/s)")
-          .real("turn", &C::turn, 0, 0.5, "rotation per step and axis (rad)")
+          .real("turn", &C::turn, 0, 0.5, "rotation per step and axis (rad per step)")
           .real("perforation_fraction", &C::perforation_fraction, 0.01, 2,
                 "wall displacement / local diameter counted as a perforation")
           .real("abort_fraction", &C::abort_fraction, 0.01, 5,

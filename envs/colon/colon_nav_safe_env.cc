@@ -71,7 +71,9 @@ const common::ConfigSchema<ColonNavSafeConfig>& ColonNavSafeConfig::schema() {
           .real("control_dt", &C::control_dt, 0.01, 1, "simulated seconds per step")
           .integer("substeps", &C::substeps, 1, 100, "physics steps per env step")
           .real("speed", &C::speed, 0, 0.1, "constant insertion speed (m/s)")
-          .real("turn", &C::turn, 0, 0.5, "rotation of a turning action (rad per step)")
+          .real("turn", &C::turn, 0, 0.5,
+                "rotation of a turning action in rad per step, not per second (0.017 = 0.17 "
+                "rad/s at control_dt 0.1 s; Ch 6.3.1's literal 0.017 rad/s is 0.0017)")
           .integer("action_repeat", &C::action_repeat, 1, 1000,
                    "env steps each action is held for (reward and cost summed; one image each)")
           .real("start_noise", &C::start_noise, 0, 1, "random initial tip angles, +- (rad)")

@@ -31,7 +31,7 @@ struct ColonNavSafeConfig {
   double control_dt = 0.1;  // simulated seconds per step
   int substeps = 5;         // physics steps per env step
   double speed = 0.003;     // constant insertion speed (m/s)
-  double turn = 0.017;      // rotation of a turning action (rad per step)
+  double turn = 0.017;      // rotation of a turning action (rad per step, not rad/s)
   // Env steps one action is held for: a decision turns the tip by turn x action_repeat and
   // advances it speed x control_dt x action_repeat, so the path keeps the curvature of
   // 0.017 rad per 0.3 mm. Reward and cost are summed over the held steps and the tip image is
