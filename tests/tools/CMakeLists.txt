@@ -22,6 +22,16 @@ add_test(NAME cli.wrapper_catches_exit_code
 cli_test(help --help)
 cli_success(list_envs "Fixture-v0" list-envs)
 cli_success(describe_env "uint8.*num_balls" describe-env Fixture-v0 --env-arg obs=pixels)
+cli_success(describe_env_markdown
+            "With env args `obs=pixels`.*\\| observation space \\| `Box\\(0.0, 255.0, \\(64,64,3\\), uint8\\)` \\|.*\\| episode metrics [^|]*\\| `success` \\|.*\\| argument \\| default \\| allowed \\| meaning \\|\n\\|---\\|---\\|---\\|---\\|\n\\| `obs` \\| state \\| one of: state, pixels \\|"
+            describe-env Fixture-v0 --markdown --env-arg obs=pixels)
+# docs/envs/ID.md holds describe-env's reference for every registered env (the pages cannot
+# drift from the code), and the check catches a page that did.
+add_test(NAME cli.env_pages
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/update_env_pages.sh --check ${SURGYM})
+add_test(NAME cli.env_pages_drift
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/env_pages_drift.sh ${SURGYM} ${PROJECT_SOURCE_DIR}
+                 ${TMP})
 cli_success(check_env "passed all 7 checks" check-env Fixture-v0 --env-arg max_steps=30
             --steps 40)
 cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4
