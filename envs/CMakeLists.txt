@@ -4,4 +4,5 @@ add_subdirectory(render)
 # (envs/suite) lists them.
 add_subdirectory(fixture)
 add_subdirectory(colon)
+add_subdirectory(panda)
 add_subdirectory(suite)

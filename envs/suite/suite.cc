@@ -8,6 +8,7 @@
 #include "envs/colon/register.h"
 #include "envs/core/space.h"
 #include "envs/fixture/register.h"
+#include "envs/panda/register.h"
 
 namespace surgym::envs::suite {
 namespace {
@@ -61,6 +62,7 @@ const std::vector<Family>& families() {
   static const std::vector<Family> list = {
       fixture::family(),
       colon::family(),
+      panda::family(),
   };
   return list;
 }
