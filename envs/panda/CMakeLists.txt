@@ -5,7 +5,7 @@ target_link_libraries(surgym_panda PUBLIC surgym_envs_core surgym_render)
 # Where the scenes live (models/panda/*.xml).
 target_compile_definitions(surgym_panda PRIVATE SURGYM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
-# The family's registration (envs/suite/family.h): what the suite knows of it.
-add_library(surgym_panda_family STATIC register.cc)
+# The family's registration (envs/suite/family.h) and its scripted policies.
+add_library(surgym_panda_family STATIC register.cc policies.cc)
 surgym_target(surgym_panda_family)
 target_link_libraries(surgym_panda_family PUBLIC surgym_panda surgym_agents_core)

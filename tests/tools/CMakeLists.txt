@@ -109,7 +109,7 @@ cli_success(train_cnn_lstm "trained 128 steps" train --env ColonNav-v0 --env-arg
 cli_success(train_bc "trained 256 steps" train --env ColonNavSafe-v0 --env-arg colon=S0
             --algo lppo --bc-steps 1024 --bc-epochs 2 --total-steps 256 --threads 2
             --out ${TMP}/cli_train_bc --resume --quiet)
-cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle, grid"
+cli_error(train_bc_expert "bc_expert: unknown policy 'nobody'; available: random, pcontroller, oracle, grid, scripted"
           train --env ColonNavSafe-v0 --bc-steps 64 --bc-expert nobody --out ${TMP}/train_bad)
 cli_error(train_bc_memory "bc_steps: 3 round\\(s\\) of 20000 steps need 2812 MiB of observations, more than 2048 MiB"
           train --env ColonNav-v0 --bc-steps 20000 --bc-rounds 3 --out ${TMP}/train_bad)

@@ -11,6 +11,7 @@
 #include "envs/core/vector_env.h"
 #include "envs/core/wrappers.h"
 #include "envs/fixture/fixture_env.h"
+#include "envs/panda/panda_env.h"
 
 namespace {
 std::atomic<long> allocations{0};
@@ -119,6 +120,12 @@ long allocations_in_steps(int steps) {
   return allocations_in_steps(env, steps);
 }
 
+template <class EnvT, class Config>
+long allocations_in_steps(const Config& config, int steps) {
+  EnvT env{config};
+  return allocations_in_steps(env, steps);
+}
+
 TEST(NoAllocationTest, ColonNavStep) {
   EXPECT_EQ((allocations_in_steps<colon::ColonNavEnv, colon::ColonNavConfig>(50)), 0);
 }
@@ -130,6 +137,15 @@ TEST(NoAllocationTest, ColonNavSafeStep) {
 TEST(NoAllocationTest, ColonNavSafeHeldStep) {
   const auto env = colon::make_colon_nav_safe({.action_repeat = 4});
   EXPECT_EQ(allocations_in_steps(*env, 20), 0);
+}
+
+// The Panda envs solve the IK and read the goals every step.
+TEST(NoAllocationTest, PandaPickAndPlaceStep) {
+  panda::PandaPickAndPlaceConfig config;
+  config.max_steps = 1000;
+  EXPECT_EQ((allocations_in_steps<panda::PandaPickAndPlaceEnv, panda::PandaPickAndPlaceConfig>(
+                config, 100)),
+            0);
 }
 
 }  // namespace

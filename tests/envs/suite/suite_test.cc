@@ -38,7 +38,7 @@ TEST(Suite, FamilyNamesAndPolicyNamesAreUnique) {
       EXPECT_FALSE(p.help.empty()) << p.name;
     }
   }
-  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid");
+  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid, scripted");
 }
 
 // Each family policy, in each env of its family (quick-check arguments): a few steps inside
@@ -73,8 +73,10 @@ TEST(Suite, FamilyPoliciesActInBoundsOrRefuseTheEnv) {
         ++acted;
       }
   }
-  EXPECT_EQ(acted, 5);    // pcontroller and oracle in both colon envs, grid in ColonNavSafe-v0
-  EXPECT_EQ(refused, 1);  // grid in ColonNav-v0
+  // pcontroller and oracle in both colon envs, grid in ColonNavSafe-v0, scripted in
+  // PandaPickAndPlace-v0
+  EXPECT_EQ(acted, 6);
+  EXPECT_EQ(refused, 3);  // grid in ColonNav-v0, scripted in PandaReach-v0 and PandaPush-v0
 }
 
 // The colon's scripted policies read one env's simulator state: a batch of two is refused.
@@ -115,7 +117,8 @@ TEST(Suite, AnUnknownPolicyNameListsTheKnownOnes) {
     make_policy("expert", *env, 0, false);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "unknown policy 'expert'; available: random, pcontroller, oracle, grid");
+    EXPECT_STREQ(e.what(),
+                 "unknown policy 'expert'; available: random, pcontroller, oracle, grid, scripted");
   }
 }
 
