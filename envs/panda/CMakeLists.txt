@@ -1,5 +1,6 @@
-# The Panda envs (PandaReach-v0, PandaPush-v0, PandaPickAndPlace-v0) on the models/panda/ scenes.
-add_library(surgym_panda STATIC panda_arm.cc panda_env.cc)
+# The Panda envs (PandaReach-v0, PandaPush-v0, PandaPickAndPlace-v0, the subtask envs) on the
+# models/panda/ scenes, and the subtasks' hand-engineered solutions.
+add_library(surgym_panda STATIC panda_arm.cc panda_env.cc solutions.cc)
 surgym_target(surgym_panda)
 target_link_libraries(surgym_panda PUBLIC surgym_envs_core surgym_render)
 # Where the scenes live (models/panda/*.xml).

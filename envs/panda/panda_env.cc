@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 namespace surgym::envs::panda {
 namespace {
@@ -16,6 +18,7 @@ constexpr double kWorkHigh[3] = {0.35, 0.45, 0.6};
 constexpr int kIkIterations = 2;
 constexpr double kBound = 10;  // panda-gym's observation bounds
 
+// `gripper_doc` null: no block_gripper argument (the subtasks need the gripper).
 template <class C>
 common::ConfigSchema<C> panda_schema(const char* id, bool with_object, const char* gripper_doc) {
   common::ConfigSchema<C> s(id);
@@ -29,7 +32,7 @@ common::ConfigSchema<C> panda_schema(const char* id, bool with_object, const cha
   if (with_object)
     s.choice("object", &C::object, {"block", "cylinder", "small_box"},
              "block (4 cm cube), cylinder (thin, 6 cm tall) or small_box (2.5 cm cube)");
-  s.boolean("block_gripper", &C::block_gripper, gripper_doc);
+  if (gripper_doc != nullptr) s.boolean("block_gripper", &C::block_gripper, gripper_doc);
   return s;
 }
 
@@ -44,13 +47,34 @@ const char* id_of(Task task) {
     case Task::kPush:
       return "PandaPush-v0";
     case Task::kPickAndPlace:
+      return "PandaPickAndPlace-v0";
+    case Task::kApproach:
+      return "PandaApproach-v0";
+    case Task::kManipulate:
+      return "PandaManipulate-v0";
+    case Task::kRetract:
       break;
   }
-  return "PandaPickAndPlace-v0";
+  return "PandaRetract-v0";
 }
 
 int observation_size(Task task, const PandaConfig& c) {
   return 6 + (c.block_gripper ? 0 : 1) + (task == Task::kReach ? 0 : 12);
+}
+
+}  // namespace
+
+std::optional<Subtask> subtask_of(Task task) {
+  switch (task) {
+    case Task::kApproach:
+      return Subtask::kApproach;
+    case Task::kManipulate:
+      return Subtask::kManipulate;
+    case Task::kRetract:
+      return Subtask::kRetract;
+    default:
+      return std::nullopt;
+  }
 }
 
 envs::EnvSpec panda_spec(Task task, const PandaConfig& c) {
@@ -70,6 +94,8 @@ envs::EnvSpec panda_spec(Task task, const PandaConfig& c) {
   s.cameras = {"front", "side"};
   return s;
 }
+
+namespace {
 
 double distance3(const double* a, const double* b) {
   const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -104,6 +130,22 @@ const common::ConfigSchema<PandaPickAndPlaceConfig>& PandaPickAndPlaceConfig::sc
   return schema;
 }
 
+const common::ConfigSchema<PandaApproachConfig>& PandaApproachConfig::schema() {
+  static const auto schema = panda_schema<PandaApproachConfig>("PandaApproach-v0", true, nullptr);
+  return schema;
+}
+
+const common::ConfigSchema<PandaManipulateConfig>& PandaManipulateConfig::schema() {
+  static const auto schema =
+      panda_schema<PandaManipulateConfig>("PandaManipulate-v0", true, nullptr);
+  return schema;
+}
+
+const common::ConfigSchema<PandaRetractConfig>& PandaRetractConfig::schema() {
+  static const auto schema = panda_schema<PandaRetractConfig>("PandaRetract-v0", true, nullptr);
+  return schema;
+}
+
 PandaEnv::PandaEnv(Task task, const PandaConfig& config)
     : Env(panda_spec(task, config)),
       task_(task),
@@ -125,7 +167,7 @@ void PandaEnv::render(const std::string& camera, int width, int height, std::uin
   renderer_->render(arm_.data(), renderer_->camera_id(camera), width, height, rgb);
 }
 
-void PandaEnv::do_reset(const envs::Options&, std::span<std::byte> obs, std::span<double> info) {
+void PandaEnv::draw_episode() {
   arm_.reset_to_home(config_.block_gripper ? 0.0 : kMaxFingerWidth);
   const double half = kGoalRange / 2;
   // The draws come in a fixed order (object, then target), so a seed fixes the episode.
@@ -140,16 +182,57 @@ void PandaEnv::do_reset(const envs::Options&, std::span<std::byte> obs, std::spa
   }
   // The target is drawn again while it lies within the success radius: no episode starts solved.
   do {
-    goal_[0] = rng().uniform(-half, half);
-    goal_[1] = rng().uniform(-half, half);
+    target_[0] = rng().uniform(-half, half);
+    target_[1] = rng().uniform(-half, half);
     if (task_ == Task::kReach) {
-      goal_[2] = rng().uniform(0, kReachHeight);
+      target_[2] = rng().uniform(0, kReachHeight);
     } else {
-      goal_[2] = arm_.object_half_height();
-      if (task_ == Task::kPickAndPlace && rng().uniform(0, 1) < kAirProbability)
-        goal_[2] += rng().uniform(0, kAirHeight);
+      target_[2] = arm_.object_half_height();
+      if (task_ != Task::kPush && rng().uniform(0, 1) < kAirProbability)
+        target_[2] += rng().uniform(0, kAirHeight);
     }
-  } while (distance3(goal_, start) < config_.distance_threshold);
+  } while (distance3(target_, start) < config_.distance_threshold);
+  std::copy(target_, target_ + 3, goal_);
+}
+
+bool PandaEnv::start_subtask(Subtask subtask, std::span<std::byte> obs) {
+  // The observation (panda-gym's 19 floats) as the solutions and a policy would read it.
+  float o[19];
+  auto observe = [&] {
+    double achieved[3], desired[3];
+    write_observation(obs, achieved, desired);
+    std::memcpy(o, obs.data() + offsets_[0], sizeof o);
+  };
+  mj_forward(arm_.model(), arm_.data());
+  observe();
+  for (int k = 0; k < static_cast<int>(subtask); ++k) {
+    const auto earlier = static_cast<Subtask>(k);
+    double subgoal[3], action[4];
+    subgoal_at_start(earlier, o, target_, subgoal);
+    Solution solution(earlier);
+    int t = 0;
+    for (; t < kResetSolutionSteps &&
+           subgoal_distance(earlier, o, subgoal) >= subtask_threshold(earlier);
+         ++t) {
+      solution.act(o, subgoal, action);
+      apply_action(action);
+      observe();
+    }
+    if (t == kResetSolutionSteps) return false;
+  }
+  subgoal_at_start(subtask, o, target_, goal_);
+  return subgoal_distance(subtask, o, goal_) >= config_.distance_threshold;
+}
+
+void PandaEnv::do_reset(const envs::Options&, std::span<std::byte> obs, std::span<double> info) {
+  const std::optional<Subtask> subtask = subtask_of(task_);
+  for (int attempt = 0;; ++attempt) {
+    if (attempt == kResetAttempts)
+      throw std::runtime_error(spec().id + ": the hand-engineered solutions missed the subtask's " +
+                               "start in " + std::to_string(kResetAttempts) + " draws");
+    draw_episode();
+    if (!subtask || start_subtask(*subtask, obs)) break;
+  }
   arm_.set_target(goal_);
   mj_forward(arm_.model(), arm_.data());
   double achieved[3], desired[3];
@@ -159,8 +242,7 @@ void PandaEnv::do_reset(const envs::Options&, std::span<std::byte> obs, std::spa
   info[1] = d;
 }
 
-envs::StepResult PandaEnv::do_step(std::span<const double> action, std::span<std::byte> obs,
-                                   std::span<double> info) {
+void PandaEnv::apply_action(const double* action) {
   const double* ee = arm_.ee_position();
   double target[3];
   for (int k = 0; k < 3; ++k)
@@ -172,7 +254,11 @@ envs::StepResult PandaEnv::do_step(std::span<const double> action, std::span<std
   arm_.set_finger_width_target(
       config_.block_gripper ? 0.0 : arm_.finger_width() + kFingerScale * action[3]);
   arm_.step(config_.frame_skip);
+}
 
+envs::StepResult PandaEnv::do_step(std::span<const double> action, std::span<std::byte> obs,
+                                   std::span<double> info) {
+  apply_action(action.data());
   double achieved[3], desired[3];
   write_observation(obs, achieved, desired);
   const double d = distance3(achieved, desired);
@@ -205,7 +291,7 @@ void PandaEnv::write_observation(std::span<std::byte> obs, double achieved[3], d
   arm_.ee_velocity(o + n);
   n += 3;
   if (!config_.block_gripper) o[n++] = arm_.finger_width();
-  const double* goal_source = ee;
+  const double* goal_source = ee;  // Reach's and Approach's achieved goal
   if (task_ != Task::kReach) {
     const double* p = arm_.object_position();
     for (int k = 0; k < 3; ++k) o[n++] = p[k];
@@ -213,10 +299,11 @@ void PandaEnv::write_observation(std::span<std::byte> obs, double achieved[3], d
     n += 3;
     arm_.object_velocity(o + n, o + n + 3);
     n += 6;
-    goal_source = p;
+    if (task_ != Task::kApproach) goal_source = p;
   }
+  // Clipped to the space's bounds: a dropped object can spin faster than 10 rad/s on impact.
   float f[19];
-  for (int i = 0; i < n; ++i) f[i] = static_cast<float>(o[i]);
+  for (int i = 0; i < n; ++i) f[i] = static_cast<float>(std::clamp(o[i], -kBound, kBound));
   std::memcpy(obs.data() + offsets_[0], f, sizeof(float) * n);
   float g[6];
   for (int k = 0; k < 3; ++k) {
@@ -241,6 +328,21 @@ void register_panda_envs(envs::Registry& registry) {
       registry, "PandaPickAndPlace-v0",
       "Franka Panda: pick an object up and place it at a target, on the table or in the air "
       "(goal env; thesis Appendix A)",
+      quick);
+  envs::register_env<PandaApproachEnv, PandaApproachConfig>(
+      registry, "PandaApproach-v0",
+      "Franka Panda: move the open gripper to the pre-grasp pose above the object (pick-and-place "
+      "subtask 1; goal env, thesis Fig A.2)",
+      quick);
+  envs::register_env<PandaManipulateEnv, PandaManipulateConfig>(
+      registry, "PandaManipulate-v0",
+      "Franka Panda: from the pre-grasp pose, grasp the object and lift it (pick-and-place "
+      "subtask 2; goal env, thesis Fig A.2)",
+      quick);
+  envs::register_env<PandaRetractEnv, PandaRetractConfig>(
+      registry, "PandaRetract-v0",
+      "Franka Panda: carry the grasped object to the target (pick-and-place subtask 3; goal env, "
+      "thesis Fig A.2)",
       quick);
 }
 

@@ -1,7 +1,5 @@
 #include "envs/panda/policies.h"
 
-#include <algorithm>
-#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -12,100 +10,157 @@
 namespace surgym::envs::panda {
 namespace {
 
-// Above the object before descending (m), and how close counts as there (m).
-constexpr double kApproachHeight = 0.06, kAboveTolerance = 0.01, kAtObjectTolerance = 0.007;
-// The lowest grasp height of the tool centre point (m): the finger pads reach 1 cm below it, and
-// pads that drag on the table cannot line up with the object.
-constexpr double kMinGraspHeight = 0.02;
-// Steps the fingers get to close on the object before the carry starts.
-constexpr int kCloseSteps = 5;
-// Farther than this from the grasp point, the object is not in the gripper (m).
-constexpr double kSlipDistance = 0.03;
+// The observation (19 floats) and the desired goal of one slot.
+struct SlotView {
+  float o[19];
+  double desired[3];
+};
 
-class ScriptedPickAndPlace : public agents::Policy {
+SlotView view(const std::byte* obs, std::size_t observation, std::size_t desired) {
+  SlotView v;
+  std::memcpy(v.o, obs + observation, sizeof v.o);
+  float g[3];
+  std::memcpy(g, obs + desired, sizeof g);
+  std::copy(g, g + 3, v.desired);
+  return v;
+}
+
+// Slot-wise state over batches: resized on the first act with more slots (not after).
+template <class Slot>
+class BatchPolicy : public agents::Policy {
  public:
-  explicit ScriptedPickAndPlace(const Space& space)
+  explicit BatchPolicy(const Space& space, int action_size)
       : observation_(space.entry_offset("observation")),
-        desired_(space.entry_offset("desired_goal")) {}
+        desired_(space.entry_offset("desired_goal")),
+        action_size_(action_size) {}
 
   void reset(int slot) override {
-    if (static_cast<std::size_t>(slot) < slots_.size()) slots_[slot] = {};
+    if (static_cast<std::size_t>(slot) < slots_.size()) slots_[slot] = Slot{};
   }
 
   void act(const agents::ObservationBatch& obs, std::span<double> actions) override {
     if (slots_.size() < static_cast<std::size_t>(obs.count)) slots_.resize(obs.count);
-    for (int i = 0; i < obs.count; ++i) act_slot(obs.slot(i).data(), slots_[i], &actions[4 * i]);
+    for (int i = 0; i < obs.count; ++i)
+      act_slot(view(obs.slot(i).data(), observation_, desired_), slots_[i],
+               &actions[static_cast<std::size_t>(action_size_) * i]);
   }
 
+ protected:
+  virtual void act_slot(const SlotView& v, Slot& slot, double* action) = 0;
+  const Slot* first() const { return slots_.empty() ? nullptr : &slots_[0]; }
+
+ private:
+  std::size_t observation_, desired_;
+  int action_size_;
+  std::vector<Slot> slots_;
+};
+
+// A subtask env's solution: its subgoal is the observation's desired goal.
+template <Subtask kSubtask>
+struct SolutionSlot {
+  Solution solution{kSubtask};
+};
+
+template <Subtask kSubtask>
+class SolutionPolicy : public BatchPolicy<SolutionSlot<kSubtask>> {
+ public:
+  explicit SolutionPolicy(const Space& space) : BatchPolicy<SolutionSlot<kSubtask>>(space, 4) {}
+
   std::string in_control() const override {
-    static const char* const kNames[] = {"scripted: approach", "scripted: descend",
-                                         "scripted: grasp", "scripted: carry"};
-    return kNames[slots_.empty() ? 0 : static_cast<int>(slots_[0].phase)];
+    const auto* s = this->first();
+    return std::string("scripted ") + subtask_name(kSubtask) + ": " +
+           (s ? s->solution.phase_name() : Solution(kSubtask).phase_name());
   }
 
  private:
-  enum class Phase { kApproach, kDescend, kGrasp, kCarry };
-  struct Slot {
-    Phase phase = Phase::kApproach;
-    int steps_in_phase = 0;
-  };
+  void act_slot(const SlotView& v, SolutionSlot<kSubtask>& s, double* action) override {
+    s.solution.act(v.o, v.desired, action);
+  }
+};
 
-  void act_slot(const std::byte* obs, Slot& s, double* action) const {
-    float o[19], goal[3];
-    std::memcpy(o, obs + observation_, sizeof o);
-    std::memcpy(goal, obs + desired_, sizeof goal);
-    const double ee[3] = {o[0], o[1], o[2]}, object[3] = {o[7], o[8], o[9]};
-    const double grasp[3] = {object[0], object[1], std::max<double>(object[2], kMinGraspHeight)};
-    const double dx = grasp[0] - ee[0], dy = grasp[1] - ee[1], dz = grasp[2] - ee[2];
-    const double horizontal = std::hypot(dx, dy), gap = std::hypot(horizontal, dz);
-    const Phase before = s.phase;
-    if (s.phase == Phase::kApproach && horizontal < kAboveTolerance &&
-        std::abs(dz + kApproachHeight) < 2 * kAboveTolerance)
-      s.phase = Phase::kDescend;
-    else if (s.phase == Phase::kDescend && gap < kAtObjectTolerance)
-      s.phase = Phase::kGrasp;
-    else if (s.phase == Phase::kGrasp && s.steps_in_phase >= kCloseSteps)
-      s.phase = Phase::kCarry;
-    else if (s.phase == Phase::kCarry && gap > kSlipDistance)
-      s.phase = Phase::kApproach;
-    s.steps_in_phase = s.phase == before ? s.steps_in_phase + 1 : 1;
+// PickAndPlace: approach, manipulate, retract in turn, each subgoal fixed when its subtask
+// starts, as the subtask envs fix theirs.
+struct ChainSlot {
+  bool started = false;
+  Solution solution{Subtask::kApproach};
+  double subgoal[3] = {};
+};
 
-    double target[3] = {grasp[0], grasp[1], grasp[2]};
-    double grip = 1;  // open
-    switch (s.phase) {
-      case Phase::kApproach:
-        // Straight down onto it only from above: the fingers would push it otherwise.
-        target[2] += kApproachHeight;
-        break;
-      case Phase::kDescend:
-        break;
-      case Phase::kGrasp:
-        grip = -1;
-        break;
-      case Phase::kCarry:
-        std::copy(goal, goal + 3, target);
-        grip = -1;  // the gripper's command is relative: keep pressing
-        break;
-    }
-    for (int k = 0; k < 3; ++k)
-      action[k] = std::clamp((target[k] - ee[k]) / PandaEnv::kMoveScale, -1.0, 1.0);
-    action[3] = grip;
+class ScriptedPickAndPlace : public BatchPolicy<ChainSlot> {
+ public:
+  explicit ScriptedPickAndPlace(const Space& space) : BatchPolicy<ChainSlot>(space, 4) {}
+
+  std::string in_control() const override {
+    const Solution s = first() ? first()->solution : Solution();
+    return std::string("scripted ") + subtask_name(s.subtask()) + ": " + s.phase_name();
   }
 
-  std::size_t observation_, desired_;
-  std::vector<Slot> slots_;
+ private:
+  static void start(Subtask subtask, const SlotView& v, ChainSlot& s) {
+    s.solution.reset(subtask);
+    subgoal_at_start(subtask, v.o, v.desired, s.subgoal);
+  }
+
+  void act_slot(const SlotView& v, ChainSlot& s, double* action) override {
+    if (!s.started) start(Subtask::kApproach, v, s), s.started = true;
+    const Subtask now = s.solution.subtask();
+    if (now == Subtask::kRetract && object_lost(v.o))
+      start(Subtask::kApproach, v, s);
+    else if (now != Subtask::kRetract &&
+             subgoal_distance(now, v.o, s.subgoal) < subtask_threshold(now))
+      start(static_cast<Subtask>(static_cast<int>(now) + 1), v, s);
+    s.solution.act(v.o, s.subgoal, action);
+  }
+};
+
+// PandaChoreograph-v0: the subtask whose start state the scene is in.
+struct ChoiceSlot {};
+
+class ScriptedChoreographer : public BatchPolicy<ChoiceSlot> {
+ public:
+  explicit ScriptedChoreographer(const Space& space) : BatchPolicy<ChoiceSlot>(space, 1) {}
+
+  std::string in_control() const override { return "scripted choreographer"; }
+
+ private:
+  void act_slot(const SlotView& v, ChoiceSlot&, double* action) override {
+    double above[3];
+    subgoal_at_start(Subtask::kApproach, v.o, v.desired, above);
+    const bool held = !object_lost(v.o) && v.o[6] < kMaxFingerWidth / 2;  // fingers closed on it
+    const bool at_pre_grasp =
+        subgoal_distance(Subtask::kApproach, v.o, above) < subtask_threshold(Subtask::kApproach);
+    action[0] = held ? 2 : at_pre_grasp ? 1 : 0;
+  }
 };
 
 }  // namespace
 
+std::unique_ptr<agents::Policy> make_solution_policy(Subtask subtask, const Space& space) {
+  switch (subtask) {
+    case Subtask::kApproach:
+      return std::make_unique<SolutionPolicy<Subtask::kApproach>>(space);
+    case Subtask::kManipulate:
+      return std::make_unique<SolutionPolicy<Subtask::kManipulate>>(space);
+    case Subtask::kRetract:
+      break;
+  }
+  return std::make_unique<SolutionPolicy<Subtask::kRetract>>(space);
+}
+
 std::unique_ptr<agents::Policy> make_scripted_policy(Env& env, std::uint64_t) {
+  const Space& space = env.spec().observation_space;
+  if (env.unwrapped().spec().id == "PandaChoreograph-v0")
+    return std::make_unique<ScriptedChoreographer>(space);
   const auto* panda = dynamic_cast<const PandaEnv*>(&env.unwrapped());
-  if (panda == nullptr || panda->task() != Task::kPickAndPlace || panda->config().block_gripper)
-    throw std::invalid_argument(
-        "policy 'scripted' drives PandaPickAndPlace-v0 with its gripper free (block_gripper=false)"
-        " only, not " +
-        env.spec().id);
-  return std::make_unique<ScriptedPickAndPlace>(env.spec().observation_space);
+  if (panda != nullptr && !panda->config().block_gripper) {
+    if (const auto subtask = subtask_of(panda->task()))
+      return make_solution_policy(*subtask, space);
+    if (panda->task() == Task::kPickAndPlace) return std::make_unique<ScriptedPickAndPlace>(space);
+  }
+  throw std::invalid_argument(
+      "policy 'scripted' drives PandaPickAndPlace-v0 with its gripper free (block_gripper=false),"
+      " the subtask envs and PandaChoreograph-v0 only, not " +
+      env.spec().id);
 }
 
 }  // namespace surgym::envs::panda

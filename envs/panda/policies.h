@@ -1,5 +1,6 @@
-// The panda family's scripted policies: hand-engineered solutions that act on observations
-// alone (so on any batch), as a HER user's demonstrations or sanity baselines.
+// The panda family's scripted policies: the hand-engineered solutions (envs/panda/solutions.h)
+// acting on observations alone (so on any batch), as a HER user's demonstrations, sanity
+// baselines and PandaChoreograph-v0's default experts.
 #pragma once
 
 #include <cstdint>
@@ -7,12 +8,23 @@
 
 #include "agents/core/policy.h"
 #include "envs/core/env.h"
+#include "envs/panda/solutions.h"
 
 namespace surgym::envs::panda {
 
-// "scripted" on PandaPickAndPlace-v0 (the gripper free): above the object, down to it, close
-// the fingers, carry it to the target with the fingers pressing; back to the start if the
-// object slips out. Throws std::invalid_argument naming the policy for any other env.
+// "scripted", one policy for the family that recognises the env:
+//   PandaApproach-v0, PandaManipulate-v0, PandaRetract-v0   the subtask's solution, towards
+//                                                           the observation's desired_goal
+//   PandaPickAndPlace-v0 (gripper free)   the three chained: each subtask's solution until its
+//                                         subgoal is reached; back to approach if the object
+//                                         slips out during the carry
+//   PandaChoreograph-v0                   the correct choice: approach, manipulate or retract,
+//                                         from where the gripper and the object are
+// Throws std::invalid_argument naming the policy for any other env.
 std::unique_ptr<agents::Policy> make_scripted_policy(Env& env, std::uint64_t seed);
+
+// One subtask's solution as a policy on observations laid out as the subtask envs' Dict
+// (`space`), towards their desired_goal.
+std::unique_ptr<agents::Policy> make_solution_policy(Subtask subtask, const Space& space);
 
 }  // namespace surgym::envs::panda

@@ -39,7 +39,7 @@ TEST(PandaScriptedPolicyTest, RefusesTheEnvsItDoesNotDrive) {
     } catch (const std::invalid_argument& e) {
       EXPECT_EQ(std::string(e.what()),
                 "policy 'scripted' drives PandaPickAndPlace-v0 with its gripper free "
-                "(block_gripper=false) only, not " +
+                "(block_gripper=false), the subtask envs and PandaChoreograph-v0 only, not " +
                     env->spec().id);
     }
   }
