@@ -1,5 +1,5 @@
-add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc learner.cc render.cc
-  sweep.cc vector_scaling.cc verify.cc)
+add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc learner.cc panda.cc
+  render.cc sweep.cc vector_scaling.cc verify.cc)
 surgym_target(surgym_benchmarks)
 target_link_libraries(surgym_benchmarks PUBLIC surgym_suite surgym_fixture surgym_colon surgym_ppo surgym_training
                       surgym_verify surgym_sweep

@@ -8,6 +8,7 @@ nlohmann::json run_env_overhead(const BenchOptions& options);
 nlohmann::json run_vector_scaling(const BenchOptions& options);
 nlohmann::json run_render(const BenchOptions& options);
 nlohmann::json run_colon(const BenchOptions& options);
+nlohmann::json run_panda(const BenchOptions& options);
 nlohmann::json run_learner(const BenchOptions& options);
 nlohmann::json run_verify(const BenchOptions& options);
 nlohmann::json run_sweep_overhead(const BenchOptions& options);
@@ -21,6 +22,10 @@ const std::vector<Benchmark>& all_benchmarks() {
       {"render", "frames/s at 128 and 1024 px, with and without distance culling", run_render},
       {"colon", "ColonNav-v0 / ColonNavSafe-v0 steps/s per core with a per-step breakdown",
        run_colon},
+      {"panda",
+       "PandaPickAndPlace-v0 steps/s per core vs the raw mj_step loop of the same states (ratio = "
+       "raw/env time)",
+       run_panda},
       {"learner",
        "PPO update and CNN encoder fwd+bwd vs PyTorch CPU, one thread each (ratio = torch/ours)",
        run_learner},
