@@ -25,7 +25,7 @@ add_subdirectory(envs/colon)
 add_subdirectory(tools)
 surgym_test(fixture_env_test SOURCES envs/fixture/fixture_env_test.cc LIBS surgym_fixture)
 surgym_test(panda_env_test SOURCES envs/panda/panda_env_test.cc envs/panda/panda_policy_test.cc
-  envs/panda/panda_subtask_test.cc
+  envs/panda/panda_subtask_test.cc envs/panda/panda_choreograph_test.cc
   LIBS surgym_panda_family)
 surgym_test(suite_test SOURCES envs/suite/env_suite_test.cc envs/suite/suite_test.cc LIBS surgym_suite)
 add_subdirectory(agents)

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "envs/panda/choreograph_env.h"
 #include "envs/panda/panda_env.h"
 
 namespace surgym::envs::panda {
@@ -126,7 +127,7 @@ class ScriptedChoreographer : public BatchPolicy<ChoiceSlot> {
   void act_slot(const SlotView& v, ChoiceSlot&, double* action) override {
     double above[3];
     subgoal_at_start(Subtask::kApproach, v.o, v.desired, above);
-    const bool held = !object_lost(v.o) && v.o[6] < kMaxFingerWidth / 2;  // fingers closed on it
+    const bool held = !object_lost(v.o);  // after manipulate: lifted between the fingers
     const bool at_pre_grasp =
         subgoal_distance(Subtask::kApproach, v.o, above) < subtask_threshold(Subtask::kApproach);
     action[0] = held ? 2 : at_pre_grasp ? 1 : 0;
@@ -149,7 +150,7 @@ std::unique_ptr<agents::Policy> make_solution_policy(Subtask subtask, const Spac
 
 std::unique_ptr<agents::Policy> make_scripted_policy(Env& env, std::uint64_t) {
   const Space& space = env.spec().observation_space;
-  if (env.unwrapped().spec().id == "PandaChoreograph-v0")
+  if (dynamic_cast<const PandaChoreographEnv*>(&env.unwrapped()) != nullptr)
     return std::make_unique<ScriptedChoreographer>(space);
   const auto* panda = dynamic_cast<const PandaEnv*>(&env.unwrapped());
   if (panda != nullptr && !panda->config().block_gripper) {

@@ -5,7 +5,8 @@
 
 namespace surgym::envs::panda {
 
-// PandaReach-v0, PandaPush-v0, PandaPickAndPlace-v0 and their scripted policies.
+// PandaReach-v0, PandaPush-v0, PandaPickAndPlace-v0, the subtask envs, PandaChoreograph-v0 and
+// their scripted policies.
 suite::Family family();
 
 }  // namespace surgym::envs::panda

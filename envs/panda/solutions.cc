@@ -12,6 +12,10 @@ namespace {
 constexpr double kAtObjectTolerance = 0.007;
 // Steps the fingers get to close on the object before the lift starts.
 constexpr int kCloseSteps = 5;
+// The descent lines up with the object only from within this horizontal distance (m); farther
+// away it goes straight down, so that manipulate grasps from the pre-grasp pose only (from
+// elsewhere the open fingers would come down on the object at a slant).
+constexpr double kDescendRadius = 0.02;
 
 // The object's centre, no lower than kMinGraspHeight.
 void grasp_point(const float* o, double out[3]) {
@@ -114,6 +118,8 @@ void Solution::act(const float* o, const double subgoal[3], double action[4]) {
       grip = 1;
       break;
     case Phase::kDescend:
+      if (std::hypot(grasp[0] - ee[0], grasp[1] - ee[1]) > kDescendRadius)
+        target[0] = ee[0], target[1] = ee[1];
       grip = 1;
       break;
     case Phase::kGrasp:

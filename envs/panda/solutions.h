@@ -50,8 +50,9 @@ bool object_lost(const float* observation);
 // One subtask's hand-engineered solution (the thesis's "pre-configured action values"): a small
 // state machine on the observation.
 //   approach    to the pre-grasp pose, fingers open
-//   manipulate  straight down to the object, close the fingers, lift it to the subgoal with the
-//               fingers pressing; down again if it slips out
+//   manipulate  down to the object (lining up with it only from within 2 cm: from above),
+//               close the fingers, lift it to the subgoal with the fingers pressing; down again
+//               if it slips out
 //   retract     carry to the subgoal with the fingers pressing
 // A solution only does its own subtask: started elsewhere (retract with the object on the
 // table) it fails, as the choreographer's wrong choices should.

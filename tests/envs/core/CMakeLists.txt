@@ -4,4 +4,4 @@ surgym_test(envs_core_test
   LIBS surgym_envs_core surgym_fixture)
 # Its own binary: it replaces the global operator new to count allocations.
 surgym_test(envs_core_alloc_test SOURCES no_allocation_test.cc
-  LIBS surgym_envs_core surgym_fixture surgym_colon surgym_panda)
+  LIBS surgym_envs_core surgym_fixture surgym_colon surgym_panda_family)

@@ -11,6 +11,7 @@
 #include "envs/core/vector_env.h"
 #include "envs/core/wrappers.h"
 #include "envs/fixture/fixture_env.h"
+#include "envs/panda/choreograph_env.h"
 #include "envs/panda/panda_env.h"
 
 namespace {
@@ -146,6 +147,23 @@ TEST(NoAllocationTest, PandaPickAndPlaceStep) {
   EXPECT_EQ((allocations_in_steps<panda::PandaPickAndPlaceEnv, panda::PandaPickAndPlaceConfig>(
                 config, 100)),
             0);
+}
+
+// The choreographer runs an expert policy for many low-level steps per step: approach, then
+// retract again and again (it never places the object it does not hold: the episode goes on).
+TEST(NoAllocationTest, PandaChoreographStep) {
+  panda::PandaChoreographConfig config;
+  config.max_steps = 1000;
+  panda::PandaChoreographEnv env(config);
+  std::vector<std::byte> obs(env.spec().observation_space.byte_size());
+  std::vector<double> info(env.spec().info_fields.size());
+  env.reset(2, obs, info);
+  const double approach = 0, retract = 2;
+  env.step(std::span(&retract, 1), obs, info);  // warm-up
+  const long before = allocations.load();
+  env.step(std::span(&approach, 1), obs, info);
+  for (int t = 0; t < 4; ++t) env.step(std::span(&retract, 1), obs, info);
+  EXPECT_EQ(allocations.load() - before, 0);
 }
 
 }  // namespace

@@ -74,8 +74,8 @@ TEST(Suite, FamilyPoliciesActInBoundsOrRefuseTheEnv) {
       }
   }
   // pcontroller and oracle in both colon envs, grid in ColonNavSafe-v0, scripted in
-  // PandaPickAndPlace-v0 and the three subtask envs
-  EXPECT_EQ(acted, 9);
+  // PandaPickAndPlace-v0, the three subtask envs and PandaChoreograph-v0
+  EXPECT_EQ(acted, 10);
   EXPECT_EQ(refused, 3);  // grid in ColonNav-v0, scripted in PandaReach-v0 and PandaPush-v0
 }
 
