@@ -100,6 +100,21 @@ cli_success(eval_checkpoint "Fixture-v0, policy .*final.ckpt, 2 episodes" eval
 cli_success(video_checkpoint "10 frames" video --checkpoint ${TMP}/cli_train/final.ckpt
             --max-frames 10 --size 64 --out ${TMP}/video_checkpoint.mp4)
 set_tests_properties(cli.eval_checkpoint cli.video_checkpoint PROPERTIES FIXTURES_REQUIRED cli_train)
+# PandaChoreograph-v0 runs a trained subtask expert given as a checkpoint (an untrained one
+# here, so nothing is placed), and refuses one trained on another subtask's env.
+cli_success(train_panda_approach "wrote .*final.ckpt" train --env PandaApproach-v0
+            --total-steps 256 --num-envs 2 --num-steps 64 --out ${TMP}/cli_panda_approach
+            --resume --quiet)
+set_tests_properties(cli.train_panda_approach PROPERTIES FIXTURES_SETUP cli_panda_approach)
+cli_success(eval_choreograph_checkpoint "PandaChoreograph-v0, policy scripted, 1 episodes.*is_success"
+            eval PandaChoreograph-v0 --policy scripted
+            --env-arg approach=${TMP}/cli_panda_approach/final.ckpt --episodes 1)
+cli_error(choreograph_wrong_expert
+          "manipulate=.*final.ckpt: a checkpoint of PandaApproach-v0, not of PandaManipulate-v0"
+          eval PandaChoreograph-v0 --policy scripted
+          --env-arg manipulate=${TMP}/cli_panda_approach/final.ckpt --episodes 1)
+set_tests_properties(cli.eval_choreograph_checkpoint cli.error.choreograph_wrong_expert
+                     PROPERTIES FIXTURES_REQUIRED cli_panda_approach)
 # The CNN + LSTM policy on ColonNav-v0's images (small images, a tiny budget).
 cli_success(train_cnn_lstm "trained 128 steps" train --env ColonNav-v0 --env-arg image_size=32
             --env-arg max_steps=100 --lstm 16 --bptt 8 --total-steps 128 --num-envs 2
