@@ -29,6 +29,11 @@ endif()
 # code then gives the same bits for any -march, e.g. the committed colon presets. Eigen's
 # explicit FMA kernels are unaffected.
 add_compile_options(-ffp-contract=off)
+# Every static library also goes into the Python module (python/), a shared object, so all code
+# is position independent. -fno-semantic-interposition keeps the inlining -fPIE allowed: nothing
+# interposes our symbols.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 
 option(SURGYM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(SURGYM_SANITIZE)
@@ -52,6 +57,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
+# The Python module is built for Debian's python3 (it has numpy), not whichever python3 is first
+# on PATH.
+set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python interpreter the module is for")
+find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG REQUIRED)
+# Where the module and the package's files land (python/CMakeLists.txt); the tests and the
+# Python benchmark import it from here.
+set(SURGYM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python)
 
 # Warnings for our own code only (applied per target, never to imported ones).
 set(SURGYM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -65,6 +79,7 @@ add_subdirectory(envs)
 add_subdirectory(agents)
 add_subdirectory(benchmarks)
 add_subdirectory(tools)
+add_subdirectory(python)
 
 enable_testing()
 add_subdirectory(tests)

@@ -11,6 +11,7 @@ nlohmann::json run_colon(const BenchOptions& options);
 nlohmann::json run_learner(const BenchOptions& options);
 nlohmann::json run_verify(const BenchOptions& options);
 nlohmann::json run_sweep_overhead(const BenchOptions& options);
+nlohmann::json run_python(const BenchOptions& options);
 
 const std::vector<Benchmark>& all_benchmarks() {
   static const std::vector<Benchmark> benchmarks = {
@@ -31,6 +32,10 @@ const std::vector<Benchmark>& all_benchmarks() {
       {"sweep",
        "sweep runner overhead: tiny runs, 2 at a time (ratio = sum of run times / (2 x wall))",
        run_sweep_overhead},
+      {"python",
+       "surgym.make_vec(ENV, 8) stepped from Python vs the same VectorEnv stepped in C++, "
+       "ColonNavSafe-v0 and Fixture-v0 with 8 balls (ratio = Python steps/s / C++ steps/s)",
+       run_python},
   };
   return benchmarks;
 }

@@ -1,0 +1,15 @@
+# The Python API's tests (pytest), one CTest entry per file. They import the module this build
+# made (build/python) and run the CLI for the checkpoints they compare with.
+set(SURGYM_PYTEST_ENV
+    "PYTHONPATH=${SURGYM_PYTHON_DIR}:${CMAKE_CURRENT_SOURCE_DIR}"
+    "SURGYM_BIN=$<TARGET_FILE:surgym>"
+    "PYTHONDONTWRITEBYTECODE=1")
+foreach(name api determinism errors policy spaces tools vector)
+  add_test(NAME python.${name}
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${SURGYM_PYTEST_ENV}")
+endforeach()
+# The bench command runs the Python benchmark script (a smoke run: --quick measures nothing).
+surgym_success_test(cli.bench_python "ratio" $<TARGET_FILE:surgym> bench python --quick)
