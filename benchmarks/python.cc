@@ -42,8 +42,8 @@ std::string last_line_of(const std::string& command) {
 
 nlohmann::json run_python(const BenchOptions& options) {
   const std::string command = std::string("PYTHONPATH='") + SURGYM_PYTHON_DIR + "' " +
-                              SURGYM_PYTHON + " '" + SURGYM_BENCHMARKS_DIR +
-                              "/python_bench.py'" + (options.quick ? " --quick" : "");
+                              SURGYM_PYTHON + " '" + SURGYM_BENCHMARKS_DIR + "/python_bench.py'" +
+                              (options.quick ? " --quick" : "");
   nlohmann::json result;
   try {
     result = nlohmann::json::parse(last_line_of(command));
@@ -63,10 +63,11 @@ nlohmann::json run_python(const BenchOptions& options) {
                 c["python_steps_per_s"].get<double>(), c["cpp_steps_per_s"].get<double>(),
                 c["ratio"].get<double>(), kTarget);
   }
-  std::printf("ratio = make_vec steps/s from Python / the same VectorEnv stepped in C++ "
-              "(medians of %d interleaved rounds)%s\n",
-              result["cases"][0]["rounds"].get<int>(),
-              options.quick ? "; --quick: a smoke run, not a measurement" : "");
+  std::printf(
+      "ratio = make_vec steps/s from Python / the same VectorEnv stepped in C++ "
+      "(medians of %d interleaved rounds)%s\n",
+      result["cases"][0]["rounds"].get<int>(),
+      options.quick ? "; --quick: a smoke run, not a measurement" : "");
   result["target"] = kTarget;
   return result;
 }

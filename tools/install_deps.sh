@@ -14,6 +14,8 @@ packages=(
   libtomlplusplus-dev      # sweep configs (TOML)
   openmpi-bin              # mpirun for distributed sweeps (surgym reads the rank from its environment)
   libgtest-dev             # tests
+  pybind11-dev python3-dev python3-numpy   # the Python module (python/)
+  python3-pytest           # the Python API's tests
   clang-format             # style check in CI
 )
 

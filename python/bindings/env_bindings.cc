@@ -70,8 +70,7 @@ class PyEnv {
     check_action_count(info, count, info_.size(), spec().id + " compute_reward: info");
     py::array_t<double> rewards(static_cast<py::ssize_t>(count));
     env().compute_reward({achieved.data(), count * g}, {desired.data(), count * g},
-                         {info.data(), count * info_.size()},
-                         {rewards.mutable_data(), count});
+                         {info.data(), count * info_.size()}, {rewards.mutable_data(), count});
     return rewards;
   }
 

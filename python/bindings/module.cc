@@ -81,11 +81,10 @@ py::array byte_view(const std::byte* data, std::size_t rows, std::size_t row_byt
 }
 
 py::array double_view(const double* data, std::size_t rows, std::size_t cols, py::handle owner) {
-  return py::array(py::dtype::of<double>(),
-                   {static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols)},
-                   {static_cast<py::ssize_t>(cols * sizeof(double)),
-                    static_cast<py::ssize_t>(sizeof(double))},
-                   data, owner);
+  return py::array(
+      py::dtype::of<double>(), {static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols)},
+      {static_cast<py::ssize_t>(cols * sizeof(double)), static_cast<py::ssize_t>(sizeof(double))},
+      data, owner);
 }
 
 py::array bool_view(const std::uint8_t* data, std::size_t count, py::handle owner) {
@@ -143,14 +142,12 @@ PYBIND11_MODULE(_surgym, m) {
   m.doc() = "surgym's C++ core (private: use the surgym package)";
   py::register_exception<agents::nn::CheckpointError>(m, "CheckpointError", PyExc_ValueError);
   m.def("env_ids", [] { return envs::suite::registry().ids(); });
-  m.def("env_summary", [](const std::string& id) {
-    return envs::suite::registry().entry(id).summary;
-  });
+  m.def("env_summary",
+        [](const std::string& id) { return envs::suite::registry().entry(id).summary; });
   m.def("env_arguments", &python::env_arguments,
         "(name, default, allowed, doc) of each argument of env `id`");
-  m.def("quick_check_args", [](const std::string& id) {
-    return envs::suite::registry().entry(id).quick_check_args;
-  });
+  m.def("quick_check_args",
+        [](const std::string& id) { return envs::suite::registry().entry(id).quick_check_args; });
   m.def("check_env", &python::check_env, py::arg("id"), py::arg("args"), py::arg("seed"),
         py::arg("steps"), py::arg("max_episode_budget"),
         "runs the env checker; (name, passed, detail) per check");

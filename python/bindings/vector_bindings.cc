@@ -35,8 +35,8 @@ class PyVectorEnv {
   void reset(const std::vector<std::uint64_t>& seeds) {
     envs::VectorEnv& v = vec();
     if (seeds.size() > 1 && seeds.size() != static_cast<std::size_t>(v.num_envs()))
-      throw std::invalid_argument("reset: got " + std::to_string(seeds.size()) +
-                                  " seeds for " + std::to_string(v.num_envs()) + " envs");
+      throw std::invalid_argument("reset: got " + std::to_string(seeds.size()) + " seeds for " +
+                                  std::to_string(v.num_envs()) + " envs");
     BusyGuard guard(busy_, v.spec().id);
     py::gil_scoped_release release;
     if (seeds.size() > 1)
@@ -119,11 +119,13 @@ void register_vector_env(py::module_& m) {
   py::class_<PyVectorEnv>(m, "VectorEnv")
       .def(py::init<const std::string&, const py::dict&, int, int>(), py::arg("id"),
            py::arg("args"), py::arg("num_envs"), py::arg("num_threads"))
-      .def_property_readonly("spec", [](const PyVectorEnv& e) { return describe_spec(e.vec().spec()); })
+      .def_property_readonly("spec",
+                             [](const PyVectorEnv& e) { return describe_spec(e.vec().spec()); })
       .def_property_readonly("num_envs", [](const PyVectorEnv& e) { return e.vec().num_envs(); })
       .def_property_readonly("num_threads",
                              [](const PyVectorEnv& e) { return e.vec().num_threads(); })
-      .def_property_readonly("obs_stride", [](const PyVectorEnv& e) { return e.vec().obs_stride(); })
+      .def_property_readonly("obs_stride",
+                             [](const PyVectorEnv& e) { return e.vec().obs_stride(); })
       .def("reset", &PyVectorEnv::reset, py::arg("seeds"))
       .def("step", &PyVectorEnv::step, py::arg("actions"),
            "steps all envs (GIL released); True when an episode ended")

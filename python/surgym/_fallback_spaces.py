@@ -131,7 +131,9 @@ class Discrete(Space):
         return bool(self.start <= value < self.start + self.n)
 
     def __repr__(self) -> str:
-        return f"Discrete({self.n})" if self.start == 0 else f"Discrete({self.n}, start={self.start})"
+        if self.start == 0:
+            return f"Discrete({self.n})"
+        return f"Discrete({self.n}, start={self.start})"
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Discrete) and self.n == other.n and self.start == other.start

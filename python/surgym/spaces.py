@@ -15,7 +15,6 @@ import numpy as np
 HAVE_GYMNASIUM = False
 if os.environ.get("SURGYM_NO_GYMNASIUM") != "1":
     try:
-        import gymnasium
         from gymnasium.spaces import Box, Dict, Discrete, MultiDiscrete, Space
         from gymnasium.vector.utils import batch_space
 

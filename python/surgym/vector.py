@@ -127,7 +127,7 @@ class SurgymVectorEnv(_VectorBase):  # type: ignore[misc, valid-type]
 
     def close(self, **kwargs: Any) -> None:
         """Stops the worker threads and frees the envs."""
-        if not self.closed:
+        if not getattr(self, "closed", True):  # also when __init__ failed half-way
             self._core.close()
             self.closed = True
 
@@ -168,7 +168,7 @@ class SurgymVectorEnv(_VectorBase):  # type: ignore[misc, valid-type]
         return info
 
     def __repr__(self) -> str:
-        return f"<SurgymVectorEnv {self._desc['id']} x {self.num_envs}>"
+        return f"<SurgymVectorEnv {self.spec.id} x {self.num_envs}>"
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 # The Python API's tests (pytest), one CTest entry per file. They import the module this build
-# made (build/python) and run the CLI for the checkpoints they compare with.
+# made (build/python) and run the CLI for the checkpoints they compare with. They run in the
+# build tree: MuJoCo writes its warnings log into the working directory.
 set(SURGYM_PYTEST_ENV
     "PYTHONPATH=${SURGYM_PYTHON_DIR}:${CMAKE_CURRENT_SOURCE_DIR}"
     "SURGYM_BIN=$<TARGET_FILE:surgym>"
@@ -8,7 +9,7 @@ foreach(name api determinism errors policy spaces tools vector)
   add_test(NAME python.${name}
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${SURGYM_PYTEST_ENV}")
 endforeach()
 # The bench command runs the Python benchmark script (a smoke run: --quick measures nothing).

@@ -6,14 +6,14 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 from conftest import REPO
 
 
 def run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """python3 ARGS, an example named by its path in the repository."""
+    args = tuple(str(REPO / a) if a.startswith("examples/") else a for a in args)
     return subprocess.run([sys.executable, *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=REPO, env=dict(os.environ))
+                          timeout=timeout, env=dict(os.environ))
 
 
 def test_check_env_passes_and_reports_each_check() -> None:

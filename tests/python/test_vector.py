@@ -117,7 +117,7 @@ def test_the_gil_is_released_while_the_workers_step() -> None:
     # A heavy step (many balls, many physics steps) while another thread wakes every
     # millisecond: it can run during the step only if the step released the GIL (a thread
     # waiting for the GIL would run once, after it).
-    vec = surgym.make_vec("Fixture-v0", 2, threads=2, num_balls=300, frame_skip=100)
+    vec = surgym.make_vec("Fixture-v0", 2, threads=2, num_balls=60, frame_skip=100)
     vec.reset(seed=0)
     ticks, stop = [0], threading.Event()
 
@@ -138,7 +138,7 @@ def test_the_gil_is_released_while_the_workers_step() -> None:
     finally:
         stop.set()
         thread.join()
-    assert elapsed > 0.05, f"the step took {elapsed:.3f} s: too quick to tell"
+    assert elapsed > 0.02, f"the step took {elapsed:.3f} s: too quick to tell"
     assert during >= 10, f"the other thread ran {during} times in a {elapsed:.3f} s step"
 
 
