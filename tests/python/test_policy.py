@@ -63,7 +63,8 @@ def test_batched_act_equals_single_act(fixture_checkpoint: Path) -> None:
     batch = policy.act(obs)
     assert batch.shape == (5, 2) and batch.dtype == np.float64
     for i in range(5):
-        assert np.array_equal(policy.act(obs[i]), batch[i])
+        # The matrix product's kernel depends on the batch size: rows agree to rounding.
+        assert np.allclose(policy.act(obs[i]), batch[i], rtol=1e-5, atol=1e-6)
     sampled = surgym.Policy.load(fixture_checkpoint, seed=3).act(obs, deterministic=False)
     again = surgym.Policy.load(fixture_checkpoint, seed=3).act(obs, deterministic=False)
     assert np.array_equal(sampled, again) and not np.array_equal(sampled, batch)
