@@ -57,7 +57,7 @@ def bench_case(env_id: str, args: dict, threads: int, rounds: int, seconds: floa
     return {"env": env_id, "env_args": {k: str(v) for k, v in args.items()},
             "num_envs": NUM_ENVS, "threads": threads, "rounds": rounds,
             "steps_per_round": steps, "python_steps_per_s": py, "cpp_steps_per_s": cpp,
-            "ratio": py / cpp}
+            "ratio": py / cpp, "python_rounds": py_rates, "cpp_rounds": cpp_rates}
 
 
 def main() -> None:

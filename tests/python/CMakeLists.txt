@@ -10,7 +10,11 @@ foreach(name api determinism errors policy spaces tools vector)
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${SURGYM_PYTEST_ENV}")
+  # release-only: under the ASan preset the module needs the sanitizer runtime loaded first,
+  # which Debian's python3 does not.
+  set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${SURGYM_PYTEST_ENV}"
+                       LABELS release-only)
 endforeach()
 # The bench command runs the Python benchmark script (a smoke run: --quick measures nothing).
 surgym_success_test(cli.bench_python "ratio" $<TARGET_FILE:surgym> bench python --quick)
+set_tests_properties(cli.bench_python PROPERTIES LABELS release-only)
