@@ -51,21 +51,22 @@ nlohmann::json run_python(const BenchOptions& options) {
     throw std::runtime_error(std::string("python: python_bench.py printed no JSON result: ") +
                              e.what());
   }
-  std::printf("%-18s %-14s %4s %7s %14s %14s %7s   %s\n", "env", "args", "envs", "threads",
-              "python st/s", "c++ st/s", "ratio", "target");
+  std::printf("%-18s %-14s %4s %7s %14s %14s %7s %13s   %s\n", "env", "args", "envs", "threads",
+              "python st/s", "c++ st/s", "ratio", "round range", "target");
   for (const auto& c : result["cases"]) {
     std::string args;
     for (const auto& [key, value] : c["env_args"].items())
       args += (args.empty() ? "" : ",") + key + "=" + value.get<std::string>();
-    std::printf("%-18s %-14s %4d %7d %14.0f %14.0f %7.3f   >= %.1f\n",
+    std::printf("%-18s %-14s %4d %7d %14.0f %14.0f %7.3f   %.3f-%.3f   >= %.1f\n",
                 c["env"].get<std::string>().c_str(), args.empty() ? "-" : args.c_str(),
                 c["num_envs"].get<int>(), c["threads"].get<int>(),
                 c["python_steps_per_s"].get<double>(), c["cpp_steps_per_s"].get<double>(),
-                c["ratio"].get<double>(), kTarget);
+                c["ratio"].get<double>(), c["ratio_min"].get<double>(),
+                c["ratio_max"].get<double>(), kTarget);
   }
   std::printf(
-      "ratio = make_vec steps/s from Python / the same VectorEnv stepped in C++ "
-      "(medians of %d interleaved rounds)%s\n",
+      "ratio = make_vec steps/s from Python / the same VectorEnv stepped in C++, the median of "
+      "%d interleaved rounds' ratios%s\n",
       result["cases"][0]["rounds"].get<int>(),
       options.quick ? "; --quick: a smoke run, not a measurement" : "");
   result["target"] = kTarget;

@@ -2,7 +2,8 @@
 """The Python API's speed: steps/s of surgym.make_vec(ENV, 8) stepped from Python against the
 same C++ VectorEnv stepped by a C++ loop (the module's VectorEnv.time_steps), in one process,
 rounds interleaved so machine noise affects both alike. ratio = Python steps/s / C++ steps/s,
-the medians over the rounds. Run by `surgym bench python`, which sets PYTHONPATH; prints one
+the median over the rounds of each round's pair (a shared machine's load moves both sides of a
+pair alike, and the median drops the rounds it did not). Run by `surgym bench python`, which sets PYTHONPATH; prints one
 JSON object as its last line.
 """
 
@@ -53,18 +54,20 @@ def bench_case(env_id: str, args: dict, threads: int, rounds: int, seconds: floa
                 cpp_rates.append(steps * NUM_ENVS / core.time_steps(as_doubles, steps))
     vec.close()
     core.close()
-    py, cpp = statistics.median(py_rates), statistics.median(cpp_rates)
+    ratios = [p / c for p, c in zip(py_rates, cpp_rates)]
     return {"env": env_id, "env_args": {k: str(v) for k, v in args.items()},
             "num_envs": NUM_ENVS, "threads": threads, "rounds": rounds,
-            "steps_per_round": steps, "python_steps_per_s": py, "cpp_steps_per_s": cpp,
-            "ratio": py / cpp, "python_rounds": py_rates, "cpp_rounds": cpp_rates}
+            "steps_per_round": steps, "python_steps_per_s": statistics.median(py_rates),
+            "cpp_steps_per_s": statistics.median(cpp_rates),
+            "ratio": statistics.median(ratios), "ratio_min": min(ratios),
+            "ratio_max": max(ratios), "python_rounds": py_rates, "cpp_rounds": cpp_rates}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=2, help="C++ worker threads per env pool")
-    parser.add_argument("--rounds", type=int, default=7)
-    parser.add_argument("--seconds", type=float, default=1.0, help="stepping per round and side")
+    parser.add_argument("--rounds", type=int, default=15)
+    parser.add_argument("--seconds", type=float, default=0.4, help="stepping per round and side")
     parser.add_argument("--quick", action="store_true", help="a smoke run, not a measurement")
     a = parser.parse_args()
     if a.quick:
