@@ -5,7 +5,7 @@ set(SURGYM_PYTEST_ENV
     "PYTHONPATH=${SURGYM_PYTHON_DIR}:${CMAKE_CURRENT_SOURCE_DIR}"
     "SURGYM_BIN=$<TARGET_FILE:surgym>"
     "PYTHONDONTWRITEBYTECODE=1")
-foreach(name api determinism errors policy spaces tools vector)
+foreach(name api determinism errors goal policy spaces tools vector)
   add_test(NAME python.${name}
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
