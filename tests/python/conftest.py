@@ -60,3 +60,15 @@ def lstm_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
             "--out", str(out),
             "--quiet")
     return out / "final.ckpt"
+
+
+@pytest.fixture(scope="session")
+def dict_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny L-PPO policy for ColonNavSafe-v0 with its Dict observation (critic_state: the
+    16 cells for the policy, the simulator state for the critics; Discrete actions)."""
+    out = tmp_path_factory.mktemp("train_dict") / "run"
+    run_cli("train", "--env", "ColonNavSafe-v0", "--env-arg", "colon=S0", "--env-arg",
+            "critic_state=true", "--env-arg", "image_size=16", "--env-arg", "max_steps=30",
+            "--algo", "lppo", "--total-steps", "128", "--num-envs", "2", "--num-steps", "32",
+            "--minibatch-size", "32", "--threads", "1", "--out", str(out), "--quiet")
+    return out / "final.ckpt"

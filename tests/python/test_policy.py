@@ -37,7 +37,7 @@ def python_rollout(policy: surgym.Policy, episodes: int) -> list[tuple[int, np.n
     return rows
 
 
-@pytest.mark.parametrize("which", ["fixture_checkpoint", "lstm_checkpoint"])
+@pytest.mark.parametrize("which", ["fixture_checkpoint", "lstm_checkpoint", "dict_checkpoint"])
 def test_actions_equal_eval_actions(which: str, request: pytest.FixtureRequest,
                                     tmp_path: Path) -> None:
     checkpoint = request.getfixturevalue(which)
@@ -69,6 +69,18 @@ def test_batched_act_equals_single_act(fixture_checkpoint: Path) -> None:
     again = surgym.Policy.load(fixture_checkpoint, seed=3).act(obs, deterministic=False)
     assert np.array_equal(sampled, again) and not np.array_equal(sampled, batch)
     assert policy.action_space.contains(batch[0].astype(np.float32))
+
+
+def test_policy_acts_on_a_dict_batch_of_a_vector_env(dict_checkpoint: Path) -> None:
+    policy = surgym.Policy.load(dict_checkpoint)
+    vec = surgym.make_vec(policy.env_id, 3, **policy.env_args)
+    obs, _ = vec.reset(seed=0)
+    actions = policy.act(obs)
+    assert actions.shape == (3,) and actions.dtype == np.int64
+    single = surgym.make(policy.env_id, **policy.env_args)
+    one, _ = single.reset(seed=1)
+    assert policy.act(one).shape == () and vec.action_space.contains(actions)
+    vec.step(actions)
 
 
 def test_policy_acts_on_a_vector_env_batch(lstm_checkpoint: Path) -> None:
