@@ -27,7 +27,7 @@ class PyVectorEnv {
   }
 
   envs::VectorEnv& vec() const {
-    if (!vec_) throw std::runtime_error("the vector env is closed");
+    if (closed_) throw std::runtime_error("the vector env is closed");
     return *vec_;
   }
 
@@ -82,10 +82,11 @@ class PyVectorEnv {
 
   std::vector<std::uint8_t>& has_final() { return has_final_; }
 
+  // Ends the vector env. The pool itself (its threads, envs and batch buffers) goes with this
+  // object, once no numpy view of its buffers is left: a view kept past close() stays valid.
   void close() {
     BusyGuard guard(busy_, "the vector env");
-    py::gil_scoped_release release;
-    vec_.reset();
+    closed_ = true;
   }
 
  private:
@@ -100,6 +101,7 @@ class PyVectorEnv {
 
   std::unique_ptr<envs::VectorEnv> vec_;
   std::vector<std::uint8_t> has_final_;
+  bool closed_ = false;
   std::atomic<bool> busy_{false};
 };
 

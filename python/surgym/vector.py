@@ -126,7 +126,8 @@ class SurgymVectorEnv(_VectorBase):  # type: ignore[misc, valid-type]
                 out(self._truncated), self._info(ended))
 
     def close(self, **kwargs: Any) -> None:
-        """Stops the worker threads and frees the envs."""
+        """Ends the vector env: further calls raise. Its C++ threads, envs and buffers are freed
+        with the last reference to it or to an array it returned (such arrays stay valid)."""
         if not getattr(self, "closed", True):  # also when __init__ failed half-way
             self._core.close()
             self.closed = True

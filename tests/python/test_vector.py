@@ -142,7 +142,13 @@ def test_the_gil_is_released_while_the_workers_step() -> None:
     assert during >= 10, f"the other thread ran {during} times in a {elapsed:.3f} s step"
 
 
-def test_close_then_use_raises() -> None:
+def test_close_then_use_raises_and_kept_arrays_stay_valid() -> None:
+    vec = surgym.make_vec("Fixture-v0", 2)
+    obs, info = vec.reset(seed=0)
+    expected = obs.copy()
+    vec.close()
+    del vec
+    assert np.array_equal(obs, expected) and info["distance"].shape == (2,)
     vec = surgym.make_vec("Fixture-v0", 2)
     vec.reset(seed=0)
     vec.close()
