@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
+
 def _leaf(desc: dict[str, Any]) -> tuple[np.dtype, tuple[int, ...]]:
     kind = desc["kind"]
     if kind == "box":
@@ -30,7 +31,9 @@ def _entries(desc: dict[str, Any]) -> list[tuple[str | None, dict[str, Any], int
 class Layout:
     """Where each part of an observation of one space lies in its bytes."""
 
-    def __init__(self, desc: dict[str, Any]):
+    def __init__(self, desc: dict[str, Any], nbytes: int):
+        """``desc``: the space as ``_surgym`` describes it; ``nbytes``: its observation's bytes
+        (the spec's ``observation_bytes``)."""
         self.desc = desc
         self.is_dict = desc["kind"] == "dict"
         self.parts = []  # (name, dtype, shape, byte offset, byte count)
@@ -38,7 +41,7 @@ class Layout:
             dtype, shape = _leaf(entry)
             count = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
             self.parts.append((name, dtype, shape, int(offset), count))
-        self.nbytes = max(offset + count for _, _, _, offset, count in self.parts)
+        self.nbytes = int(nbytes)
 
     def views(self, raw: np.ndarray) -> Any:
         """Views of the observations in ``raw`` (rows x bytes, any row stride), with a leading

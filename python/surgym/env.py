@@ -95,7 +95,7 @@ class SurgymEnv(_EnvBase):  # type: ignore[misc, valid-type]
             raise ValueError(self._no_camera(camera))
         self.camera = camera if camera is not None else (self.cameras or [None])[0]
         self.width, self.height = int(width), int(height)
-        self._layout = Layout(desc["observation_space"])
+        self._layout = Layout(desc["observation_space"], desc["observation_bytes"])
         self._obs = self._layout.views(self._core.obs_buffer)
         self._info = self._core.info_buffer[0]
         self._action_shape = tuple(self.action_space.shape)

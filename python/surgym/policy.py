@@ -30,7 +30,7 @@ class Policy:
         self.recurrent: bool = core.recurrent
         self.observation_space = spaces.from_description(desc["observation_space"])
         self.action_space = spaces.from_description(desc["action_space"])
-        self._layout = Layout(desc["observation_space"])
+        self._layout = Layout(desc["observation_space"], desc["observation_bytes"])
         self._single_action = tuple(self.action_space.shape)
 
     @classmethod

@@ -75,7 +75,7 @@ class SurgymVectorEnv(_VectorBase):  # type: ignore[misc, valid-type]
         self.closed = False
 
         # Views made once: each step returns them (or copies of them) as they stand.
-        layout = Layout(desc["observation_space"])
+        layout = Layout(desc["observation_space"], desc["observation_bytes"])
         self._layout = layout
         self._obs = layout.views(self._core.observations)
         self._final_obs = layout.views(self._core.final_observations)
