@@ -3,8 +3,8 @@
 same C++ VectorEnv stepped by a C++ loop (the module's VectorEnv.time_steps), in one process,
 rounds interleaved so machine noise affects both alike. ratio = Python steps/s / C++ steps/s,
 the median over the rounds of each round's pair (a shared machine's load moves both sides of a
-pair alike, and the median drops the rounds it did not). Run by `surgym bench python`, which sets PYTHONPATH; prints one
-JSON object as its last line.
+pair alike, and the median drops the rounds it did not). Run by `surgym bench python`, which
+sets PYTHONPATH; prints one JSON object as its last line.
 """
 
 from __future__ import annotations
