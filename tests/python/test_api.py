@@ -20,8 +20,11 @@ def test_reset_and_step_shapes_and_dtypes(env_id: str) -> None:
     env = surgym.make(env_id, **quick_args(env_id))
     obs, info = env.reset(seed=3)
     assert env.observation_space.contains(obs)
-    assert obs.shape == env.observation_space.shape
-    assert obs.dtype == env.observation_space.dtype
+    spaces = (env.observation_space.spaces if isinstance(obs, dict)
+              else {None: env.observation_space})
+    for name, space in spaces.items():
+        part = obs if name is None else obs[name]
+        assert part.shape == space.shape and part.dtype == space.dtype
     assert set(info) == set(env.info_fields)
     for _ in range(5):
         action = env.action_space.sample()

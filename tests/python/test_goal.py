@@ -1,5 +1,6 @@
-"""compute_reward's Python side (shapes, info forms) over a stand-in for a goal env's core:
-no registered env is a goal env yet, so the C++ side is reached through the envs that will be."""
+"""compute_reward: its Python side (shapes, info forms) over a stand-in for a goal env's core,
+and the step's own reward on every registered goal env (none on this branch: the Panda family's
+are on another)."""
 
 from __future__ import annotations
 
@@ -68,3 +69,33 @@ def test_plain_envs_have_no_compute_reward() -> None:
     assert not hasattr(env, "compute_reward")
     with pytest.raises(RuntimeError, match="is not a goal env"):
         env._core.compute_reward(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 3)))
+
+
+def goal_env_ids() -> list[str]:
+    from conftest import quick_args
+
+    return [i for i in surgym.env_ids()
+            if isinstance(surgym.make(i, **quick_args(i)), surgym.SurgymGoalEnv)]
+
+
+@pytest.mark.parametrize("env_id", goal_env_ids())
+def test_compute_reward_gives_the_step_reward(env_id: str) -> None:
+    from conftest import quick_args
+
+    env = surgym.make(env_id, **quick_args(env_id))
+    env.action_space.seed(0)
+    obs, _ = env.reset(seed=0)
+    achieved, desired, infos, rewards = [], [], [], []
+    for _ in range(20):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        achieved.append(obs["achieved_goal"])
+        desired.append(obs["desired_goal"])
+        infos.append(info)
+        rewards.append(reward)
+        # The observation's goals are float32: the reward from them agrees to that precision.
+        assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == \
+            pytest.approx(reward, abs=1e-4)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    batch = env.compute_reward(np.stack(achieved), np.stack(desired), infos)
+    assert batch.shape == (20,) and np.allclose(batch, rewards, atol=1e-4)
