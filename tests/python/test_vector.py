@@ -114,10 +114,10 @@ def test_dict_observations_are_views_per_entry() -> None:
 
 
 def test_the_gil_is_released_while_the_workers_step() -> None:
-    # A heavy step (many balls, many physics steps) while another thread wakes every
-    # millisecond: it can run during the step only if the step released the GIL (a thread
-    # waiting for the GIL would run once, after it).
-    vec = surgym.make_vec("Fixture-v0", 2, threads=2, num_balls=60, frame_skip=100)
+    # Heavy steps (many balls, many physics steps) while another thread wakes every
+    # millisecond: it runs during a step only if the step released the GIL. Holding it, the
+    # other thread would run about once per step (when Python code resumes between steps).
+    vec = surgym.make_vec("Fixture-v0", 1, threads=1, num_balls=60, frame_skip=100)
     vec.reset(seed=0)
     ticks, stop = [0], threading.Event()
 
@@ -130,16 +130,18 @@ def test_the_gil_is_released_while_the_workers_step() -> None:
     thread.start()
     try:
         time.sleep(0.01)
-        before = ticks[0]
+        before, steps = ticks[0], 0
         start = time.perf_counter()
-        vec.step(np.zeros((2, 2)))
+        while time.perf_counter() - start < 0.3:
+            vec.step(np.zeros((1, 2)))
+            steps += 1
         elapsed = time.perf_counter() - start
         during = ticks[0] - before
     finally:
         stop.set()
         thread.join()
-    assert elapsed > 0.02, f"the step took {elapsed:.3f} s: too quick to tell"
-    assert during >= 10, f"the other thread ran {during} times in a {elapsed:.3f} s step"
+    assert elapsed / steps > 0.004, f"steps of {elapsed / steps * 1000:.1f} ms: too quick to tell"
+    assert during >= 2.5 * steps, f"the other thread ran {during} times in {steps} steps"
 
 
 def test_close_then_use_raises_and_kept_arrays_stay_valid() -> None:
