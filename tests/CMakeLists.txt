@@ -29,3 +29,4 @@ surgym_test(panda_env_test SOURCES envs/panda/panda_env_test.cc envs/panda/panda
   LIBS surgym_panda_family)
 surgym_test(suite_test SOURCES envs/suite/env_suite_test.cc envs/suite/suite_test.cc LIBS surgym_suite)
 add_subdirectory(agents)
+add_subdirectory(python)
