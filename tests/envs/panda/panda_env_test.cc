@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "common/rng.h"
+#include "tests/envs/panda/panda_env_run.h"
 
 namespace surgym::envs::panda {
 namespace {
@@ -139,26 +140,7 @@ TEST(PandaKinematicsTest, InverseKinematicsRespectsJointLimits) {
   }
 }
 
-// One env with its buffers and views into the Dict observation.
-struct Episode {
-  std::unique_ptr<Env> env;
-  std::vector<std::byte> obs;
-  std::vector<double> info, action;
-  explicit Episode(std::unique_ptr<Env> e) : env(std::move(e)) {
-    obs.resize(env->spec().observation_space.byte_size());
-    info.resize(env->spec().info_fields.size());
-    action.resize(env->spec().action_space.size());
-  }
-  const float* entry(const char* name) const {
-    return reinterpret_cast<const float*>(obs.data() +
-                                          env->spec().observation_space.entry_offset(name));
-  }
-  const float* observation() const { return entry("observation"); }
-  const float* achieved() const { return entry("achieved_goal"); }
-  const float* desired() const { return entry("desired_goal"); }
-  void reset(std::uint64_t seed) { env->reset(seed, obs, info); }
-  StepResult step() { return env->step(action, obs, info); }
-};
+using Episode = test_support::EnvRun<Env>;
 
 template <class EnvT, class Config>
 Episode make_episode(Config config) {

@@ -10,26 +10,12 @@
 #include "agents/core/evaluation.h"
 #include "envs/panda/panda_env.h"
 #include "envs/panda/policies.h"
+#include "tests/envs/panda/panda_env_run.h"
 
 namespace surgym::envs::panda {
 namespace {
 
-struct SubtaskRun {
-  std::unique_ptr<PandaEnv> env;
-  std::vector<std::byte> obs;
-  std::vector<double> info, action;
-  explicit SubtaskRun(std::unique_ptr<PandaEnv> e) : env(std::move(e)) {
-    obs.resize(env->spec().observation_space.byte_size());
-    info.resize(env->spec().info_fields.size());
-    action.resize(env->spec().action_space.size());
-  }
-  const float* entry(const char* name) const {
-    return reinterpret_cast<const float*>(obs.data() +
-                                          env->spec().observation_space.entry_offset(name));
-  }
-  const float* o() const { return entry("observation"); }
-  void reset(std::uint64_t seed) { env->reset(seed, obs, info); }
-};
+using SubtaskRun = test_support::EnvRun<PandaEnv>;
 
 std::unique_ptr<PandaEnv> make_subtask_env(Subtask subtask, const std::string& object = "block") {
   switch (subtask) {
@@ -80,7 +66,7 @@ TEST(PandaSubtaskTest, ResetsStartEachSubtaskWhereTheEarlierOnesEnd) {
       manipulate.reset(seed);
       retract.reset(seed);
       const std::string what = std::string(object) + " seed " + std::to_string(seed);
-      const float* a = approach.o();
+      const float* a = approach.observation();
       const double rest = approach.env->arm().object_half_height();
       EXPECT_NEAR(a[9], rest, 1e-6) << what;
       const float* ag = approach.entry("achieved_goal");
@@ -91,7 +77,7 @@ TEST(PandaSubtaskTest, ResetsStartEachSubtaskWhereTheEarlierOnesEnd) {
       EXPECT_NEAR(sg[2], std::max(rest, kMinGraspHeight) + kApproachHeight, 1e-6) << what;
 
       // Manipulate: the tool within 1 cm of the pre-grasp pose, the object untouched.
-      const float* m = manipulate.o();
+      const float* m = manipulate.observation();
       EXPECT_NEAR(m[7], a[7], 1e-3) << what;
       EXPECT_NEAR(m[9], rest, 1e-3) << what;
       EXPECT_LT(std::hypot(m[0] - sg[0], m[1] - sg[1], m[2] - sg[2]), 0.01) << what;
@@ -99,7 +85,7 @@ TEST(PandaSubtaskTest, ResetsStartEachSubtaskWhereTheEarlierOnesEnd) {
       EXPECT_NEAR(msg[2], m[9] + kLiftHeight, 1e-6) << what;
 
       // Retract: the object lifted between the closed fingers; the subgoal is the target.
-      const float* r = retract.o();
+      const float* r = retract.observation();
       EXPECT_GT(r[9], rest + kLiftHeight - 0.03) << what;
       EXPECT_FALSE(object_lost(r)) << what;
       EXPECT_LT(r[6], 0.06) << what;  // fingers closed on it (0.08 open)
