@@ -32,6 +32,9 @@ add_test(NAME cli.env_pages
 add_test(NAME cli.env_pages_drift
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/env_pages_drift.sh ${SURGYM} ${PROJECT_SOURCE_DIR}
                  ${TMP})
+# The drift check edits text around the describe-env calls cli.env_pages already makes under
+# the sanitizers: it runs in the release pass only.
+set_tests_properties(cli.env_pages_drift PROPERTIES LABELS release-only)
 cli_success(check_env "passed all 7 checks" check-env Fixture-v0 --env-arg max_steps=30
             --steps 40)
 cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4
@@ -172,6 +175,9 @@ foreach(case determinism failures)
                    ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/smoke.toml ${TMP}/sweep_${case} ${case})
 endforeach()
 set_tests_properties(cli.sweep_determinism PROPERTIES RUN_SERIAL TRUE)
+# Under the sanitizers the determinism case runs alone for two minutes and repeats the failures
+# case's sweep code; bitwise determinism is a property of the release build, checked there.
+set_tests_properties(cli.sweep_determinism PROPERTIES LABELS release-only)
 # Each smoke sweep starts from an empty directory: a rerun in an old build tree would otherwise
 # find its runs done (or refuse a changed config's hash) and test nothing.
 foreach(experiment E1 E2_E3 E5 E6)
