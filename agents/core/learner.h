@@ -47,6 +47,9 @@ class Learner {
   virtual long long steps_per_update() const = 0;
   bool done() const { return update_index() >= num_updates(); }
 
+  // What the run offers besides its envs (the env factory, for a learner's own evaluation
+  // envs), given before prepare() or resume(), fresh run or resumed.
+  virtual void attach(const RunContext& context) { (void)context; }
   // A fresh run's preparation before start(): fine-tuning from context.init_from (the policy
   // network of another run's checkpoint, keeping this run's fresh optimiser, RNG and step
   // count), or a learner's own warm start. False when stopped on request (nothing is kept).

@@ -99,8 +99,9 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
       (encoder != "mlp" || config.lstm > 0))
     throw std::invalid_argument(
         "critic-only observation entries need separate MLP bodies (no CNN, no LSTM)");
-  distribution_ = make_distribution(action);
-  if (!image_ && config.normalize) normalizer_.emplace(input_size_);
+  if (value_heads < 0) throw std::invalid_argument("value_heads must be >= 0");
+  distribution_ = make_distribution(action, config.deterministic);
+  if (!image_ && config.normalize) normalizer_.emplace(input_size_, config.normalize_clip);
 
   int features = 0;
   if (encoder == "cnn") {
@@ -127,15 +128,16 @@ ActorCritic::ActorCritic(const envs::Space& obs, const envs::Space& action,
   if (config.lstm > 0) {
     lstm_ = std::make_unique<Lstm>(features, config.lstm);
     features = critic_features = config.lstm;
-  } else if (encoder == "mlp") {
+  } else if (encoder == "mlp" && value_heads > 0) {
     build_mlp(critic_body_, reward_inputs_, config);
   }
   policy_head_.add(std::make_unique<Linear>(features, distribution_->input_size(), 0.01f));
   // A reward critic that reads fewer inputs than the cost critic cannot share its body: the
   // cost heads then get one of their own on all the inputs.
   const bool own_cost_critic = reward_inputs_ < input_size_ && value_heads > 1;
-  value_head_.add(
-      std::make_unique<Linear>(critic_features, own_cost_critic ? 1 : value_heads, 1.0f));
+  if (value_heads > 0)
+    value_head_.add(
+        std::make_unique<Linear>(critic_features, own_cost_critic ? 1 : value_heads, 1.0f));
   if (own_cost_critic) {
     build_mlp(cost_body_, input_size_, config);
     const int cost_features = cost_body_.empty() ? input_size_ : cost_body_.output_size();
@@ -188,7 +190,8 @@ std::string ActorCritic::architecture_with(const std::string& observation_text) 
       fewer("reward_critic_inputs", reward_inputs_) + " actor=[" + actor_body_.describe() + "]";
   if (!critic_body_.empty()) text += " critic=[" + critic_body_.describe() + "]";
   if (lstm_) text += " " + lstm_->describe();
-  text += " policy=[" + policy_head_.describe() + "] value=[" + value_head_.describe() + "]";
+  text += " policy=[" + policy_head_.describe() + "]";
+  if (!value_head_.empty()) text += " value=[" + value_head_.describe() + "]";
   if (!cost_head_.empty())
     text +=
         " cost_critic=[" + cost_body_.describe() + "] cost_value=[" + cost_head_.describe() + "]";
@@ -299,7 +302,7 @@ void ActorCritic::forward(const ConstMatrixRef& x, int batch, std::span<const fl
                                       ? actor_features
                                       : &critic_body_.forward(x.topRows(reward_inputs_), ws.critic);
   ws.dist_out = &policy_head_.forward(*actor_features, ws.policy_head);
-  ws.values = &value_head_.forward(*critic_features, ws.value_head);
+  ws.values = value_head_.empty() ? nullptr : &value_head_.forward(*critic_features, ws.value_head);
   if (cost_head_.empty()) return;
   const Matrix& cost_values =
       cost_head_.forward(cost_body_.forward(x, ws.cost_critic), ws.cost_head);
@@ -319,11 +322,13 @@ void ActorCritic::backward(Workspace& ws) {
     cost_head_.backward(ws.d_cost_values, ws.cost_head, &ws.d_cost_features);
     cost_body_.backward(ws.d_cost_features, ws.cost_critic, nullptr);
   }
-  value_head_.backward(*d_reward_values, ws.value_head, &ws.d_value_features);
-  if (critic_body_.empty())
-    ws.d_features += ws.d_value_features;
-  else
-    critic_body_.backward(ws.d_value_features, ws.critic, nullptr);
+  if (!value_head_.empty()) {
+    value_head_.backward(*d_reward_values, ws.value_head, &ws.d_value_features);
+    if (critic_body_.empty())
+      ws.d_features += ws.d_value_features;
+    else
+      critic_body_.backward(ws.d_value_features, ws.critic, nullptr);
+  }
   if (lstm_) {
     lstm_->backward(ws.d_features, ws.lstm, &ws.d_body);
     actor_body_.backward(ws.d_body, ws.actor, nullptr);

@@ -32,13 +32,17 @@ struct NetworkConfig {
   // reward critic reads it too. false: the reward critic reads the actor's inputs, and with a
   // cost head as well (value_heads 2) the cost critic has its own body that reads them all.
   bool reward_critic_state = true;
+  // A deterministic tanh-squashed policy head for Box actions (DDPG) instead of a Gaussian.
+  bool deterministic = false;
+  float normalize_clip = 10.0f;  // the normaliser clips to +- this (HER's code: 5)
 };
 
 // Observations: a Box (float32 vector, or uint8 image H x W x C), or a Dict of float32 Box
 // entries, which the network reads as one vector: the entries flattened and concatenated in the
 // Dict's order (its buffer order), e.g. [observation, achieved_goal, desired_goal]. A Dict's
 // last entry may be kCriticState: privileged simulator state that only the critics read
-// (asymmetric actor-critic); the actor reads the entries before it.
+// (asymmetric actor-critic); the actor reads the entries before it. value_heads 0: an actor
+// alone (an off-policy learner's, whose critics read actions too and live beside it).
 class ActorCritic {
  public:
   static constexpr const char* kCriticState = "critic_state";
@@ -104,7 +108,7 @@ class ActorCritic {
     Matrix d_features, d_value_features, d_body;
     Matrix split_values, d_reward_values, d_cost_values, d_cost_features;  // own cost critic
     const Matrix* dist_out = nullptr;  // distribution input x n, after forward
-    const Matrix* values = nullptr;    // value_heads() x n, after forward
+    const Matrix* values = nullptr;    // value_heads() x n, after forward (none: null)
   };
   // x: input_size() x (steps * batch), column t * batch + b = step t of sequence b. Recurrent
   // networks also take the episode starts (one per column) and the initial state h0/c0

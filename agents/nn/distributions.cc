@@ -179,10 +179,60 @@ class DiagonalGaussian final : public ActionDistribution {
   float *log_std_ = nullptr, *dlog_std_ = nullptr;
 };
 
+// A deterministic policy (DDPG's actor) on a bounded Box: action = centre + half_range *
+// tanh(out), within the bounds by construction. It has no likelihood: the learner explores by
+// adding noise to the action, and differentiates through tanh itself.
+class SquashedDeterministic final : public ActionDistribution {
+ public:
+  explicit SquashedDeterministic(const envs::Space& box) : dim_(static_cast<int>(box.size())) {
+    for (int j = 0; j < dim_; ++j) {
+      const double low = box.low()[j], high = box.high()[j];
+      if (!std::isfinite(low) || !std::isfinite(high))
+        throw std::invalid_argument("a deterministic tanh policy needs a bounded action space, "
+                                    "not " +
+                                    box.describe());
+      centre_.push_back(static_cast<float>(0.5 * (low + high)));
+      half_range_.push_back(static_cast<float>(0.5 * (high - low)));
+    }
+  }
+  std::string describe() const override {
+    return "deterministic_tanh(" + std::to_string(dim_) + ")";
+  }
+  int input_size() const override { return dim_; }
+  int action_size() const override { return dim_; }
+
+  void sample(const Matrix& out, common::Rng&, std::span<float> actions) const override {
+    mode(out, actions);
+  }
+  void mode(const Matrix& out, std::span<float> actions) const override {
+    for (Eigen::Index b = 0; b < out.cols(); ++b)
+      for (int j = 0; j < dim_; ++j)
+        actions[b * dim_ + j] = centre_[j] + half_range_[j] * std::tanh(out(j, b));
+  }
+  void evaluate(const Matrix&, std::span<const float>, Vector&, Vector&) const override {
+    throw std::logic_error("a deterministic policy has no log-likelihood");
+  }
+  void backward(const Matrix&, std::span<const float>, const Vector&, const Vector&,
+                Matrix&) override {
+    throw std::logic_error("a deterministic policy has no log-likelihood");
+  }
+
+ private:
+  int dim_;
+  std::vector<float> centre_, half_range_;
+};
+
 }  // namespace
 
-std::unique_ptr<ActionDistribution> make_distribution(const envs::Space& space) {
+std::unique_ptr<ActionDistribution> make_distribution(const envs::Space& space,
+                                                      bool deterministic) {
   using Kind = envs::Space::Kind;
+  if (deterministic) {
+    if (space.kind() == Kind::kBox && space.shape().size() == 1)
+      return std::make_unique<SquashedDeterministic>(space);
+    throw std::invalid_argument("a deterministic policy needs a 1-D Box action space, not " +
+                                space.describe());
+  }
   switch (space.kind()) {
     case Kind::kDiscrete:
     case Kind::kMultiDiscrete: {

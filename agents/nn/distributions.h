@@ -1,5 +1,6 @@
 // Action distributions on top of a policy network's output: categorical (Discrete), independent
-// categoricals (MultiDiscrete) and a diagonal Gaussian with a state-independent log-std (Box).
+// categoricals (MultiDiscrete), a diagonal Gaussian with a state-independent log-std (Box), and
+// a deterministic tanh-squashed head (Box, DDPG).
 // Each turns the network output into actions, log-probabilities and entropies, and back-
 // propagates a loss given through dL/dlogp and dL/dentropy.
 #pragma once
@@ -44,7 +45,10 @@ class ActionDistribution {
 };
 
 // The distribution an action space calls for. Throws std::invalid_argument naming the space
-// and the supported ones (Discrete, MultiDiscrete, Box).
-std::unique_ptr<ActionDistribution> make_distribution(const envs::Space& action_space);
+// and the supported ones (Discrete, MultiDiscrete, Box). `deterministic`: a bounded 1-D Box's
+// tanh-squashed deterministic head, "deterministic_tanh(n)" (DDPG's actor): its sample() is its
+// mode, centre + half_range * tanh(out), and it has no likelihood (evaluate/backward throw).
+std::unique_ptr<ActionDistribution> make_distribution(const envs::Space& action_space,
+                                                      bool deterministic = false);
 
 }  // namespace surgym::agents::nn

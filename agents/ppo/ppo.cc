@@ -90,10 +90,7 @@ namespace {
 // The names of the env's episode metrics that Episode::metrics holds, in its order.
 std::vector<std::string> recorded_metrics(const envs::EnvSpec& spec) {
   std::vector<std::string> names;
-  for (const auto& name : spec.episode_metrics) {
-    const auto it = std::find(spec.info_fields.begin(), spec.info_fields.end(), name);
-    if (it != spec.info_fields.end() && names.size() < Episode::kMaxMetrics) names.push_back(name);
-  }
+  for (int index : episode_metric_indices(spec)) names.push_back(spec.info_fields[index]);
   return names;
 }
 
@@ -124,8 +121,7 @@ Ppo::Ppo(const Config& params, const envs::EnvSpec& spec, std::uint64_t seed)
   A_ = net_->distribution().action_size();
   adam_ = std::make_unique<nn::Adam>(net_->params().size(),
                                      nn::Adam::Params{float(params_.learning_rate)});
-  for (const auto& name : recorded_metrics(spec))
-    metric_index_.push_back(static_cast<int>(spec.info_index(name)));
+  metric_index_ = episode_metric_indices(spec);
 
   const std::size_t N = static_cast<std::size_t>(E_) * T_;
   obs_bytes_ = net_->stored_obs_bytes();

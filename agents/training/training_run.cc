@@ -205,6 +205,16 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   const std::unique_ptr<Learner> learner = type.make(params, vector.spec(), o.seed);
   Learner& algo = *learner;
   const bool from_checkpoint = exists && fs::exists(latest);
+  RunContext context;
+  context.factory = &factory;
+  context.threads = o.threads;
+  context.seed = o.seed;
+  context.out = o.out;
+  context.init_from = o.init_from;
+  context.experts = o.experts;
+  context.progress = o.progress;
+  context.stop_requested = o.stop_requested;
+  algo.attach(context);
   // The last 20 episodes' returns and costs (the progress line, summary.json): in the
   // checkpoint, so that a resumed run reports what an uninterrupted one does.
   std::deque<double> recent_returns, recent_costs;
@@ -215,15 +225,6 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
          {std::pair{"recent_returns", &recent_returns}, std::pair{"recent_costs", &recent_costs}})
       for (double v : checkpoint.header.value(key, std::vector<double>())) recent->push_back(v);
   } else {
-    RunContext context;
-    context.factory = &factory;
-    context.threads = o.threads;
-    context.seed = o.seed;
-    context.out = o.out;
-    context.init_from = o.init_from;
-    context.experts = o.experts;
-    context.progress = o.progress;
-    context.stop_requested = o.stop_requested;
     if (!algo.prepare(context)) return {};
     algo.start(vector);
   }

@@ -1,0 +1,3 @@
+add_library(surgym_ddpg ddpg.cc ddpg_checkpoint.cc)
+surgym_target(surgym_ddpg)
+target_link_libraries(surgym_ddpg PUBLIC surgym_agents_core surgym_replay surgym_nn surgym_envs_core)
