@@ -6,6 +6,10 @@
 //   cnn: forward + backward (parameter gradients, no input gradient) of the image encoder
 //        ActorCritic builds for 128x128x3: conv 8x8/4 (16), relu, conv 4x4/2 (32), relu,
 //        dense 128, relu; batch 64.
+//   ddpg: one agents::ddpg::DdpgHer::train_batch(): a HER batch of 256 from the replay, the
+//        targets from the target actor and critic, the actor's and the critic's gradient steps
+//        (3 x 256 relu MLPs, 25 goal-env inputs, 4 actions, Adam). Also the HER sampling of a
+//        batch of 256 alone (ours only; target <= 0.2 ms).
 // The baseline is benchmarks/learner_torch.py, one warm Debian python3 process that answers
 // timing requests over a socket, so rounds interleave (ours, torch, ours, ...) and start-up and
 // imports are never timed. ratio = PyTorch time / ours, median over the rounds.
@@ -27,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/ddpg/ddpg.h"
 #include "agents/nn/actor_critic.h"
 #include "agents/nn/conv2d.h"
 #include "agents/nn/sequential.h"
@@ -52,7 +57,7 @@ const char* const kPython = "/usr/bin/python3";
 const char* const kOpenBlasDir = "/usr/lib/x86_64-linux-gnu/openblas-pthread";
 
 constexpr int kObs = 16, kActions = 5;
-constexpr double kMlpTarget = 3, kCnnTarget = 1;
+constexpr double kMlpTarget = 3, kCnnTarget = 1, kDdpgTarget = 3, kHerSampleTargetMs = 0.2;
 
 // Box(16) float32 observations and Discrete(5) actions whose step costs next to nothing: the
 // rollout only has to exist, the update is what is timed.
@@ -84,6 +89,55 @@ class NullEnv final : public envs::Env {
     float values[kObs];
     for (float& v : values) v = static_cast<float>(rng().normal());
     std::memcpy(obs.data(), values, sizeof(values));
+    info[0] = 0;
+  }
+};
+
+// A goal env of PickAndPlace's sizes (observation 19, goals 3, Box(4) actions) that steps at no
+// cost: DDPG's replay fills, and the update is what is timed.
+class NullGoalEnv final : public envs::Env {
+ public:
+  NullGoalEnv() : Env(make_spec()) {}
+
+ protected:
+  void do_reset(const envs::Options&, std::span<std::byte> obs, std::span<double> info) override {
+    write(obs, info);
+  }
+  envs::StepResult do_step(std::span<const double>, std::span<std::byte> obs,
+                           std::span<double> info) override {
+    write(obs, info);
+    return {info[0] - 1.0, 0, false, false};
+  }
+  bool do_compute_reward(std::span<const double> achieved, std::span<const double> desired,
+                         std::span<const double>, std::span<double> rewards) const override {
+    for (std::size_t i = 0; i < rewards.size(); ++i) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) d2 += std::pow(achieved[3 * i + k] - desired[3 * i + k], 2);
+      rewards[i] = d2 < 0.05 * 0.05 ? 0.0 : -1.0;
+    }
+    return true;
+  }
+
+ private:
+  static envs::EnvSpec make_spec() {
+    envs::EnvSpec s;
+    s.id = "GoalLearnerBench-v0";
+    s.observation_space = envs::Space::dict({{"observation", envs::Space::box({19}, -10, 10)},
+                                             {"achieved_goal", envs::Space::box({3}, -10, 10)},
+                                             {"desired_goal", envs::Space::box({3}, -10, 10)}});
+    s.action_space = envs::Space::box({4}, -1, 1);
+    s.info_fields = {"is_success"};
+    s.max_episode_steps = 50;
+    return s;
+  }
+  void write(std::span<std::byte> obs, std::span<double> info) {
+    const auto& space = spec().observation_space;
+    float* o = reinterpret_cast<float*>(obs.data());
+    for (int k = 0; k < 19; ++k) o[k] = static_cast<float>(rng().normal());
+    for (const char* goal : {"achieved_goal", "desired_goal"}) {
+      float* g = reinterpret_cast<float*>(obs.data() + space.entry_offset(goal));
+      for (int k = 0; k < 3; ++k) g[k] = static_cast<float>(0.1 * rng().normal());
+    }
     info[0] = 0;
   }
 };
@@ -266,6 +320,38 @@ class CnnOurs {
   agents::nn::Matrix x_, dy_;
 };
 
+// Ours: a real DdpgHer whose replay holds 20 cycles of 2 NullGoalEnvs; each call times one
+// minibatch step (train_batch), or with `sampling` one HER batch alone.
+class DdpgOurs {
+ public:
+  explicit DdpgOurs(bool sampling = false)
+      : envs_([] { return std::make_unique<NullGoalEnv>(); }, 2, 1), sampling_(sampling) {
+    agents::ddpg::Config c;
+    c.eval_episodes = 0;
+    ddpg_ = std::make_unique<agents::ddpg::DdpgHer>(c, envs_.spec(), 1);
+    ddpg_->start(envs_);
+    for (int cycle = 0; cycle < 20; ++cycle) ddpg_->collect(envs_);
+    sampler_ = std::make_unique<agents::replay::HerSampler>(
+        agents::replay::GoalLayout::of(envs_.spec()), c.replay_k, c.batch_size,
+        static_cast<int>(envs_.spec().info_fields.size()));
+  }
+  double run_ms() {
+    if (sampling_)
+      return 1e3 * seconds([&] { sampler_->sample(ddpg_->replay(), envs_.env(0), rng_, batch_); });
+    return 1e3 * seconds([&] { ddpg_->train_batch(); });
+  }
+  std::string architecture() const { return ddpg_->actor().architecture(); }
+  std::string critic() const { return ddpg_->critic().describe(); }
+
+ private:
+  envs::VectorEnv envs_;
+  bool sampling_;
+  std::unique_ptr<agents::ddpg::DdpgHer> ddpg_;
+  std::unique_ptr<agents::replay::HerSampler> sampler_;
+  agents::replay::HerBatch batch_;
+  common::Rng rng_{3};
+};
+
 struct Result {
   double ours_ms = 0;
   std::optional<double> torch_ms, ratio, ratio_min, ratio_max;
@@ -353,6 +439,15 @@ nlohmann::json run_learner(const BenchOptions& options) {
   const Result cnn_result =
       measure(cnn, torch.get(), "cnn", rounds, options.quick ? 1 : 5, options.quick ? 1 : 5);
 
+  DdpgOurs ddpg;
+  const Result ddpg_result =
+      measure(ddpg, torch.get(), "ddpg", rounds, options.quick ? 1 : 20, options.quick ? 1 : 20);
+  DdpgOurs her(true);
+  std::vector<double> her_ms;
+  her.run_ms();
+  for (int k = 0; k < (options.quick ? 5 : 200); ++k) her_ms.push_back(her.run_ms());
+  const double her_median = median(her_ms);
+
   auto row = [](const char* name, const Result& r, double target) {
     char torch_ms[32] = "-", ratio[32] = "-", range[48] = "-";
     if (r.ratio) {
@@ -370,6 +465,10 @@ nlohmann::json run_learner(const BenchOptions& options) {
               "range", "target", "met");
   row("PPO update: 2048 samples, mb 64, 4 epochs", mlp_result, kMlpTarget);
   row("CNN encoder fwd+bwd: 64 x 128x128x3", cnn_result, kCnnTarget);
+  row("DDPG update: batch 256, 3x256 actor+critic", ddpg_result, kDdpgTarget);
+  std::printf("%-42s %9.3f %9s %7s %11s   <= %.1f ms %s\n", "HER sampling: batch of 256",
+              her_median, "-", "-", "-", kHerSampleTargetMs,
+              her_median <= kHerSampleTargetMs ? "met" : "NOT MET");
   std::printf(
       "ratio = PyTorch time / ours, median (range) over %d interleaved rounds, one thread each\n",
       rounds);
@@ -393,7 +492,14 @@ nlohmann::json run_learner(const BenchOptions& options) {
       {"mlp",
        part(mlp_result, kMlpTarget,
             {{"network", mlp.architecture()}, {"batch", 2048}, {"minibatch", 64}, {"epochs", 4}})},
-      {"cnn", part(cnn_result, kCnnTarget, {{"network", cnn.describe()}, {"batch", 64}})}};
+      {"cnn", part(cnn_result, kCnnTarget, {{"network", cnn.describe()}, {"batch", 64}})},
+      {"ddpg", part(ddpg_result, kDdpgTarget,
+                    {{"network", ddpg.architecture()}, {"critic", ddpg.critic()}, {"batch", 256}})},
+      {"her_sampling",
+       {{"ours_ms", her_median},
+        {"target_ms", kHerSampleTargetMs},
+        {"met", her_median <= kHerSampleTargetMs},
+        {"batch", 256}}}};
 }
 
 }  // namespace surgym::benchmarks

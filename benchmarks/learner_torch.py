@@ -9,13 +9,15 @@ imports are in any timing:
   mlp REPS WARMUP    -> {"ms": [REPS wall times], "cpu_ms": their CPU time}: PPO updates
                         (batch 2048, minibatch 64, 4 epochs)
   cnn REPS WARMUP    -> the same for the CNN encoder's forward + backward, batch 64 of 128x128x3
+  ddpg REPS WARMUP   -> the same for DDPG updates (batch 256, 3 x 256 actor and critic, targets)
   quit (or EOF)      -> exits
 
 WARMUP untimed repetitions run before the timed ones. The C++ side starts this script with
 OMP_NUM_THREADS, OPENBLAS_NUM_THREADS and MKL_NUM_THREADS = 1, and with OpenBLAS first on
 LD_LIBRARY_PATH where it is installed (Debian's torch otherwise runs its Linear layers on the
-reference BLAS). The computations mirror what
-agents::ppo::Ppo::update and agents::nn::Conv2d/Linear/Relu do (see benchmarks/learner.cc).
+reference BLAS). The computations mirror what agents::ppo::Ppo::update,
+agents::nn::Conv2d/Linear/Relu and agents::ddpg::DdpgHer::train_batch do (see
+benchmarks/learner.cc).
 """
 
 import json
@@ -105,6 +107,48 @@ class Cnn:
         (self.net(self.x) * self.upstream).sum().backward()
 
 
+# DDPG + HER update: actor and critic MLPs 3 x 256 (relu), a goal env's 25 inputs (PickAndPlace:
+# 19 + 3 + 3) and 4 actions, batch 256; targets from the target networks, clipped as baselines.
+D_OBS, D_ACTIONS, D_HIDDEN, D_BATCH, D_GAMMA, D_L2 = 25, 4, 256, 256, 0.98, 1.0
+
+
+def mlp3(inputs, out):
+    return nn.Sequential(nn.Linear(inputs, D_HIDDEN), nn.ReLU(), nn.Linear(D_HIDDEN, D_HIDDEN),
+                         nn.ReLU(), nn.Linear(D_HIDDEN, D_HIDDEN), nn.ReLU(),
+                         nn.Linear(D_HIDDEN, out))
+
+
+class Ddpg:
+    def __init__(self):
+        self.actor, self.critic = mlp3(D_OBS, D_ACTIONS), mlp3(D_OBS + D_ACTIONS, 1)
+        self.target_actor = mlp3(D_OBS, D_ACTIONS)
+        self.target_critic = mlp3(D_OBS + D_ACTIONS, 1)
+        self.target_actor.load_state_dict(self.actor.state_dict())
+        self.target_critic.load_state_dict(self.critic.state_dict())
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=1e-3, eps=1e-8)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=1e-3, eps=1e-8)
+        self.obs, self.next_obs = torch.randn(D_BATCH, D_OBS), torch.randn(D_BATCH, D_OBS)
+        self.actions = torch.rand(D_BATCH, D_ACTIONS) * 2 - 1
+        self.rewards = -(torch.rand(D_BATCH, 1) < 0.8).float()
+
+    def update(self):
+        with torch.no_grad():
+            next_u = torch.tanh(self.target_actor(self.next_obs))
+            q_next = self.target_critic(torch.cat([self.next_obs, next_u], 1))
+            y = (self.rewards + D_GAMMA * q_next).clamp(-1 / (1 - D_GAMMA), 0)
+        u = torch.tanh(self.actor(self.obs))
+        actor_loss = -self.critic(torch.cat([self.obs, u], 1)).mean() + D_L2 * (u ** 2).mean()
+        self.actor_opt.zero_grad()
+        actor_loss.backward()
+        q = self.critic(torch.cat([self.obs, self.actions], 1))
+        critic_loss = ((q - y) ** 2).mean()
+        self.critic_opt.zero_grad()
+        critic_loss.backward()
+        self.actor_opt.step()
+        self.critic_opt.step()
+        return critic_loss.item()
+
+
 def blas_libraries():
     """The BLAS libraries this process has loaded (torch's Linear layers run on them)."""
     found = []
@@ -143,11 +187,11 @@ def main():
             if words[0] == "info":
                 reply = {"torch": torch.__version__, "threads": torch.get_num_threads(),
                          "blas": blas_libraries()}
-            elif words[0] in ("mlp", "cnn") and len(words) == 3:
+            elif words[0] in ("mlp", "cnn", "ddpg") and len(words) == 3:
                 if words[0] not in models:
-                    models[words[0]] = Ppo() if words[0] == "mlp" else Cnn()
+                    models[words[0]] = {"mlp": Ppo, "cnn": Cnn, "ddpg": Ddpg}[words[0]]()
                 model = models[words[0]]
-                fn = model.update if words[0] == "mlp" else model.step
+                fn = model.step if words[0] == "cnn" else model.update
                 reply = timed(fn, int(words[1]), int(words[2]))
             else:
                 reply = {"error": "unknown command: " + line.strip()}

@@ -83,8 +83,8 @@ int resolve_cycle_steps(const Config& c, const envs::EnvSpec& spec) {
 }
 
 long long replay_capacity(const Config& c, const envs::EnvSpec& spec) {
-  const long long steps = static_cast<long long>(c.epochs) * c.cycles * c.num_envs *
-                          resolve_cycle_steps(c, spec);
+  const long long steps =
+      static_cast<long long>(c.epochs) * c.cycles * c.num_envs * resolve_cycle_steps(c, spec);
   return std::min(c.buffer_size, steps);
 }
 
@@ -125,8 +125,8 @@ DdpgHer::DdpgHer(const Config& config, const envs::EnvSpec& spec, std::uint64_t 
       rng_(seed ^ 0xD06F00Dull) {
   const nn::NetworkConfig net = config_.actor_network();
   actor_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space, net, 0);
-  target_actor_ = std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                                    net, 0);
+  target_actor_ =
+      std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space, net, 0);
   actor_->initialize(seed);
   target_actor_->set_params(actor_->params());
   for (int j = 0; j < A_; ++j) {
@@ -137,11 +137,11 @@ DdpgHer::DdpgHer(const Config& config, const envs::EnvSpec& spec, std::uint64_t 
   const int inputs = actor_->input_size() + A_;
   build_critic(critic_, inputs, net.hidden);
   build_critic(target_critic_, inputs, net.hidden);
-  const std::size_t count = critic_.parameter_count();
-  critic_params_.assign(count, 0.0f);
-  critic_grads_.assign(count, 0.0f);
-  target_critic_params_.assign(count, 0.0f);
-  target_critic_grads_.assign(count, 0.0f);
+  const auto count = static_cast<Eigen::Index>(critic_.parameter_count());
+  critic_params_.setZero(count);
+  critic_grads_.setZero(count);
+  target_critic_params_.setZero(count);
+  target_critic_grads_.setZero(count);
   critic_.bind(critic_params_.data(), critic_grads_.data());
   target_critic_.bind(target_critic_params_.data(), target_critic_grads_.data());
   common::Rng init(seed ^ 0xC217Cull);
@@ -149,11 +149,12 @@ DdpgHer::DdpgHer(const Config& config, const envs::EnvSpec& spec, std::uint64_t 
   target_critic_params_ = critic_params_;
   actor_adam_ = std::make_unique<nn::Adam>(
       actor_->params().size(), nn::AdamParams{float(config_.actor_lr), 0.9f, 0.999f, 1e-8f});
-  critic_adam_ = std::make_unique<nn::Adam>(
-      count, nn::AdamParams{float(config_.critic_lr), 0.9f, 0.999f, 1e-8f});
+  critic_adam_ =
+      std::make_unique<nn::Adam>(static_cast<std::size_t>(count),
+                                 nn::AdamParams{float(config_.critic_lr), 0.9f, 0.999f, 1e-8f});
 
-  columns_ = {"charts/success_rate", "charts/eval_return",  "losses/actor_loss",
-              "losses/critic_loss",  "losses/q_value",      "losses/target_value",
+  columns_ = {"charts/success_rate", "charts/eval_return", "losses/actor_loss",
+              "losses/critic_loss",  "losses/q_value",     "losses/target_value",
               "charts/replay_size"};
   stats_.success_rate = stats_.eval_return = kNan;
   episode_return_.assign(E_, 0.0);
@@ -186,7 +187,8 @@ bool DdpgHer::prepare(const RunContext& context) {
                   ck.doubles("obs_count", 1)[0]);
   target_actor_->set_params(actor_->params());
   if (ck.header.value("algo", "") == config_.algo) {
-    critic_params_ = ck.floats("critic_params", static_cast<long long>(critic_params_.size()));
+    const auto critic = ck.floats("critic_params", critic_params_.size());
+    std::copy(critic.begin(), critic.end(), critic_params_.data());
     target_critic_params_ = critic_params_;
   }
   return true;
@@ -224,9 +226,9 @@ const std::vector<Episode>& DdpgHer::collect(envs::VectorEnv& envs) {
     for (int i = 0; i < E_; ++i) {
       float* u = &unit_actions_[static_cast<std::size_t>(i) * A_];
       for (int j = 0; j < A_; ++j)
-        u[j] = std::clamp(
-            std::tanh(out(j, i)) + static_cast<float>(config_.noise_eps * rng_.normal()), -1.0f,
-            1.0f);
+        u[j] =
+            std::clamp(std::tanh(out(j, i)) + static_cast<float>(config_.noise_eps * rng_.normal()),
+                       -1.0f, 1.0f);
       if (rng_.uniform() < config_.random_eps)
         for (int j = 0; j < A_; ++j) u[j] = static_cast<float>(rng_.uniform(-1.0, 1.0));
       for (int j = 0; j < A_; ++j)
@@ -311,13 +313,13 @@ void DdpgHer::train_batch() {
   dq_.setConstant(1, B, -1.0f / static_cast<float>(B));
   critic_.backward(dq_, critic_ws_, &d_critic_in_);
   const float l2 = static_cast<float>(2.0 * config_.action_l2 / (double(B) * A_));
-  actor_ws_.d_dist = ((d_critic_in_.bottomRows(A_).array() + l2 * u.array()) *
-                      (1.0f - u.array().square()))
-                         .matrix();
+  actor_ws_.d_dist =
+      ((d_critic_in_.bottomRows(A_).array() + l2 * u.array()) * (1.0f - u.array().square()))
+          .matrix();
   actor_->backward(actor_ws_);
 
   // Critic: mean squared error to the targets, on the replayed actions.
-  std::fill(critic_grads_.begin(), critic_grads_.end(), 0.0f);
+  critic_grads_.setZero();
   critic_in_.bottomRows(A_) = Eigen::Map<const Matrix>(batch_.actions.data(), A_, B);
   const Matrix& q = critic_forward(critic_, critic_ws_);
   dq_ = (q - y_) * (2.0f / static_cast<float>(B));
@@ -327,17 +329,19 @@ void DdpgHer::train_batch() {
   critic_.backward(dq_, critic_ws_, nullptr);
 
   actor_adam_->step(actor_->params(), actor_->grads());
-  critic_adam_->step(critic_params_, critic_grads_);
+  critic_adam_->step(std::span(critic_params_.data(), critic_params_.size()),
+                     std::span(critic_grads_.data(), critic_grads_.size()));
 }
 
 void DdpgHer::update_targets() {
   const auto mix = [p = static_cast<float>(config_.polyak)](std::span<float> target,
-                                                           std::span<const float> main) {
+                                                            std::span<const float> main) {
     for (std::size_t k = 0; k < target.size(); ++k)
       target[k] = p * target[k] + (1.0f - p) * main[k];
   };
   mix(target_actor_->params(), actor_->params());
-  mix(target_critic_params_, critic_params_);
+  mix(std::span(target_critic_params_.data(), target_critic_params_.size()),
+      std::span(critic_params_.data(), critic_params_.size()));
 }
 
 void DdpgHer::update() {

@@ -107,10 +107,10 @@ class DdpgHer : public Learner {
   // Target <- polyak target + (1 - polyak) main, for both networks.
   void update_targets();
   std::span<const float> critic_params() const {
-    return {critic_params_.data(), critic_params_.size()};
+    return {critic_params_.data(), static_cast<std::size_t>(critic_params_.size())};
   }
   std::span<const float> target_critic_params() const {
-    return {target_critic_params_.data(), target_critic_params_.size()};
+    return {target_critic_params_.data(), static_cast<std::size_t>(target_critic_params_.size())};
   }
   std::span<const float> target_actor_params() const { return target_actor_->params(); }
 
@@ -139,7 +139,9 @@ class DdpgHer : public Learner {
 
   std::unique_ptr<nn::ActorCritic> actor_, target_actor_;
   nn::Sequential critic_, target_critic_;
-  std::vector<float> critic_params_, critic_grads_, target_critic_params_, target_critic_grads_;
+  // Eigen-aligned (as ActorCritic's): the layers' vectorised loops then split the same way
+  // wherever the heap puts them, which keeps runs bitwise identical.
+  nn::Vector critic_params_, critic_grads_, target_critic_params_, target_critic_grads_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
 
   long long global_step_ = 0, update_ = 0, committed_at_update_ = 0;

@@ -30,7 +30,8 @@ nn::Checkpoint DdpgHer::checkpoint(const envs::VectorEnv& envs, nlohmann::json h
   header["global_step"] = global_step_;
   header["update"] = update_;
   header["committed_at_update"] = committed_at_update_;
-  header["last_success"] = std::isnan(last_success_) ? nlohmann::json() : nlohmann::json(last_success_);
+  header["last_success"] =
+      std::isnan(last_success_) ? nlohmann::json() : nlohmann::json(last_success_);
   out.header = std::move(header);
   // "params" and the obs_* sections are what every policy loader reads (the actor).
   out.put("params", actor_->params());
@@ -41,8 +42,9 @@ nn::Checkpoint DdpgHer::checkpoint(const envs::VectorEnv& envs, nlohmann::json h
     out.put("obs_count", std::span(&count, 1));
   }
   out.put("target_actor_params", target_actor_->params());
-  out.put("critic_params", critic_params_);
-  out.put("target_critic_params", target_critic_params_);
+  out.put("critic_params", std::span<const float>(critic_params_.data(), critic_params_.size()));
+  out.put("target_critic_params",
+          std::span<const float>(target_critic_params_.data(), target_critic_params_.size()));
   put_adam(out, "actor_adam", *actor_adam_);
   put_adam(out, "critic_adam", *critic_adam_);
   const auto rng = rng_.state();
@@ -69,8 +71,8 @@ void DdpgHer::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   const auto critic_size = static_cast<long long>(critic_params_.size());
   const auto critic = ck.floats("critic_params", critic_size);
   const auto target = ck.floats("target_critic_params", critic_size);
-  std::copy(critic.begin(), critic.end(), critic_params_.begin());
-  std::copy(target.begin(), target.end(), target_critic_params_.begin());
+  std::copy(critic.begin(), critic.end(), critic_params_.data());
+  std::copy(target.begin(), target.end(), target_critic_params_.data());
   restore_adam(ck, "actor_adam", *actor_adam_);
   restore_adam(ck, "critic_adam", *critic_adam_);
   const auto rng = ck.words("rng", 4);

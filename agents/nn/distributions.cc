@@ -188,9 +188,10 @@ class SquashedDeterministic final : public ActionDistribution {
     for (int j = 0; j < dim_; ++j) {
       const double low = box.low()[j], high = box.high()[j];
       if (!std::isfinite(low) || !std::isfinite(high))
-        throw std::invalid_argument("a deterministic tanh policy needs a bounded action space, "
-                                    "not " +
-                                    box.describe());
+        throw std::invalid_argument(
+            "a deterministic tanh policy needs a bounded action space, "
+            "not " +
+            box.describe());
       centre_.push_back(static_cast<float>(0.5 * (low + high)));
       half_range_.push_back(static_cast<float>(0.5 * (high - low)));
     }

@@ -33,9 +33,9 @@ class EpisodeReplay {
   // Env `env`'s episode ended (or was cut): its staged transitions go into the ring.
   void end_episode(int env);
   long long capacity() const { return capacity_; }
-  long long size() const { return size_; }                  // transitions in the ring
-  long long committed() const { return committed_; }        // ever committed
-  long long newest(long long back) const;                   // ring index `back` before the end
+  long long size() const { return size_; }            // transitions in the ring
+  long long committed() const { return committed_; }  // ever committed
+  long long newest(long long back) const;             // ring index `back` before the end
   int obs_floats() const { return obs_floats_; }
   int action_size() const { return action_size_; }
   int info_size() const { return info_size_; }

@@ -60,8 +60,8 @@ void HerSampler::sample(const EpisodeReplay& replay, const envs::Env& env, commo
     std::copy_n(replay.action(k), A, &out.actions[static_cast<std::size_t>(b) * A]);
     std::copy_n(replay.info(k), I, &info_[static_cast<std::size_t>(b) * I]);
     if (rng.uniform() < future_p_) {
-      const auto ahead = static_cast<long long>(
-          rng.below(static_cast<std::uint64_t>(replay.steps_to_end(k)) + 1));
+      const auto ahead =
+          static_cast<long long>(rng.below(static_cast<std::uint64_t>(replay.steps_to_end(k)) + 1));
       const float* goal = replay.next_obs(replay.advance(k, ahead)) + layout_.achieved;
       std::copy_n(goal, G, obs + layout_.desired);
       std::copy_n(goal, G, next + layout_.desired);

@@ -4,7 +4,8 @@
 //   observation:   [x, y, t / 20]  (position and elapsed time)
 //   achieved_goal: [x, y]
 //   desired_goal:  [goal x, goal y]
-// Discrete(5) actions: stay, +x, -x, +y, -y, each moving the point by 0.1 (clamped to [-1, 1]).
+// Discrete(5) actions: stay, +x, -x, +y, -y, each moving the point by 0.1 (clamped to [-1, 1]);
+// with actions=box, Box(2) in [-1, 1]: the point moves by 0.1 x the action (DDPG's tests).
 // Rewards come from compute_reward, which step() uses too: dense = -distance(achieved, desired),
 // sparse = -1 while farther than 0.1 from the goal, 0 within it. Never terminates; truncated after
 // 20 steps. A random policy's dense return is about -12, the best one's about -3.
@@ -22,12 +23,15 @@ namespace surgym::testing {
 
 struct PointGoalConfig {
   std::string reward = "dense";
+  std::string actions = "discrete";
 
   static const common::ConfigSchema<PointGoalConfig>& schema() {
     static const auto schema =
         common::ConfigSchema<PointGoalConfig>("PointGoal-v0")
             .choice("reward", &PointGoalConfig::reward, {"dense", "sparse"},
-                    "dense: -distance to the goal; sparse: -1 until within 0.1 of it");
+                    "dense: -distance to the goal; sparse: -1 until within 0.1 of it")
+            .choice("actions", &PointGoalConfig::actions, {"discrete", "box"},
+                    "discrete: Discrete(5) unit moves; box: Box(2) moves of 0.1 x the action");
     return schema;
   }
 };
@@ -37,7 +41,7 @@ class PointGoalEnv : public envs::Env {
   static constexpr double kStep = 0.1, kGoalRadius = 0.1;
   static constexpr int kSteps = 20;
 
-  explicit PointGoalEnv(const PointGoalConfig& c) : Env(spec_for()), config_(c) {
+  explicit PointGoalEnv(const PointGoalConfig& c) : Env(spec_for(c)), config_(c) {
     const auto& space = spec().observation_space;
     offsets_[0] = space.entry_offset("observation");
     offsets_[1] = space.entry_offset("achieved_goal");
@@ -55,9 +59,11 @@ class PointGoalEnv : public envs::Env {
   envs::StepResult do_step(std::span<const double> action, std::span<std::byte> obs,
                            std::span<double> info) override {
     static constexpr double kMoves[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-    const int a = static_cast<int>(action[0]);
+    const bool box = config_.actions == "box";
+    const int a = box ? 0 : static_cast<int>(action[0]);
     for (int k = 0; k < 2; ++k)
-      position_[k] = static_cast<float>(std::clamp(position_[k] + kStep * kMoves[a][k], -1.0, 1.0));
+      position_[k] = static_cast<float>(
+          std::clamp(position_[k] + kStep * (box ? action[k] : kMoves[a][k]), -1.0, 1.0));
     ++steps_;
     write(obs, info);
     const double achieved[2] = {position_[0], position_[1]}, desired[2] = {goal_[0], goal_[1]};
@@ -76,7 +82,7 @@ class PointGoalEnv : public envs::Env {
   }
 
  private:
-  static envs::EnvSpec spec_for() {
+  static envs::EnvSpec spec_for(const PointGoalConfig& c) {
     envs::EnvSpec s;
     s.id = "PointGoal-v0";
     s.observation_space = envs::Space::dict({
@@ -84,7 +90,7 @@ class PointGoalEnv : public envs::Env {
         {"achieved_goal", envs::Space::box({2}, -1, 1)},
         {"desired_goal", envs::Space::box({2}, -1, 1)},
     });
-    s.action_space = envs::Space::discrete(5);
+    s.action_space = c.actions == "box" ? envs::Space::box({2}, -1, 1) : envs::Space::discrete(5);
     s.info_fields = {"is_success"};
     s.max_episode_steps = kSteps;
     return s;
