@@ -372,7 +372,7 @@ TEST(DdpgHerRun, IsTheSameForAnyThreadCountAndAfterAResume) {
   const auto table = common::read_csv(dir / "one" / "progress.csv");
   ASSERT_EQ(table.columns.back(), "time/update_s");
   const auto success = table.values("charts/success_rate");
-  ASSERT_EQ(success.size(), 20u);
+  ASSERT_EQ(success.size(), 6u);
   for (std::size_t row : {0, 1, 3, 4}) EXPECT_TRUE(std::isnan(success[row])) << row;
   for (std::size_t row : {2, 5}) EXPECT_GE(success[row], 0.0) << row;  // each epoch's end
   std::filesystem::remove_all(dir);
