@@ -93,6 +93,8 @@ struct LearnerType {
       network;
   // The run's VectorEnv size.
   std::function<int(const common::KeyValues& params)> num_envs;
+  // The run's updates (progress.csv rows), for a sweep's progress.
+  std::function<long long(const common::KeyValues& params)> num_updates;
   // The episode cost limit a constrained learner keeps to (plots draw it); none otherwise.
   std::function<std::optional<double>(const common::KeyValues& params)> cost_limit;
 };

@@ -116,6 +116,10 @@ LearnerType learner_type() {
   type.num_envs = [](const common::KeyValues& params) {
     return Config::schema().parse(params).num_envs;
   };
+  type.num_updates = [](const common::KeyValues& params) {
+    const Config c = Config::schema().parse(params);
+    return static_cast<long long>(c.epochs) * c.cycles;
+  };
   type.cost_limit = [](const common::KeyValues&) { return std::optional<double>(); };
   return type;
 }

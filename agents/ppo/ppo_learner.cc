@@ -78,6 +78,9 @@ LearnerType learner_type() {
   type.num_envs = [](const common::KeyValues& params) {
     return Config::schema().parse(params).num_envs;
   };
+  type.num_updates = [](const common::KeyValues& params) {
+    return Config::schema().parse(params).num_updates();
+  };
   type.cost_limit = [](const common::KeyValues& params) -> std::optional<double> {
     const Config config = Config::schema().parse(params);
     if (!config.lagrangian()) return std::nullopt;

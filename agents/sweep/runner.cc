@@ -17,6 +17,7 @@
 #include <optional>
 #include <thread>
 
+#include "agents/learners/learners.h"
 #include "agents/sweep/eta.h"
 #include "common/files.h"
 
@@ -80,8 +81,8 @@ pid_t spawn(const std::vector<std::string>& worker, const fs::path& run, const f
   return pid;
 }
 
-// The global_step of a run's last logged update (0 before the first).
-long long logged_step(const fs::path& run) {
+// The update number of a run's last logged row (0 before the first).
+long long logged_update(const fs::path& run) {
   std::ifstream in(run / "train" / "progress.csv", std::ios::ate);
   if (!in) return 0;
   const std::streamoff size = in.tellg();
@@ -89,11 +90,13 @@ long long logged_step(const fs::path& run) {
   std::string line, last;
   while (std::getline(in, line))
     if (!line.empty()) last = line;
-  return std::atoll(last.c_str());  // the first column; 0 for the header
+  const auto comma = last.find(',');
+  return comma == std::string::npos ? 0 : std::atoll(last.c_str() + comma + 1);  // 0: the header
 }
 
 double trained_fraction(const fs::path& run, const RunSpec& spec) {
-  return std::min(1.0, double(logged_step(run)) / std::stod(spec.params.at("total_steps")));
+  const double updates = static_cast<double>(learner_of(spec.params).num_updates(spec.params));
+  return std::min(1.0, double(logged_update(run)) / updates);
 }
 
 int evaluation_episodes(const RunSpec& spec) {

@@ -208,6 +208,13 @@ cli_error(report_empty "no finished run to report" report ${TMP})
 add_test(NAME cli.regress_curves
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh ${SURGYM}
                  ${PROJECT_SOURCE_DIR}/tests/regression/curves.toml ${TMP}/regress regress)
+# DDPG + HER's: a short PandaReach-v0 run that learns, from an empty directory.
+add_test(NAME cli.regress_ddpg_her_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/regress_ddpg_her)
+set_tests_properties(cli.regress_ddpg_her_clean PROPERTIES FIXTURES_SETUP clean_regress_ddpg_her)
+cli_success(regress_ddpg_her "Reach-ddpg_her-s1: same curve as" regress
+            ${PROJECT_SOURCE_DIR}/tests/regression/ddpg_her.toml
+            --goldens ${PROJECT_SOURCE_DIR}/tests/regression/goldens --out ${TMP}/regress_ddpg_her)
+set_tests_properties(cli.regress_ddpg_her PROPERTIES FIXTURES_REQUIRED clean_regress_ddpg_her)
 
 # verify / export (formal verification, tools/surgym/verify_command.cc): a small trained
 # ColonNavSafe-v0 policy verified against the shipped properties, its .nnet and VNN-LIB export,
