@@ -118,6 +118,19 @@ cli_error(choreograph_wrong_expert
           --env-arg manipulate=${TMP}/cli_panda_approach/final.ckpt --episodes 1)
 set_tests_properties(cli.eval_choreograph_checkpoint cli.error.choreograph_wrong_expert
                      PROPERTIES FIXTURES_REQUIRED cli_panda_approach)
+# DDPG + HER on a goal env (a tiny budget), its deterministic actor evaluated; another
+# learner's hyper-parameter and an env that is not a goal env are refused.
+cli_success(train_ddpg_her "ddpg_her on PandaReach-v0.*wrote .*final.ckpt" train
+            --env PandaReach-v0 --algo ddpg_her --epochs 2 --cycles 2 --batches 2 --batch-size 16
+            --hidden 16 --eval-episodes 2 --threads 2 --out ${TMP}/cli_train_ddpg --resume)
+set_tests_properties(cli.train_ddpg_her PROPERTIES FIXTURES_SETUP cli_train_ddpg)
+cli_success(eval_ddpg_her "PandaReach-v0, policy .*final.ckpt, 2 episodes.*is_success" eval
+            --checkpoint ${TMP}/cli_train_ddpg/final.ckpt --episodes 2)
+set_tests_properties(cli.eval_ddpg_her PROPERTIES FIXTURES_REQUIRED cli_train_ddpg)
+cli_error(train_ddpg_her_ppo_flag "--total-steps is not a hyper-parameter of ddpg_her \\(its are: --algo, --epochs"
+          train --env PandaReach-v0 --algo ddpg_her --total-steps 100 --out ${TMP}/train_bad)
+cli_error(train_ddpg_her_not_goal "ColonNavSafe-v0's observation .* is not a goal env's"
+          train --env ColonNavSafe-v0 --algo ddpg_her --out ${TMP}/train_bad)
 # The CNN + LSTM policy on ColonNav-v0's images (small images, a tiny budget).
 cli_success(train_cnn_lstm "trained 128 steps" train --env ColonNav-v0 --env-arg image_size=32
             --env-arg max_steps=100 --lstm 16 --bptt 8 --total-steps 128 --num-envs 2

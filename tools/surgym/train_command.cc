@@ -89,8 +89,15 @@ void run_train(TrainArgs& a) {
     given["algo"] = a.params["algo"];
   }
   const agents::LearnerType& learner = agents::learner_of(given);
+  const auto fields = learner.describe();
   for (const auto& [key, option] : a.param_options) {
     if (!option->count()) continue;
+    if (std::none_of(fields.begin(), fields.end(), [&](const auto& f) { return f.name == key; })) {
+      std::string names;
+      for (const auto& f : fields) names += (names.empty() ? "" : ", ") + flag_name(f.name);
+      throw common::ConfigError(flag_name(key) + " is not a hyper-parameter of " +
+                                learner.algos.front() + " (its are: " + names + ")");
+    }
     // Each flag alone first, so that an error names the flag as typed.
     try {
       learner.parse({{key, a.params[key]}});
@@ -168,21 +175,42 @@ void add_train(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   // Every learner's hyper-parameter is a flag: --learning-rate for learning_rate, with its
-  // default (a name two learners share is one flag).
+  // default, grouped by learner. A name two learners share is one flag, listed with the first;
+  // where their defaults differ its help says the others'.
+  std::map<std::string, std::string> other_defaults;
+  std::map<std::string, std::string> first_default;
   for (const auto& learner : agents::learners())
     for (const auto& field : learner.describe()) {
-      if (a->param_options.count(field.name)) continue;
-      a->param_options[field.name] = cmd->add_option(flag_name(field.name), a->params[field.name],
-                                                     field.doc + " (" + field.allowed + ")")
-                                         ->default_str(field.default_value)
-                                         ->type_name("")
-                                         ->group("Hyper-parameters");
+      const auto [it, fresh] = first_default.emplace(field.name, field.default_value);
+      if (!fresh && it->second != field.default_value && field.name != "algo")
+        other_defaults[field.name] += (other_defaults[field.name].empty() ? "" : ", ") +
+                                      learner.algos.front() + " " + field.default_value;
     }
+  for (const auto& learner : agents::learners()) {
+    std::string algos;
+    for (const auto& algo : learner.algos) algos += (algos.empty() ? "" : ", ") + algo;
+    for (const auto& field : learner.describe()) {
+      if (a->param_options.count(field.name)) continue;
+      const std::string doc =
+          field.name == "algo"
+              ? "the learner: " + agents::algo_names() + " (the groups below list each one's)"
+              : field.doc + " (" + field.allowed + ")" +
+                    (other_defaults.count(field.name)
+                         ? " (other defaults: " + other_defaults[field.name] + ")"
+                         : "");
+      a->param_options[field.name] =
+          cmd->add_option(flag_name(field.name), a->params[field.name], doc)
+              ->default_str(field.default_value)
+              ->type_name("")
+              ->group(field.name == "algo" ? "Hyper-parameters" : "Hyper-parameters of " + algos);
+    }
+  }
   cmd->footer(
       "Examples:\n"
       "  surgym train --env ColonNavSafe-v0 --env-arg colon=C3 --algo lppo --seed 1 "
       "--total-steps 2000000 --num-envs 4 --threads 2 --out runs/lppo_C3_s1\n"
       "  surgym train --out runs/lppo_C3_s1 --resume      # after Ctrl-C\n"
+      "  surgym train --env PandaPush-v0 --algo ddpg_her --epochs 50 --out runs/push_s1\n"
       "  surgym eval --checkpoint runs/lppo_C3_s1/final.ckpt --episodes 100");
   cmd->callback([a] { run_train(*a); });
 }
