@@ -694,8 +694,10 @@ void plot_training_curves(const common::Table& log, const std::filesystem::path&
   };
   std::vector<Panel> panels = {curve("charts/episodic_return", "return", 0)};
   if (const int c = log.column("charts/episodic_cost"); c >= 0) {
+    // An env that charges no cost (and a learner that keeps to no limit): no cost panel.
     const bool any = std::any_of(log.rows.begin(), log.rows.end(), [&](const auto& r) {
-      return std::isfinite(r[static_cast<std::size_t>(c)]);
+      const double v = r[static_cast<std::size_t>(c)];
+      return std::isfinite(v) && (v != 0 || cost_limit);
     });
     if (any) {
       Panel& p = panels.emplace_back(curve("charts/episodic_cost", "cost", 3));
@@ -703,6 +705,22 @@ void plot_training_curves(const common::Table& log, const std::filesystem::path&
         p.limit = cost_limit;
         p.limit_label = "cost limit d = " + format_number(*cost_limit);
       }
+    }
+  }
+  // A learner that evaluates now and then (ddpg_her after each epoch): its success rate.
+  if (const int c = log.column("charts/success_rate"); c >= 0) {
+    std::vector<double> xs, ys;
+    for (std::size_t i = 0; i < log.rows.size(); ++i)
+      if (std::isfinite(log.rows[i][static_cast<std::size_t>(c)])) {
+        xs.push_back(steps[i]);
+        ys.push_back(log.rows[i][static_cast<std::size_t>(c)]);
+      }
+    if (!ys.empty()) {
+      Panel& p = panels.emplace_back();
+      p.title = "evaluation success rate";
+      p.x_label = "global step";
+      p.y_label = "success rate";
+      p.series.push_back({.label = "deterministic policy", .x = xs, .y = ys, .colour = 2});
     }
   }
   write_plot(panels, png);
