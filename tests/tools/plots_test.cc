@@ -349,6 +349,26 @@ TEST_F(PlotsTest, TrainingCurvesOfALog) {
   plot_training_curves(no_cost, one, std::nullopt);
   EXPECT_EQ(cv::imread(one.string()).size(), cv::Size(640, 420));
 
+  // Costs that are all 0 without a limit (an env that charges none): no cost panel either; with
+  // a limit the panel stays (the limit is worth seeing).
+  common::Table zero_cost = log;
+  for (auto& r : zero_cost.rows) r[2] = 0;
+  plot_training_curves(zero_cost, one, std::nullopt);
+  EXPECT_EQ(cv::imread(one.string()).size(), cv::Size(640, 420));
+  plot_training_curves(zero_cost, both, 500.0);
+  EXPECT_EQ(cv::imread(both.string()).size(), cv::Size(1280, 420));
+
+  // An evaluation's success rate, logged now and then: a panel of its own.
+  std::string evals = "global_step,charts/episodic_return,charts/success_rate\n";
+  for (int i = 0; i < 50; ++i)
+    evals +=
+        std::to_string(i * 100) + ",-1," + (i % 10 == 9 ? std::to_string(i / 50.0) : "") + "\n";
+  const auto success = dir_ / "success.png";
+  plot_training_curves(common::read_csv(write_file("evals.csv", evals)), success, std::nullopt);
+  const cv::Mat with_success = cv::imread(success.string());
+  ASSERT_EQ(with_success.size(), cv::Size(1280, 420));
+  EXPECT_GT(count_colour(with_success, {640, 0, 640, 420}, series_colour(2), 10), 100);
+
   common::Table no_steps = log;
   no_steps.columns[0] = "step";
   EXPECT_TRUE(Contains(error_of([&] { plot_training_curves(no_steps, one, 500.0); }),
