@@ -56,6 +56,10 @@ find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# Demonstration files (agents/demos): Debian's libhdf5, its C API, through pkg-config (CMake's
+# FindHDF5 would need the C language enabled for its probe).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 find_package(GTest REQUIRED)
 # The Python module is built for Debian's python3 (it has numpy), not whichever python3 is first
 # on PATH.

@@ -5,7 +5,7 @@ target_link_libraries(surgym_plots PUBLIC surgym_common PRIVATE ${OpenCV_LIBS})
 
 # The CLI's pieces are a library so the CLI smoke tests can link them too.
 add_library(surgym_cli STATIC
-  surgym/bench_command.cc surgym/colon_gen_command.cc surgym/env_commands.cc surgym/eval_command.cc surgym/frame_composer.cc
+  surgym/bench_command.cc surgym/colon_gen_command.cc surgym/demos_command.cc surgym/env_commands.cc surgym/eval_command.cc surgym/frame_composer.cc
   surgym/crash_report.cc
   surgym/interrupt.cc
   surgym/policy.cc
@@ -19,7 +19,7 @@ surgym_target(surgym_cli)
 # The instruction set names the reward-curve goldens (surgym regress): it is part of the numbers.
 target_compile_definitions(surgym_cli PRIVATE
                            SURGYM_ARCH_NAME="$<IF:$<BOOL:${SURGYM_ARCH}>,${SURGYM_ARCH},default>")
-target_link_libraries(surgym_cli PUBLIC surgym_training surgym_verify surgym_sweep surgym_sweep_statistics surgym_plots surgym_suite surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
+target_link_libraries(surgym_cli PUBLIC surgym_training surgym_demos surgym_verify surgym_sweep surgym_sweep_statistics surgym_plots surgym_suite surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 
 add_executable(surgym surgym/main.cc)

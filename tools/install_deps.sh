@@ -12,6 +12,7 @@ packages=(
   libcli11-dev             # command line parsing
   nlohmann-json3-dev       # JSON output (benchmarks, metrics)
   libtomlplusplus-dev      # sweep configs (TOML)
+  libhdf5-dev              # demonstration files (HDF5)
   openmpi-bin              # mpirun for distributed sweeps (surgym reads the rank from its environment)
   libgtest-dev             # tests
   pybind11-dev python3-dev python3-numpy   # the Python module (python/)

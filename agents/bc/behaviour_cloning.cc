@@ -266,107 +266,213 @@ void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long
                           static_cast<int>(std::min<long long>(4096, demos.size() - s)));
 }
 
-CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
-                 common::Rng& rng, const std::function<void(const std::string&)>& progress) {
+// The scratch of minibatches of one size: M = B sequences x L steps.
+struct Cloner::Batch {
+  int B = 0, M = 0;
+  nn::ActorCritic::Workspace ws;
+  std::vector<std::byte> raw, stored;
+  std::vector<float> actions, greedy, starts;
+  std::vector<long long> picked;  // the sample in each column
+  nn::Matrix zero_state, x;
+  nn::Vector logp, entropy, dlogp, dentropy;
+};
+
+Cloner::Cloner(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o)
+    : net_(net), demos_(demos), options_(o) {
   if (demos.targets.rows() != net.value_heads())
     throw std::invalid_argument(
         "behaviour cloning: the demonstrations have " + std::to_string(demos.targets.rows()) +
         " value targets, the network " + std::to_string(net.value_heads()) + " critics");
-  auto& dist = net.distribution();
+  const auto& dist = net.distribution();
   if (demos.action_size != dist.action_size())
     throw std::invalid_argument("behaviour cloning: the demonstrations' actions have " +
                                 std::to_string(demos.action_size) + " components, the policy's " +
                                 std::to_string(dist.action_size()));
-  const long long N = demos.size();
-  if (N < 1) throw std::invalid_argument("behaviour cloning: no demonstrations");
+  if (o.loss != ActionLoss::kLikelihood && dist.input_size() != dist.action_size())
+    throw std::invalid_argument(
+        "behaviour cloning: mse and l1 fit the mean of a Box action; this policy's actions are " +
+        dist.describe() + " (use the likelihood)");
+  if (demos.size() < 1) throw std::invalid_argument("behaviour cloning: no demonstrations");
   // Training sequences: single samples for a feed-forward network; for an LSTM, chunks of bptt
   // consecutive steps of one env, each starting from a zero state (and zeroed again where an
   // episode starts inside it), as truncated back-propagation through time.
-  const int L = net.recurrent() ? o.bptt : 1;
-  if (L < 1 || o.minibatch_size % L != 0)
+  L_ = net.recurrent() ? o.bptt : 1;
+  if (L_ < 1 || o.minibatch_size % L_ != 0)
     throw std::invalid_argument("behaviour cloning: minibatch " + std::to_string(o.minibatch_size) +
-                                " is not a whole number of bptt chunks (" + std::to_string(L) +
+                                " is not a whole number of bptt chunks (" + std::to_string(L_) +
                                 ")");
-  std::vector<long long> sequences;  // first sample of each
-  for (std::size_t e = 0; e + 1 < demos.env_begin.size(); ++e)
-    for (long long t = demos.env_begin[e]; t + L <= demos.env_begin[e + 1]; t += L)
-      sequences.push_back(t);
-  const long long S = static_cast<long long>(sequences.size());
-  const int B = static_cast<int>(std::min<long long>(o.minibatch_size / L, S));
+  sequences_ = sequences_of(demos);
+  const long long S = static_cast<long long>(sequences_.size());
+  const int B = static_cast<int>(std::min<long long>(o.minibatch_size / L_, S));
   if (B < 1)
-    throw std::invalid_argument("behaviour cloning: no env recorded " + std::to_string(L) +
+    throw std::invalid_argument("behaviour cloning: no env recorded " + std::to_string(L_) +
                                 " steps (one bptt chunk)");
-  const int M = B * L, A = demos.action_size;
-  const std::size_t raw_bytes = demos.obs_bytes, stored_bytes = net.stored_obs_bytes();
+  adam_ = std::make_unique<nn::Adam>(net.params().size(),
+                                     nn::Adam::Params{static_cast<float>(o.learning_rate)});
+  train_ = make_batch(B);
+}
 
-  nn::Adam adam(net.params().size(), nn::Adam::Params{static_cast<float>(o.learning_rate)});
-  nn::ActorCritic::Workspace ws;
-  std::vector<std::byte> raw(static_cast<std::size_t>(M) * raw_bytes),
-      stored(static_cast<std::size_t>(M) * stored_bytes);
-  std::vector<float> actions(static_cast<std::size_t>(M) * A), greedy(actions.size()), starts(M);
-  std::vector<long long> picked(M);  // the sample in each column
-  const nn::Matrix zero_state = nn::Matrix::Zero(net.lstm_size(), B);
-  nn::Matrix x;
-  nn::Vector logp(M), entropy(M), dlogp(M), dentropy = nn::Vector::Zero(M);
-  const std::size_t split = net.actor_parameter_count();
-  const float max_norm = static_cast<float>(o.max_grad_norm);
+Cloner::~Cloner() = default;
 
-  CloneStats stats;
-  stats.samples = S * L;
-  const long long batches = S / B;
-  for (int epoch = 0; epoch < o.epochs; ++epoch) {
-    for (long long k = S - 1; k > 0; --k)  // Fisher-Yates from the run's RNG
-      std::swap(sequences[k], sequences[static_cast<long long>(rng.next() % (k + 1))]);
-    double nll = 0, value_loss = 0, weight_sum = 0, correct = 0;
-    for (long long batch = 0; batch < batches; ++batch) {
-      // Column t * B + b is step t of sequence b (the layout ActorCritic::forward takes).
-      for (int t = 0; t < L; ++t)
-        for (int b = 0; b < B; ++b) {
-          const int col = t * B + b;
-          const long long n = sequences[batch * B + b] + t;
-          picked[col] = n;
-          std::memcpy(raw.data() + col * raw_bytes, demos.obs.data() + n * raw_bytes, raw_bytes);
-          std::copy_n(demos.actions.begin() + n * A, A, actions.begin() + col * A);
-          starts[col] = t == 0 ? 1.0f : demos.starts[n];
-        }
-      net.store(raw.data(), raw_bytes, M, stored.data());
-      net.decode(stored.data(), M, x);
-      net.forward(x, B, starts, &zero_state, &zero_state, ws);
-      dist.evaluate(*ws.dist_out, actions, logp, entropy);
-      dlogp.setConstant(-1.0f / static_cast<float>(M));
-      nll -= logp.sum();
+std::vector<long long> Cloner::sequences_of(const Demonstrations& d) const {
+  std::vector<long long> first;  // first sample of each
+  for (std::size_t e = 0; e + 1 < d.env_begin.size(); ++e)
+    for (long long t = d.env_begin[e]; t + L_ <= d.env_begin[e + 1]; t += L_) first.push_back(t);
+  return first;
+}
 
-      // Critics: 0.5 w (V - G)^2, averaged over the minibatch.
-      const nn::Matrix& values = *ws.values;
-      ws.d_values.resize(values.rows(), M);
-      for (int j = 0; j < M; ++j) {
-        const float w = demos.target_weight[picked[j]];
-        weight_sum += w;
-        for (Eigen::Index c = 0; c < values.rows(); ++c) {
-          const float err = values(c, j) - demos.targets(c, picked[j]);
-          value_loss += 0.5 * w * err * err;
-          ws.d_values(c, j) = static_cast<float>(o.vf_coef) * w * err / static_cast<float>(M);
-        }
-      }
-      dist.mode(*ws.dist_out, greedy);
-      for (int j = 0; j < M; ++j) {
-        bool same = true;
-        for (int a = 0; a < A; ++a) same = same && greedy[j * A + a] == actions[j * A + a];
-        correct += same;
-      }
+std::unique_ptr<Cloner::Batch> Cloner::make_batch(int B) const {
+  auto b = std::make_unique<Batch>();
+  b->B = B;
+  b->M = B * L_;
+  const auto M = static_cast<std::size_t>(b->M);
+  const std::size_t A = static_cast<std::size_t>(demos_.action_size);
+  b->raw.resize(M * demos_.obs_bytes);
+  b->stored.resize(M * net_.stored_obs_bytes());
+  b->actions.resize(M * A);
+  b->greedy.resize(M * A);
+  b->starts.resize(M);
+  b->picked.resize(M);
+  b->zero_state = nn::Matrix::Zero(net_.lstm_size(), B);
+  b->logp.resize(b->M);
+  b->entropy.resize(b->M);
+  b->dlogp.resize(b->M);
+  b->dentropy = nn::Vector::Zero(b->M);
+  return b;
+}
 
-      net.zero_grads();
-      dist.backward(*ws.dist_out, actions, dlogp, dentropy, ws.d_dist);
-      net.backward(ws);
-      nn::clip_grad_norm(net.grads().first(split ? split : net.grads().size()), max_norm);
-      if (split) nn::clip_grad_norm(net.grads().subspan(split), max_norm);
-      adam.step(net.params(), net.grads());
+void Cloner::run(Batch& b, const Demonstrations& d, const long long* sequences, bool train,
+                 Sums& sums) {
+  const int B = b.B, M = b.M, L = L_, A = d.action_size;
+  const std::size_t raw_bytes = d.obs_bytes;
+  auto& dist = net_.distribution();
+  auto& ws = b.ws;
+  // Column t * B + s is step t of sequence s (the layout ActorCritic::forward takes).
+  for (int t = 0; t < L; ++t)
+    for (int s = 0; s < B; ++s) {
+      const int col = t * B + s;
+      const long long n = sequences[s] + t;
+      b.picked[col] = n;
+      std::memcpy(b.raw.data() + col * raw_bytes, d.obs.data() + n * raw_bytes, raw_bytes);
+      std::copy_n(d.actions.begin() + n * A, A, b.actions.begin() + col * A);
+      b.starts[col] = t == 0 ? 1.0f : d.starts[n];
     }
-    const double seen = static_cast<double>(batches) * M;
-    stats.nll = nll / seen;
-    stats.value_loss = weight_sum > 0 ? value_loss / weight_sum : 0;
-    stats.accuracy = correct / seen;
-    stats.minibatches += batches;
+  net_.store(b.raw.data(), raw_bytes, M, b.stored.data());
+  net_.decode(b.stored.data(), M, b.x);
+  net_.forward(b.x, B, b.starts, &b.zero_state, &b.zero_state, ws);
+  dist.evaluate(*ws.dist_out, b.actions, b.logp, b.entropy);
+  b.dlogp.setConstant(-1.0f / static_cast<float>(M));
+  sums.nll -= b.logp.sum();
+
+  // Mean squared or absolute error of the Gaussian's mean over the M x A action elements, as
+  // torch's mse_loss / l1_loss with reduction "mean".
+  const nn::Matrix& mean = *ws.dist_out;
+  const bool regression = options_.loss != ActionLoss::kLikelihood;
+  if (regression) {
+    if (train) ws.d_dist.resize(mean.rows(), M);
+    const float scale = 1.0f / static_cast<float>(M * A);
+    double loss = 0;
+    for (int j = 0; j < M; ++j)
+      for (int a = 0; a < A; ++a) {
+        const float err = mean(a, j) - b.actions[j * A + a];
+        const bool l1 = options_.loss == ActionLoss::kL1;
+        loss += l1 ? std::abs(err) : double(err) * err;
+        if (train)
+          ws.d_dist(a, j) = scale * (l1 ? (err > 0 ? 1.0f : err < 0 ? -1.0f : 0.0f) : 2 * err);
+      }
+    sums.regression += loss / A;
+  }
+
+  // Critics: 0.5 w (V - G)^2, averaged over the minibatch.
+  const nn::Matrix& values = *ws.values;
+  if (train) ws.d_values.resize(values.rows(), M);
+  for (int j = 0; j < M; ++j) {
+    const float w = d.target_weight[b.picked[j]];
+    sums.weight += w;
+    for (Eigen::Index c = 0; c < values.rows(); ++c) {
+      const float err = values(c, j) - d.targets(c, b.picked[j]);
+      sums.value_loss += 0.5 * w * err * err;
+      if (train)
+        ws.d_values(c, j) = static_cast<float>(options_.vf_coef) * w * err / static_cast<float>(M);
+    }
+  }
+  dist.mode(*ws.dist_out, b.greedy);
+  for (int j = 0; j < M; ++j) {
+    bool same = true;
+    for (int a = 0; a < A; ++a) same = same && b.greedy[j * A + a] == b.actions[j * A + a];
+    sums.correct += same;
+  }
+  sums.samples += M;
+  if (!train) return;
+
+  net_.zero_grads();
+  if (!regression) dist.backward(*ws.dist_out, b.actions, b.dlogp, b.dentropy, ws.d_dist);
+  net_.backward(ws);
+  const std::size_t split = net_.actor_parameter_count();
+  const float max_norm = static_cast<float>(options_.max_grad_norm);
+  nn::clip_grad_norm(net_.grads().first(split ? split : net_.grads().size()), max_norm);
+  if (split) nn::clip_grad_norm(net_.grads().subspan(split), max_norm);
+  adam_->step(net_.params(), net_.grads());
+}
+
+CloneStats Cloner::stats_of(const Sums& s) const {
+  CloneStats stats;
+  stats.nll = s.nll / s.samples;
+  stats.value_loss = s.weight > 0 ? s.value_loss / s.weight : 0;
+  stats.accuracy = s.correct / s.samples;
+  stats.action_loss =
+      options_.loss == ActionLoss::kLikelihood ? stats.nll : s.regression / s.samples;
+  stats.samples = static_cast<long long>(s.samples);
+  return stats;
+}
+
+CloneStats Cloner::epoch(common::Rng& rng) {
+  const long long S = static_cast<long long>(sequences_.size());
+  for (long long k = S - 1; k > 0; --k)  // Fisher-Yates from the run's RNG
+    std::swap(sequences_[k], sequences_[static_cast<long long>(rng.next() % (k + 1))]);
+  const int B = train_->B;
+  const long long batches = S / B;
+  Sums sums;
+  for (long long batch = 0; batch < batches; ++batch)
+    run(*train_, demos_, sequences_.data() + batch * B, true, sums);
+  CloneStats stats = stats_of(sums);
+  stats.samples = S * L_;
+  stats.minibatches = batches;
+  return stats;
+}
+
+CloneStats Cloner::evaluate(const Demonstrations& other) {
+  if (other.obs_bytes != demos_.obs_bytes || other.action_size != demos_.action_size ||
+      other.targets.rows() != demos_.targets.rows())
+    throw std::invalid_argument("behaviour cloning: demonstrations of another env to evaluate");
+  if (&other != evaluated_ || other.size() != evaluated_size_) {
+    evaluated_ = &other;
+    evaluated_size_ = other.size();
+    evaluation_sequences_ = sequences_of(other);
+    const long long tail = static_cast<long long>(evaluation_sequences_.size()) % train_->B;
+    tail_ = tail > 0 ? make_batch(static_cast<int>(tail)) : nullptr;
+  }
+  const long long S = static_cast<long long>(evaluation_sequences_.size());
+  if (S == 0) throw std::invalid_argument("behaviour cloning: nothing to evaluate");
+  Sums sums;
+  const int B = train_->B;
+  long long s = 0;
+  for (; s + B <= S; s += B) run(*train_, other, evaluation_sequences_.data() + s, false, sums);
+  if (tail_) run(*tail_, other, evaluation_sequences_.data() + s, false, sums);
+  CloneStats stats = stats_of(sums);
+  stats.minibatches = (S + B - 1) / B;
+  return stats;
+}
+
+CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& o,
+                 common::Rng& rng, const std::function<void(const std::string&)>& progress) {
+  Cloner cloner(net, demos, o);
+  CloneStats stats;
+  long long minibatches = 0;
+  for (int epoch = 0; epoch < o.epochs; ++epoch) {
+    stats = cloner.epoch(rng);
+    minibatches += stats.minibatches;
+    stats.minibatches = minibatches;
     if (progress) {
       char line[160];
       std::snprintf(line, sizeof(line),

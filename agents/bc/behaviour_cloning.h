@@ -25,6 +25,7 @@
 
 #include "agents/core/policy.h"
 #include "agents/nn/actor_critic.h"
+#include "agents/nn/optimizer.h"
 #include "common/rng.h"
 #include "envs/core/env.h"
 #include "envs/core/registry.h"
@@ -81,6 +82,11 @@ Demonstrations record(const envs::EnvFactory& env_factory, const PolicyMaker& ex
                       const RecordOptions& options, const std::function<bool()>& stop,
                       const std::function<void(long long steps)>& progress = {});
 
+// What the actor fits: the likelihood of the demonstrated actions (cross-entropy for discrete
+// actions, the Gaussian's log-likelihood for Box ones), or for Box actions the mean squared or
+// absolute error of the Gaussian's mean (the policy's mode); the log-std is then left as it is.
+enum class ActionLoss { kLikelihood, kMse, kL1 };
+
 struct CloneOptions {
   int epochs = 10;
   int minibatch_size = 256;
@@ -88,22 +94,65 @@ struct CloneOptions {
   double vf_coef = 0.5;  // weight of the critics' squared error
   double max_grad_norm = 0.5;
   int bptt = 16;  // LSTM: steps per training sequence (divides minibatch_size)
+  ActionLoss loss = ActionLoss::kLikelihood;
 };
 
 struct CloneStats {
-  double nll = 0;         // mean negative log-likelihood of the expert's actions, last epoch
-  double value_loss = 0;  // mean 0.5 (V - G)^2 over the weighted samples, last epoch
-  double accuracy = 0;    // share of samples whose most likely action is the expert's
+  double nll = 0;          // mean negative log-likelihood of the expert's actions, last epoch
+  double action_loss = 0;  // the loss fitted (CloneOptions::loss): nll, mse or l1
+  double value_loss = 0;   // mean 0.5 (V - G)^2 over the weighted samples, last epoch
+  double accuracy = 0;     // share of samples whose most likely action is the expert's
   long long samples = 0, minibatches = 0;
+};
+
+// Fits `net` epoch by epoch: shuffled minibatches of the demonstrations with a fresh Adam; an
+// LSTM network on sequences of bptt steps of one env from a zero state. Buffers are sized at
+// construction: epochs and evaluations do not allocate (an evaluation of new demonstrations
+// sizes its tail batch once). `net` and `demos` must outlive it.
+class Cloner {
+ public:
+  // Throws std::invalid_argument when the network's critics or actions do not fit the
+  // demonstrations, or a minibatch is no whole number of bptt chunks.
+  Cloner(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options);
+  ~Cloner();
+  Cloner(const Cloner&) = delete;
+  Cloner& operator=(const Cloner&) = delete;
+
+  // One pass over the demonstrations in minibatches (the last incomplete one left out).
+  CloneStats epoch(common::Rng& rng);
+  // The losses on `other` (e.g. a validation split, of the same env), the network unchanged.
+  CloneStats evaluate(const Demonstrations& other);
+  nn::Adam& optimizer() { return *adam_; }
+
+ private:
+  struct Batch;
+  struct Sums {
+    double nll = 0, regression = 0, value_loss = 0, weight = 0, correct = 0, samples = 0;
+  };
+  std::vector<long long> sequences_of(const Demonstrations& d) const;
+  std::unique_ptr<Batch> make_batch(int sequences) const;
+  // Forward (and with train, backward and an Adam step) on sequences [first, first + B).
+  void run(Batch& batch, const Demonstrations& d, const long long* first, bool train, Sums& sums);
+  CloneStats stats_of(const Sums& sums) const;
+
+  nn::ActorCritic& net_;
+  const Demonstrations& demos_;
+  CloneOptions options_;
+  int L_ = 1;
+  std::vector<long long> sequences_;  // first sample of each training sequence
+  std::unique_ptr<nn::Adam> adam_;
+  std::unique_ptr<Batch> train_, tail_;
+  const Demonstrations* evaluated_ = nullptr;  // what evaluation_sequences_ are of
+  long long evaluated_size_ = 0;
+  std::vector<long long> evaluation_sequences_;
 };
 
 // Merges the observations from sample `first` on into the network's normaliser (if it has one),
 // as PPO's rollouts would.
 void fit_normalizer(nn::ActorCritic& net, const Demonstrations& demos, long long first = 0);
 
-// Fits `net` (its critics must match the demonstrations' targets) to the demonstrations: epochs
-// of shuffled minibatches with a fresh Adam; an LSTM network on sequences of bptt steps of one
-// env from a zero state. `progress` (may be empty) gets a line per epoch.
+// Fits `net` (its critics must match the demonstrations' targets) to the demonstrations for
+// options.epochs epochs of a Cloner. `progress` (may be empty) gets a line per epoch.
 CloneStats clone(nn::ActorCritic& net, const Demonstrations& demos, const CloneOptions& options,
                  common::Rng& rng, const std::function<void(const std::string&)>& progress);
 

@@ -275,12 +275,14 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
     save_run_time(time_path, algo.update_index(),
                   {before.wall_s + seconds_since(start), result.rollout_s, result.update_s});
   };
-  const long long first_step = algo.global_step();
+  const long long first_step = algo.global_step(), first_update = algo.update_index();
   if (o.progress)
     o.progress((from_checkpoint ? "resuming " : "training ") + params.at("algo") + " on " +
                    o.env_id + ", seed " + std::to_string(o.seed) + ": " +
-                   std::to_string(algo.num_updates()) + " updates of " +
-                   std::to_string(algo.steps_per_update()) + " steps" +
+                   std::to_string(algo.num_updates()) + " updates" +
+                   (algo.steps_per_update() > 0
+                        ? " of " + std::to_string(algo.steps_per_update()) + " steps"
+                        : std::string(" (no env steps)")) +
                    (from_checkpoint ? " from update " + std::to_string(algo.update_index()) : "") +
                    " -> " + o.out.string(),
                true);
@@ -342,13 +344,23 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
       }
       const std::string note = algo.progress_note();
       char line[256];
-      std::snprintf(line, sizeof(line),
-                    "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s%s",
-                    algo.global_step(), total, 100.0 * double(algo.global_step()) / double(total),
-                    sps, duration_text(double(total - algo.global_step()) / sps).c_str(),
-                    recent_returns.empty() ? "-" : cell(mean_ret).c_str(),
-                    recent_costs.empty() ? "-" : cell(mean_cost).c_str(), note.empty() ? "" : " | ",
-                    note.c_str());
+      if (total > 0)
+        std::snprintf(line, sizeof(line),
+                      "step %lld/%lld (%.1f%%) | %.0f SPS | ETA %s | return %s | cost %s%s%s",
+                      algo.global_step(), total, 100.0 * double(algo.global_step()) / double(total),
+                      sps, duration_text(double(total - algo.global_step()) / sps).c_str(),
+                      recent_returns.empty() ? "-" : cell(mean_ret).c_str(),
+                      recent_costs.empty() ? "-" : cell(mean_cost).c_str(),
+                      note.empty() ? "" : " | ", note.c_str());
+      else  // a learner that takes no env steps (bc): progress and ETA by updates
+        std::snprintf(line, sizeof(line), "update %lld/%lld (%.1f%%) | ETA %s%s%s",
+                      algo.update_index(), algo.num_updates(),
+                      100.0 * double(algo.update_index()) / double(algo.num_updates()),
+                      duration_text(seconds_since(training_start) /
+                                    double(algo.update_index() - first_update) *
+                                    double(algo.num_updates() - algo.update_index()))
+                          .c_str(),
+                      note.empty() ? "" : " | ", note.c_str());
       o.progress(line, false);
     }
     if (stop) break;

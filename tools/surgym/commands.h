@@ -29,6 +29,8 @@ void add_select(CLI::App& app);
 void add_sweep(CLI::App& app);
 void add_report(CLI::App& app);
 void add_regress(CLI::App& app);
+// record-demos and describe-demos.
+void add_record_demos(CLI::App& app);
 
 // eval and video, callable by other commands (a sweep's runs evaluate and film their policy).
 struct EvalArgs : PolicyArgs {

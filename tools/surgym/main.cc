@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   surgym::tools::add_check_env(app);
   surgym::tools::add_video(app);
   surgym::tools::add_eval(app);
+  surgym::tools::add_record_demos(app);
   surgym::tools::add_train(app);
   surgym::tools::add_verify(app);
   surgym::tools::add_export(app);

@@ -667,6 +667,23 @@ void write_box_plot(const std::vector<BoxPanel>& panels, const std::filesystem::
 void plot_training_curves(const common::Table& log, const std::filesystem::path& png,
                           std::optional<double> cost_limit) {
   const std::vector<double> steps = log.values("global_step");
+  // A learner that takes no env steps (bc) has no episodes to plot: its losses per update.
+  const bool no_steps = std::all_of(steps.begin(), steps.end(), [](double v) { return v == 0; });
+  if (no_steps && !steps.empty() && log.column("update") >= 0) {
+    const std::vector<double> updates = log.values("update");
+    Panel p;
+    p.title = "losses";
+    p.x_label = "update";
+    p.y_label = "loss";
+    for (const char* column : {"losses/train_loss", "losses/validation_loss"})
+      if (log.column(column) >= 0)
+        p.series.push_back({.label = std::string(column).substr(7),
+                            .x = updates,
+                            .y = log.values(column),
+                            .colour = static_cast<int>(p.series.size())});
+    write_plot({p}, png);
+    return;
+  }
   // The raw values faded, under a moving average over the logged (finite) ones only, so a sparse
   // log (a value on updates where an episode ended) still gets a continuous smoothed curve.
   const auto curve = [&](const std::string& column, const std::string& what, int colour) {

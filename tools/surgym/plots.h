@@ -94,8 +94,10 @@ std::vector<double> moving_average(const std::vector<double>& y, int window);
 // The learning curves of one training run's log against global_step: charts/episodic_return,
 // and, if the log has a charts/episodic_cost column with data, the episodic cost with
 // `cost_limit` as a dashed line (if given). Each panel shows the raw values faded, with a moving
-// average over them. Throws std::runtime_error naming the column and the file if the log lacks
-// global_step or charts/episodic_return.
+// average over them. A log whose global_step is 0 throughout (a learner that takes no env
+// steps, bc) gets its losses/train_loss and losses/validation_loss against update instead.
+// Throws std::runtime_error naming the column and the file if the log lacks global_step or
+// charts/episodic_return.
 void plot_training_curves(const common::Table& log, const std::filesystem::path& png,
                           std::optional<double> cost_limit);
 
