@@ -290,6 +290,9 @@ nn::Checkpoint BcLearner::checkpoint(const envs::VectorEnv&, nlohmann::json head
   }
   const auto rng = rng_.state();
   out.put("rng", std::span(rng));
+  const auto& order = cloner_->order();
+  const std::vector<std::uint64_t> words(order.begin(), order.end());
+  out.put("order", words);
   return out;
 }
 
@@ -317,6 +320,9 @@ void BcLearner::resume(const nn::Checkpoint& ck, envs::VectorEnv&) {
                   ck.doubles("obs_count", 1)[0]);
   const auto rng = ck.words("rng", 4);
   rng_.set_state({rng[0], rng[1], rng[2], rng[3]});
+  auto& order = cloner_->order();
+  const auto words = ck.words("order", static_cast<long long>(order.size()));
+  std::copy(words.begin(), words.end(), order.begin());
   epoch_ = h.at("update").get<long long>();
   best_epoch_ = h.at("best_epoch").get<long long>();
   bad_epochs_ = h.at("bad_epochs").get<long long>();

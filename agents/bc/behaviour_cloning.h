@@ -123,6 +123,9 @@ class Cloner {
   // The losses on `other` (e.g. a validation split, of the same env), the network unchanged.
   CloneStats evaluate(const Demonstrations& other);
   nn::Adam& optimizer() { return *adam_; }
+  // The training sequences' order, which each epoch shuffles further (a checkpoint keeps it).
+  std::vector<long long>& order() { return sequences_; }
+  const std::vector<long long>& order() const { return sequences_; }
 
  private:
   struct Batch;

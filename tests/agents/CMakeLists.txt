@@ -13,3 +13,5 @@ surgym_test(sweep_manifest_test SOURCES sweep/manifest_test.cc LIBS surgym_sweep
 surgym_test(behaviour_cloning_test SOURCES bc/behaviour_cloning_test.cc LIBS surgym_bc surgym_training)
 surgym_test(agents_core_test SOURCES core/rollout_test.cc core/evaluation_test.cc
             LIBS surgym_agents_core surgym_suite)
+surgym_test(demo_file_test SOURCES demos/demo_file_test.cc LIBS surgym_demos PkgConfig::HDF5)
+surgym_test(bc_learner_test SOURCES bc/bc_learner_test.cc LIBS surgym_bc_learner surgym_training)

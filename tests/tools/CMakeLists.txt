@@ -141,6 +141,39 @@ cli_error(train_minibatch "minibatch_size 4096 is larger than the batch" train -
           --minibatch-size 4096 --out ${TMP}/train_bad)
 cli_error(train_unknown_flag "--bogus" train --env Fixture-v0 --bogus 1 --out ${TMP}/train_bad)
 cli_error(train_no_env "--env is required" train --out ${TMP}/train_bad)
+# Demonstration files: record-demos of any policy in any env (the Panda subtask's scripted
+# solution, a random policy on Fixture-v0), describe-demos reading them back, and bc training
+# on them; a run on another env, a run without a file and a file that is no HDF5 are refused.
+cli_success(record_demos_fixture
+            "Fixture-v0, policy random, 3 episodes, 60 steps.*mean length +20.0000.*wrote "
+            record-demos Fixture-v0 --policy random --episodes 3 --env-arg max_steps=20 --seed 7
+            --out ${TMP}/fixture_demos.h5)
+set_tests_properties(cli.record_demos_fixture PROPERTIES FIXTURES_SETUP cli_fixture_demos)
+cli_success(describe_demos_fixture
+            "Fixture-v0 \\(max_steps=20\\), policy random, 3 episodes, 60 steps\nobservation space  Box\\(\\[-1.5.*action space       Box\\(-1.0, 1.0, \\(2,\\), float32\\)"
+            describe-demos ${TMP}/fixture_demos.h5)
+set_tests_properties(cli.describe_demos_fixture PROPERTIES FIXTURES_REQUIRED cli_fixture_demos)
+cli_success(record_demos_panda
+            "PandaApproach-v0, policy scripted, 6 episodes.*final is_success +1.0000.*wrote "
+            record-demos PandaApproach-v0 --policy scripted --episodes 6
+            --out ${TMP}/approach_demos.h5)
+set_tests_properties(cli.record_demos_panda PROPERTIES FIXTURES_SETUP cli_approach_demos)
+cli_success(describe_demos_panda
+            "PandaApproach-v0, policy scripted, 6 episodes.*observation space  Dict\\(observation: Box"
+            describe-demos ${TMP}/approach_demos.h5)
+cli_success(train_bc_demos "training bc on PandaApproach-v0, seed 1: 5 updates \\(no env steps\\).*wrote .*final.ckpt"
+            train --env PandaApproach-v0 --algo bc --demos ${TMP}/approach_demos.h5 --epochs 5
+            --validation-fraction 0.2 --out ${TMP}/cli_train_bc_demos --resume)
+cli_error(train_bc_other_env
+          "demos: .*approach_demos.h5 holds demonstrations of PandaApproach-v0, this run's env is PandaReach-v0"
+          train --env PandaReach-v0 --algo bc --demos ${TMP}/approach_demos.h5
+          --out ${TMP}/train_bad)
+set_tests_properties(cli.describe_demos_panda cli.train_bc_demos cli.error.train_bc_other_env
+                     PROPERTIES FIXTURES_REQUIRED cli_approach_demos)
+cli_error(train_bc_no_demos "bc needs demos=FILE.h5" train --env Fixture-v0 --algo bc
+          --out ${TMP}/train_bad)
+cli_error(describe_demos_not_hdf5 "CMakeLists.txt: not an HDF5 file" describe-demos
+          ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
 cli_error(eval_not_checkpoint "not a surgym checkpoint" eval
           --checkpoint ${CMAKE_CURRENT_SOURCE_DIR}/not_a_colon.xml)
 cli_error(eval_missing_checkpoint "cannot open checkpoint" eval --checkpoint /nonexistent.ckpt)
