@@ -93,7 +93,10 @@ long long logged_step(const fs::path& run) {
 }
 
 double trained_fraction(const fs::path& run, const RunSpec& spec) {
-  return std::min(1.0, double(logged_step(run)) / std::stod(spec.params.at("total_steps")));
+  // A learner without an env-step budget (bc takes no env steps): no fraction to tell.
+  const auto total = spec.params.find("total_steps");
+  if (total == spec.params.end()) return 0;
+  return std::min(1.0, double(logged_step(run)) / std::stod(total->second));
 }
 
 int evaluation_episodes(const RunSpec& spec) {

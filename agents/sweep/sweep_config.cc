@@ -504,7 +504,8 @@ Sweep parse_sweep(const std::string& text, const std::string& source,
             }
             if (r.threads > learner_for(algo).num_envs(r.params))
               p.fail("threads", std::to_string(r.threads) + " exceeds num_envs " +
-                                    r.params.at("num_envs") + " of run " + r.name);
+                                    std::to_string(learner_for(algo).num_envs(r.params)) +
+                                    " of run " + r.name);
             r.evals.push_back({"", {}});
             for (const auto& target : eval.targets) {
               common::KeyValues args = e.args;
