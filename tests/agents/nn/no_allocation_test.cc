@@ -3,14 +3,18 @@
 // relatives with counting wrappers around glibc's own; libstdc++'s operator new lands here too.
 // AddressSanitizer replaces malloc itself: CMake leaves this test out of sanitizer builds.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cstdlib>
+#include <filesystem>
 #include <span>
 #include <vector>
 
+#include "agents/bc/bc_learner.h"
+#include "agents/demos/record.h"
 #include "agents/nn/conv2d.h"
 #include "agents/nn/gemm.h"
 #include "agents/nn/layer.h"
@@ -250,3 +254,38 @@ TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
 
 }  // namespace
 }  // namespace surgym::agents::nn
+
+namespace surgym::agents::bc {
+namespace {
+
+// An epoch of behavioural cloning from a file (train minibatches, the validation pass with its
+// smaller last batch), MLP and LSTM, after a warm-up epoch.
+TEST(NoAllocation, BcLearnerUpdate) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("surgym_no_alloc_bc_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const auto env = testing::toy_registry().make("Target-v0", {});
+  demos::DemoSet set = demos::demo_header(*env);
+  class Right : public Policy {
+    void act(const ObservationBatch&, std::span<double> action) override { action[0] = 2; }
+    std::string in_control() const override { return "right"; }
+  } right;
+  demos::record_demos(*env, right, {.episodes = 40, .seed = 0},
+                      [&](int, const demos::DemoEpisode& e) { set.episodes.push_back(e); });
+  demos::write_demos(dir / "right.h5", set);
+  for (const int lstm : {0, 8}) {
+    LearnerConfig c;
+    c.demos = (dir / "right.h5").string();
+    c.minibatch_size = 24;
+    c.bptt = 4;
+    c.lstm = lstm;
+    c.validation_fraction = 0.3;
+    c.patience = 0;
+    BcLearner learner(c, env->spec(), 1);
+    EXPECT_EQ(nn::allocations_after_warm_up([&] { learner.update(); }), 0u) << "lstm " << lstm;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace surgym::agents::bc
