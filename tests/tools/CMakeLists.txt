@@ -161,7 +161,7 @@ set_tests_properties(cli.record_demos_panda PROPERTIES FIXTURES_SETUP cli_approa
 cli_success(describe_demos_panda
             "PandaApproach-v0, policy scripted, 6 episodes.*observation space  Dict\\(observation: Box"
             describe-demos ${TMP}/approach_demos.h5)
-cli_success(train_bc_demos "training bc on PandaApproach-v0, seed 1: 5 updates \\(no env steps\\).*wrote .*final.ckpt"
+cli_success(train_bc_demos "trained 0 steps in .* \\(5 updates\\).*wrote .*final.ckpt.*curves.png"
             train --env PandaApproach-v0 --algo bc --demos ${TMP}/approach_demos.h5 --epochs 5
             --validation-fraction 0.2 --out ${TMP}/cli_train_bc_demos --resume)
 cli_error(train_bc_other_env
