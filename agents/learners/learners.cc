@@ -1,5 +1,6 @@
 #include "agents/learners/learners.h"
 
+#include "agents/bc/bc_learner.h"
 #include "agents/ddpg/ddpg.h"
 #include "agents/ppo/ppo_learner.h"
 
@@ -9,6 +10,7 @@ const std::vector<LearnerType>& learners() {
   static const std::vector<LearnerType> list = {
       ppo::learner_type(),
       ddpg::learner_type(),
+      bc::learner_type(),
   };
   return list;
 }

@@ -14,3 +14,5 @@ surgym_test(behaviour_cloning_test SOURCES bc/behaviour_cloning_test.cc LIBS sur
 surgym_test(agents_core_test SOURCES core/rollout_test.cc core/evaluation_test.cc
             LIBS surgym_agents_core surgym_suite)
 surgym_test(ddpg_test SOURCES ddpg/ddpg_test.cc LIBS surgym_ddpg surgym_training)
+surgym_test(demo_file_test SOURCES demos/demo_file_test.cc LIBS surgym_demos PkgConfig::HDF5)
+surgym_test(bc_learner_test SOURCES bc/bc_learner_test.cc LIBS surgym_bc_learner surgym_training)
