@@ -120,7 +120,7 @@ set_tests_properties(cli.eval_choreograph_checkpoint cli.error.choreograph_wrong
                      PROPERTIES FIXTURES_REQUIRED cli_panda_approach)
 # DDPG + HER on a goal env (a tiny budget), its deterministic actor evaluated; another
 # learner's hyper-parameter and an env that is not a goal env are refused.
-cli_success(train_ddpg_her "ddpg_her on PandaReach-v0.*wrote .*final.ckpt" train
+cli_success(train_ddpg_her "trained 400 steps .*wrote .*final.ckpt" train
             --env PandaReach-v0 --algo ddpg_her --epochs 2 --cycles 2 --batches 2 --batch-size 16
             --hidden 16 --eval-episodes 2 --threads 2 --out ${TMP}/cli_train_ddpg --resume)
 set_tests_properties(cli.train_ddpg_her PROPERTIES FIXTURES_SETUP cli_train_ddpg)
