@@ -1,4 +1,4 @@
 # The list of learners (one line each in learners.cc).
 add_library(surgym_learners learners.cc)
 surgym_target(surgym_learners)
-target_link_libraries(surgym_learners PUBLIC surgym_ppo surgym_agents_core)
+target_link_libraries(surgym_learners PUBLIC surgym_ppo surgym_a3c surgym_agents_core)

@@ -1,5 +1,6 @@
 #include "agents/learners/learners.h"
 
+#include "agents/a3c/a3c_learner.h"
 #include "agents/ppo/ppo_learner.h"
 
 namespace surgym::agents {
@@ -7,6 +8,7 @@ namespace surgym::agents {
 const std::vector<LearnerType>& learners() {
   static const std::vector<LearnerType> list = {
       ppo::learner_type(),
+      a3c::learner_type(),
   };
   return list;
 }
