@@ -40,6 +40,11 @@ if(SURGYM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+option(SURGYM_TSAN "Build with ThreadSanitizer (preset tsan: the A3C tests)" OFF)
+if(SURGYM_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
 find_package(mujoco REQUIRED)
 # Debian ships OpenCVConfig.cmake only in the meta package libopencv-dev, which pulls in 115

@@ -13,4 +13,5 @@ surgym_test(sweep_manifest_test SOURCES sweep/manifest_test.cc LIBS surgym_sweep
 surgym_test(behaviour_cloning_test SOURCES bc/behaviour_cloning_test.cc LIBS surgym_bc surgym_training)
 surgym_test(agents_core_test SOURCES core/rollout_test.cc core/evaluation_test.cc
             LIBS surgym_agents_core surgym_suite)
-surgym_test(a3c_test SOURCES a3c/a3c_test.cc LIBS surgym_a3c)
+# Label tsan: the tests the ThreadSanitizer preset (tsan) runs.
+surgym_test(a3c_test SOURCES a3c/a3c_test.cc LIBS surgym_a3c LABELS tsan)

@@ -118,6 +118,17 @@ cli_error(choreograph_wrong_expert
           --env-arg manipulate=${TMP}/cli_panda_approach/final.ckpt --episodes 1)
 set_tests_properties(cli.eval_choreograph_checkpoint cli.error.choreograph_wrong_expert
                      PROPERTIES FIXTURES_REQUIRED cli_panda_approach)
+# A3C, the high-level choreographer (2 workers on 2 threads, 16 choices), and its checkpoint
+# evaluated; PPO's hyper-parameters are no A3C flags.
+cli_success(train_a3c "trained 16 steps.*wrote .*final.ckpt" train --env PandaChoreograph-v0
+            --algo a3c --total-steps 16 --num-envs 2 --num-steps 8 --threads 2
+            --out ${TMP}/cli_train_a3c --resume --quiet)
+set_tests_properties(cli.train_a3c PROPERTIES FIXTURES_SETUP cli_train_a3c)
+cli_success(eval_a3c "PandaChoreograph-v0, policy .*final.ckpt, 2 episodes.*is_success" eval
+            --checkpoint ${TMP}/cli_train_a3c/final.ckpt --episodes 2)
+set_tests_properties(cli.eval_a3c PROPERTIES FIXTURES_REQUIRED cli_train_a3c)
+cli_error(train_a3c_ppo_flag "--minibatch-size: train: unknown argument 'minibatch_size'" train
+          --env PandaChoreograph-v0 --algo a3c --minibatch-size 32 --out ${TMP}/train_bad)
 # The CNN + LSTM policy on ColonNav-v0's images (small images, a tiny budget).
 cli_success(train_cnn_lstm "trained 128 steps" train --env ColonNav-v0 --env-arg image_size=32
             --env-arg max_steps=100 --lstm 16 --bptt 8 --total-steps 128 --num-envs 2
@@ -195,6 +206,12 @@ endforeach()
 # the CNN unit tests and the MLP smokes do not run: the asan test preset leaves them out (and
 # cli_verify.error.select_cnn, which needs E1's; verify.UnsupportedNetworksAreNamed stays).
 set_tests_properties(cli.sweep_E1_smoke cli.sweep_E2_E3_smoke PROPERTIES LABELS release-only)
+# A3C from a sweep file (tests/tools/sweeps/a3c.toml), from an empty directory.
+add_test(NAME cli.sweep_a3c_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/sweep_a3c)
+set_tests_properties(cli.sweep_a3c_clean PROPERTIES FIXTURES_SETUP clean_sweep_a3c)
+cli_success(sweep_a3c "sweep a3c_smoke: 2 done.*wrote the report" sweep
+            ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/a3c.toml --out ${TMP}/sweep_a3c)
+set_tests_properties(cli.sweep_a3c PROPERTIES FIXTURES_REQUIRED clean_sweep_a3c)
 # A published sweep's hash is pinned: a new hyper-parameter that changes it would make its
 # directory (docs/results/E5/ablations/E5_C3_grid) refuse to resume.
 cli_success(sweep_hash_pinned "sweep E5_C3_grid \\(hash 493335cf0ff0b2e2\\): 6 runs" sweep

@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "agents/a3c/a3c.h"
 #include "agents/nn/conv2d.h"
 #include "agents/nn/gemm.h"
 #include "agents/nn/layer.h"
@@ -246,6 +247,27 @@ TEST(NoAllocation, PpoCollectAndUpdateWithSplitCritics) {
               algo.update();
             }),
             0u);
+}
+
+// A whole A3C collect (every worker's segments: env steps, back-propagation, the shared Adam
+// step) of a recurrent and an MLP network on Target-v0, one worker thread.
+TEST(NoAllocation, A3cCollectAndUpdate) {
+  for (const int lstm : {0, 8}) {
+    a3c::Config c;
+    c.num_envs = 2;
+    c.num_steps = 16;
+    c.hidden = "16";
+    c.lstm = lstm;
+    envs::VectorEnv vector(testing::toy_registry().factory("Target-v0", {}), 2);
+    a3c::A3c algo(c, vector.spec(), 1);
+    algo.start(vector);
+    EXPECT_EQ(allocations_after_warm_up([&] {
+                algo.collect(vector);
+                algo.update();
+              }),
+              0u)
+        << "lstm " << lstm;
+  }
 }
 
 }  // namespace
