@@ -36,8 +36,8 @@
 namespace surgym::agents::a3c {
 
 // A3C's hyper-parameters: the thesis's for the choreographer (n-step 50, gamma 0.9, Adam lr
-// 1e-4, entropy 0.01), else those of the PyTorch A3C the thesis's code builds on (value loss
-// 0.5, gradient-norm clip 50).
+// 1e-4, entropy 0.01), else those of the common PyTorch A3C (ikostrikov/pytorch-a3c: value
+// loss 0.5, gradient-norm clip 50).
 struct Params {
   std::string algo = "a3c";
   long long total_steps = 20'000;
