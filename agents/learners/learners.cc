@@ -1,5 +1,6 @@
 #include "agents/learners/learners.h"
 
+#include "agents/a3c/a3c_learner.h"
 #include "agents/bc/bc_learner.h"
 #include "agents/ddpg/ddpg.h"
 #include "agents/ppo/ppo_learner.h"
@@ -11,6 +12,7 @@ const std::vector<LearnerType>& learners() {
       ppo::learner_type(),
       ddpg::learner_type(),
       bc::learner_type(),
+      a3c::learner_type(),
   };
   return list;
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "agents/core/network_policy.h"
+#include "agents/learners/learners.h"
 #include "agents/training/policy_checkpoint.h"
 #include "envs/colon/colon_nav_safe_env.h"
 #include "tests/agents/toy_env.h"
@@ -107,6 +108,27 @@ RunOptions toy_run(const fs::path& out, const std::string& algo = "lppo") {
   o.out = out;
   o.checkpoint_every = 3;
   return o;
+}
+
+// Runs, sweeps and the CLI call every part of a LearnerType: a learner added without one of
+// them would fail only when that part is first used.
+TEST(Learners, EachDefinesEveryPartAndItsAlgosOnce) {
+  std::vector<std::string> algos;
+  for (const auto& type : learners()) {
+    EXPECT_FALSE(type.algos.empty());
+    EXPECT_FALSE(type.summary.empty()) << type.algos.front();
+    for (bool defined :
+         {bool(type.describe), bool(type.parse), bool(type.complete), bool(type.make),
+          bool(type.network), bool(type.num_envs), bool(type.num_updates), bool(type.cost_limit)})
+      EXPECT_TRUE(defined) << type.algos.front();
+    const auto defaults = type.parse({{"algo", type.algos.front()}});
+    EXPECT_GE(type.num_updates(defaults), 1) << type.algos.front();
+    EXPECT_GE(type.num_envs(defaults), 1) << type.algos.front();
+    algos.insert(algos.end(), type.algos.begin(), type.algos.end());
+  }
+  std::sort(algos.begin(), algos.end());
+  EXPECT_EQ(std::adjacent_find(algos.begin(), algos.end()), algos.end());
+  EXPECT_EQ(algos, (std::vector<std::string>{"a3c", "bc", "ddpg_her", "lppo", "ppo"}));
 }
 
 TEST(TrainingRun, WritesItsFilesAndColumns) {
