@@ -237,7 +237,7 @@ set_tests_properties(cli.sweep_determinism PROPERTIES RUN_SERIAL TRUE)
 set_tests_properties(cli.sweep_determinism PROPERTIES LABELS release-only)
 # Each smoke sweep starts from an empty directory: a rerun in an old build tree would otherwise
 # find its runs done (or refuse a changed config's hash) and test nothing.
-foreach(experiment E1 E2_E3 E5 E6)
+foreach(experiment E1 E2_E3 E5 E6 E13)
   add_test(NAME cli.sweep_${experiment}_smoke_clean
            COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/sweep_${experiment}_smoke)
   set_tests_properties(cli.sweep_${experiment}_smoke_clean PROPERTIES

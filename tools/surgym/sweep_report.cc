@@ -218,7 +218,7 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
         add(e.at("label").get<std::string>(), metric, stats.at("mean").get<double>());
     for (const auto& column : r.log.columns)
       if (column == "charts/episodic_return" || column == "charts/episodic_cost" ||
-          column.rfind("episode/", 0) == 0)
+          column == "charts/success_rate" || column.rfind("episode/", 0) == 0)
         add(training, column.substr(column.find('/') + 1), final_mean(r.log, column));
   }
 
@@ -304,6 +304,51 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
     if (header) md << "\n";
   }
 
+  // Learners that evaluate as they train (ddpg_her): the env steps each run took to reach a
+  // success rate, the thesis's Table A.1 measure.
+  std::map<GroupKey, std::vector<const FinishedRun*>> evaluated;
+  for (const auto& r : runs)
+    if (r.log.column("charts/success_rate") >= 0)
+      evaluated[{r.spec.env_label, r.spec.algo, r.spec.grid_label}].push_back(&r);
+  if (!evaluated.empty()) {
+    md << "## Steps to a success rate\n\nThe env steps (global_step) at the first evaluation whose "
+          "charts/success_rate reached the level: the median over the runs that reached it, and "
+          "how many did.\n\n| trained on | algo | grid | runs | to 0.5 | to 0.9 | last success "
+          "rate (median) |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& [key, group] : evaluated) {
+      md << "| " << key.env << " | " << key.algo << " | " << (key.grid.empty() ? "-" : key.grid)
+         << " | " << group.size();
+      for (double level : {0.5, 0.9}) {
+        std::vector<double> reached;
+        for (const FinishedRun* r : group) {
+          const auto success = r->log.values("charts/success_rate");
+          const auto steps = r->log.values("global_step");
+          for (std::size_t i = 0; i < success.size(); ++i)
+            if (std::isfinite(success[i]) && success[i] >= level) {
+              reached.push_back(steps[i]);
+              break;
+            }
+        }
+        md << " | "
+           << (reached.empty() ? std::string("not reached")
+                               : number(sweep::summarize({reached}).median) + " (" +
+                                     std::to_string(reached.size()) + " of " +
+                                     std::to_string(group.size()) + ")");
+      }
+      std::vector<double> last;
+      for (const FinishedRun* r : group) {
+        const auto success = r->log.values("charts/success_rate");
+        for (auto it = success.rbegin(); it != success.rend(); ++it)
+          if (std::isfinite(*it)) {
+            last.push_back(*it);
+            break;
+          }
+      }
+      md << " | " << (last.empty() ? "-" : number(sweep::summarize({last}).median)) << " |\n";
+    }
+    md << "\n";
+  }
+
   // Plots.
   const auto returns = curve_panels(runs, "charts/episodic_return", "episodic return", false);
   const auto costs = curve_panels(runs, "charts/episodic_cost", "episodic cost", true);
@@ -320,7 +365,7 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
   for (const auto& evaluation : evaluations) {
     if (evaluation == training) continue;
     std::vector<BoxPanel> boxes;
-    for (const char* metric : {"success", "return", "cost", "normalized_distance"}) {
+    for (const char* metric : {"success", "is_success", "return", "cost", "normalized_distance"}) {
       BoxPanel panel;
       panel.title = metric;
       panel.y_label = metric;
