@@ -165,6 +165,15 @@ std::vector<Panel> curve_panels(const std::vector<FinishedRun>& runs, const std:
 
 }  // namespace
 
+std::optional<double> steps_to_success(const common::Table& log, double level) {
+  if (log.column("charts/success_rate") < 0) return std::nullopt;
+  const auto success = log.values("charts/success_rate");
+  const auto steps = log.values("global_step");
+  for (std::size_t i = 0; i < success.size(); ++i)
+    if (std::isfinite(success[i]) && success[i] >= level) return steps[i];
+  return std::nullopt;
+}
+
 ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
   const auto runs = load_runs(dir);
   if (runs.empty())
@@ -320,15 +329,8 @@ ReportSummary write_sweep_report(const fs::path& dir, const fs::path& out) {
          << " | " << group.size();
       for (double level : {0.5, 0.9}) {
         std::vector<double> reached;
-        for (const FinishedRun* r : group) {
-          const auto success = r->log.values("charts/success_rate");
-          const auto steps = r->log.values("global_step");
-          for (std::size_t i = 0; i < success.size(); ++i)
-            if (std::isfinite(success[i]) && success[i] >= level) {
-              reached.push_back(steps[i]);
-              break;
-            }
-        }
+        for (const FinishedRun* r : group)
+          if (const auto steps = steps_to_success(r->log, level)) reached.push_back(*steps);
         md << " | "
            << (reached.empty() ? std::string("not reached")
                                : number(sweep::summarize({reached}).median) + " (" +
