@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "agents/core/rollout.h"
+#include "agents/nn/checkpoint_sections.h"
 
 namespace surgym::agents::a3c {
 
@@ -315,16 +316,8 @@ nn::Checkpoint A3c::checkpoint(nlohmann::json header) const {
   header["update"] = update_;
   out.header = std::move(header);
   out.put("params", shared_->params());
-  out.put("adam_m", adam_->m());
-  out.put("adam_v", adam_->v());
-  const std::uint64_t adam_t = static_cast<std::uint64_t>(adam_->steps());
-  out.put("adam_t", std::span(&adam_t, 1));
-  if (const auto* norm = shared_->normalizer()) {
-    out.put("obs_mean", norm->mean());
-    out.put("obs_var", norm->var());
-    const double count = norm->count();
-    out.put("obs_count", std::span(&count, 1));
-  }
+  nn::put_adam(out, "adam", *adam_);
+  nn::put_normalizer(out, shared_->normalizer());
   std::vector<std::uint64_t> rng, episodes, lengths;
   std::vector<float> starts, h, c;
   std::vector<double> actions;
@@ -354,9 +347,7 @@ void A3c::initialize_from(const nn::Checkpoint& ck) {
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               shared_->architecture() + "'");
   shared_->set_params(ck.floats("params", static_cast<long long>(shared_->params().size())));
-  if (auto* norm = shared_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_normalizer(ck, shared_->normalizer());
 }
 
 void A3c::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
@@ -367,9 +358,7 @@ void A3c::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
                               "', this run is '" + params_.algo + "'");
   initialize_from(ck);
   const long long count = static_cast<long long>(shared_->params().size());
-  adam_->m() = ck.floats("adam_m", count);
-  adam_->v() = ck.floats("adam_v", count);
-  adam_->steps() = static_cast<long long>(ck.words("adam_t", 1)[0]);
+  nn::restore_adam(ck, "adam", *adam_);
   global_step_ = h.at("global_step").get<long long>();
   update_ = h.at("update").get<long long>();
   const long long H = shared_->lstm_size();

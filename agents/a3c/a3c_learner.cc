@@ -22,35 +22,13 @@ void A3cLearner::log_values(std::span<double> out) const {
 }
 
 LearnerType learner_type() {
-  LearnerType type;
-  type.algos = {"a3c"};
-  type.summary = "A3C, asynchronous advantage actor-critic (the thesis's high-level choreographer)";
-  type.describe = [] { return Config::schema().describe(); };
-  type.parse = [](const common::KeyValues& params) {
-    return Config::schema().to_key_values(Config::schema().parse(params));
-  };
-  type.complete = [](const common::KeyValues& params) {
-    const Config config = Config::schema().parse(params);
-    config.validate();
-    return Config::schema().to_key_values(config);
-  };
-  type.make = [](const common::KeyValues& params, const envs::EnvSpec& spec,
-                 std::uint64_t seed) -> std::unique_ptr<Learner> {
-    return std::make_unique<A3cLearner>(Config::schema().parse(params), spec, seed);
-  };
-  type.network = [](const common::KeyValues& params, const envs::EnvSpec& spec) {
-    const Config config = Config::schema().parse(params);
-    return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                             config.network(), 1);
-  };
-  type.num_envs = [](const common::KeyValues& params) {
-    return Config::schema().parse(params).num_envs;
-  };
-  type.num_updates = [](const common::KeyValues& params) {
-    return Config::schema().parse(params).num_updates();
-  };
-  type.cost_limit = [](const common::KeyValues&) -> std::optional<double> { return std::nullopt; };
-  return type;
+  return schema_learner<Config, A3cLearner>(
+      {"a3c"}, "A3C, asynchronous advantage actor-critic (the thesis's high-level choreographer)",
+      [](const Config& c, const envs::EnvSpec& spec) {
+        return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
+                                                 c.network(), 1);
+      },
+      [](const Config& c) { return c.num_envs; }, [](const Config& c) { return c.num_updates(); });
 }
 
 }  // namespace surgym::agents::a3c

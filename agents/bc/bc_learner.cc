@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "agents/nn/checkpoint_sections.h"
+
 namespace surgym::agents::bc {
 namespace {
 
@@ -209,9 +211,7 @@ bool BcLearner::prepare(const RunContext& context) {
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               net_->architecture() + "'");
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_normalizer(ck, net_->normalizer());
   best_params_.assign(net_->params().begin(), net_->params().end());
   return true;
 }
@@ -278,16 +278,8 @@ nn::Checkpoint BcLearner::checkpoint(const envs::VectorEnv&, nlohmann::json head
   out.put("best_params", best_params_);
   out.put("best_loss", std::span(&best_loss_, 1));
   const nn::Adam& adam = cloner_->optimizer();
-  out.put("adam_m", adam.m());
-  out.put("adam_v", adam.v());
-  const std::uint64_t adam_t = static_cast<std::uint64_t>(adam.steps());
-  out.put("adam_t", std::span(&adam_t, 1));
-  if (const auto* norm = net_->normalizer()) {
-    out.put("obs_mean", norm->mean());
-    out.put("obs_var", norm->var());
-    const double count = norm->count();
-    out.put("obs_count", std::span(&count, 1));
-  }
+  nn::put_adam(out, "adam", adam);
+  nn::put_normalizer(out, net_->normalizer());
   const auto rng = rng_.state();
   out.put("rng", std::span(rng));
   const auto& order = cloner_->order();
@@ -312,12 +304,8 @@ void BcLearner::resume(const nn::Checkpoint& ck, envs::VectorEnv&) {
   best_params_ = ck.floats("best_params", n);
   best_loss_ = ck.doubles("best_loss", 1)[0];
   nn::Adam& adam = cloner_->optimizer();
-  adam.m() = ck.floats("adam_m", n);
-  adam.v() = ck.floats("adam_v", n);
-  adam.steps() = static_cast<long long>(ck.words("adam_t", 1)[0]);
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_adam(ck, "adam", adam);
+  nn::restore_normalizer(ck, net_->normalizer());
   const auto rng = ck.words("rng", 4);
   rng_.set_state({rng[0], rng[1], rng[2], rng[3]});
   auto& order = cloner_->order();
@@ -330,35 +318,16 @@ void BcLearner::resume(const nn::Checkpoint& ck, envs::VectorEnv&) {
 }
 
 LearnerType learner_type() {
-  LearnerType type;
-  type.algos = {"bc"};
-  type.summary = "behavioural cloning of a demonstration file (--demos FILE.h5)";
-  type.describe = [] { return LearnerConfig::schema().describe(); };
-  type.parse = [](const common::KeyValues& params) {
-    return LearnerConfig::schema().to_key_values(LearnerConfig::schema().parse(params));
-  };
-  type.complete = [](const common::KeyValues& params) {
-    const LearnerConfig config = LearnerConfig::schema().parse(params);
-    config.validate();
-    return LearnerConfig::schema().to_key_values(config);
-  };
-  type.make = [](const common::KeyValues& params, const envs::EnvSpec& spec,
-                 std::uint64_t seed) -> std::unique_ptr<Learner> {
-    return std::make_unique<BcLearner>(LearnerConfig::schema().parse(params), spec, seed);
-  };
-  type.network = [](const common::KeyValues& params, const envs::EnvSpec& spec) {
-    const LearnerConfig config = LearnerConfig::schema().parse(params);
-    return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                             config.network(), 1);
-  };
-  // No env steps: one env, which the run makes and never steps.
-  type.num_envs = [](const common::KeyValues&) { return 1; };
-  // At most: early stopping may end the run sooner.
-  type.num_updates = [](const common::KeyValues& params) {
-    return static_cast<long long>(LearnerConfig::schema().parse(params).epochs);
-  };
-  type.cost_limit = [](const common::KeyValues&) -> std::optional<double> { return std::nullopt; };
-  return type;
+  return schema_learner<LearnerConfig, BcLearner>(
+      {"bc"}, "behavioural cloning of a demonstration file (--demos FILE.h5)",
+      [](const LearnerConfig& c, const envs::EnvSpec& spec) {
+        return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
+                                                 c.network(), 1);
+      },
+      // No env steps: one env, which the run makes and never steps; at most `epochs` updates
+      // (early stopping may end the run sooner).
+      [](const LearnerConfig&) { return 1; },
+      [](const LearnerConfig& c) { return static_cast<long long>(c.epochs); });
 }
 
 }  // namespace surgym::agents::bc

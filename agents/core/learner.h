@@ -99,4 +99,46 @@ struct LearnerType {
   std::function<std::optional<double>(const common::KeyValues& params)> cost_limit;
 };
 
+// A LearnerType whose hyper-parameters are the fields of `Config` (its static schema(), and a
+// validate() that throws common::ConfigError for what is wrong across fields) and whose learner
+// is L(config, spec, seed): describe, parse, complete and make come from those; the other parts
+// are functions of the parsed config. No cost limit unless one is given.
+template <class Config, class L>
+LearnerType schema_learner(
+    std::vector<std::string> algos, std::string summary,
+    std::function<std::unique_ptr<nn::ActorCritic>(const Config&, const envs::EnvSpec&)> network,
+    std::function<int(const Config&)> num_envs, std::function<long long(const Config&)> num_updates,
+    std::function<std::optional<double>(const Config&)> cost_limit = {}) {
+  const auto parse = [](const common::KeyValues& params) { return Config::schema().parse(params); };
+  LearnerType type;
+  type.algos = std::move(algos);
+  type.summary = std::move(summary);
+  type.describe = [] { return Config::schema().describe(); };
+  type.parse = [parse](const common::KeyValues& params) {
+    return Config::schema().to_key_values(parse(params));
+  };
+  type.complete = [parse](const common::KeyValues& params) {
+    const Config config = parse(params);
+    config.validate();
+    return Config::schema().to_key_values(config);
+  };
+  type.make = [parse](const common::KeyValues& params, const envs::EnvSpec& spec,
+                      std::uint64_t seed) -> std::unique_ptr<Learner> {
+    return std::make_unique<L>(parse(params), spec, seed);
+  };
+  type.network = [parse, network](const common::KeyValues& params, const envs::EnvSpec& spec) {
+    return network(parse(params), spec);
+  };
+  type.num_envs = [parse, num_envs](const common::KeyValues& params) {
+    return num_envs(parse(params));
+  };
+  type.num_updates = [parse, num_updates](const common::KeyValues& params) {
+    return num_updates(parse(params));
+  };
+  type.cost_limit = [parse, cost_limit](const common::KeyValues& params) {
+    return cost_limit ? cost_limit(parse(params)) : std::optional<double>();
+  };
+  return type;
+}
+
 }  // namespace surgym::agents

@@ -9,6 +9,7 @@
 
 #include "agents/core/evaluation.h"
 #include "agents/core/network_policy.h"
+#include "agents/nn/checkpoint_sections.h"
 #include "agents/nn/network_params.h"
 
 namespace surgym::agents::ddpg {
@@ -182,9 +183,7 @@ bool DdpgHer::prepare(const RunContext& context) {
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               actor_->architecture() + "'");
   actor_->set_params(ck.floats("params", static_cast<long long>(actor_->params().size())));
-  if (auto* norm = actor_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_normalizer(ck, actor_->normalizer());
   target_actor_->set_params(actor_->params());
   if (ck.header.value("algo", "") == config_.algo) {
     const auto critic = ck.floats("critic_params", critic_params_.size());

@@ -64,6 +64,8 @@ struct Config {
   int eval_episodes = 100;
 
   static const common::ConfigSchema<Config>& schema();
+  // Checks across fields (here: `hidden`); throws common::ConfigError.
+  void validate() const { hidden_sizes(); }
   // The actor's network config (throws common::ConfigError for a bad `hidden`).
   nn::NetworkConfig actor_network() const;
   std::vector<int> hidden_sizes() const;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "agents/nn/checkpoint_sections.h"
+
 namespace surgym::agents::lagrangian {
 
 const common::ConfigSchema<Params>& Params::schema() {
@@ -97,10 +99,7 @@ void Multiplier::step() {
 
 void Multiplier::save(nn::Checkpoint& out) const {
   out.put("lambda", param_);
-  out.put("lambda_adam_m", optimizer_.m());
-  out.put("lambda_adam_v", optimizer_.v());
-  const std::uint64_t steps = static_cast<std::uint64_t>(optimizer_.steps());
-  out.put("lambda_adam_t", std::span(&steps, 1));
+  nn::put_adam(out, "lambda_adam", optimizer_);
   if (!adam_) {
     const double pid[] = {pid_.integral, pid_.previous_cost, pid_.has_previous ? 1.0 : 0.0};
     out.put("lambda_pid", std::span(pid));
@@ -117,9 +116,7 @@ void Multiplier::save(nn::Checkpoint& out) const {
 void Multiplier::restore(const nn::Checkpoint& in) {
   param_ = in.floats("lambda", 1);
   lambda_ = param_[0];
-  optimizer_.m() = in.floats("lambda_adam_m", 1);
-  optimizer_.v() = in.floats("lambda_adam_v", 1);
-  optimizer_.steps() = static_cast<long long>(in.words("lambda_adam_t", 1)[0]);
+  nn::restore_adam(in, "lambda_adam", optimizer_);
   if (!adam_) {
     if (in.has("lambda_pid")) {
       const auto pid = in.doubles("lambda_pid", 3);

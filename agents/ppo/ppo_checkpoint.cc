@@ -1,6 +1,7 @@
 // PPO's checkpoints: everything a run needs to continue bitwise (network, optimiser,
 // normaliser, RNG, multiplier, the envs' journal), fine-tuning from another run's network, and
 // resuming.
+#include "agents/nn/checkpoint_sections.h"
 #include "agents/ppo/ppo.h"
 
 namespace surgym::agents::ppo {
@@ -16,16 +17,8 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
   header["lambda"] = multiplier_.lambda();
   out.header = std::move(header);
   out.put("params", net_->params());
-  out.put("adam_m", adam_->m());
-  out.put("adam_v", adam_->v());
-  const std::uint64_t adam_t = static_cast<std::uint64_t>(adam_->steps());
-  out.put("adam_t", std::span(&adam_t, 1));
-  if (const auto* norm = net_->normalizer()) {
-    out.put("obs_mean", norm->mean());
-    out.put("obs_var", norm->var());
-    const double count = norm->count();
-    out.put("obs_count", std::span(&count, 1));
-  }
+  nn::put_adam(out, "adam", *adam_);
+  nn::put_normalizer(out, net_->normalizer());
   const auto rng = rng_.state();
   out.put("rng", std::span(rng));
   multiplier_.save(out);
@@ -42,9 +35,7 @@ void Ppo::initialize_from(const nn::Checkpoint& ck) {
                               ck.header.value("architecture", "?") + "', this run needs '" +
                               net_->architecture() + "'");
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_normalizer(ck, net_->normalizer());
 }
 
 void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
@@ -56,12 +47,8 @@ void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
     throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
                               "' does not match this run's '" + net_->architecture() + "'");
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  adam_->m() = ck.floats("adam_m", static_cast<long long>(net_->params().size()));
-  adam_->v() = ck.floats("adam_v", static_cast<long long>(net_->params().size()));
-  adam_->steps() = static_cast<long long>(ck.words("adam_t", 1)[0]);
-  if (auto* norm = net_->normalizer())
-    norm->restore(ck.doubles("obs_mean", norm->size()), ck.doubles("obs_var", norm->size()),
-                  ck.doubles("obs_count", 1)[0]);
+  nn::restore_adam(ck, "adam", *adam_);
+  nn::restore_normalizer(ck, net_->normalizer());
   const auto rng = ck.words("rng", 4);
   rng_.set_state({rng[0], rng[1], rng[2], rng[3]});
   multiplier_.restore(ck);

@@ -54,39 +54,16 @@ std::string PpoLearner::progress_note() const {
 }
 
 LearnerType learner_type() {
-  LearnerType type;
-  type.algos = {"ppo", "lppo"};
-  type.summary = "PPO, and PPO-Lagrangian (cost critic and Lagrange multiplier)";
-  type.describe = [] { return Config::schema().describe(); };
-  type.parse = [](const common::KeyValues& params) {
-    return Config::schema().to_key_values(Config::schema().parse(params));
-  };
-  type.complete = [](const common::KeyValues& params) {
-    const Config config = Config::schema().parse(params);
-    config.validate();
-    return Config::schema().to_key_values(config);
-  };
-  type.make = [](const common::KeyValues& params, const envs::EnvSpec& spec,
-                 std::uint64_t seed) -> std::unique_ptr<Learner> {
-    return std::make_unique<PpoLearner>(Config::schema().parse(params), spec, seed);
-  };
-  type.network = [](const common::KeyValues& params, const envs::EnvSpec& spec) {
-    const Config config = Config::schema().parse(params);
-    return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
-                                             config.network(), config.lagrangian() ? 2 : 1);
-  };
-  type.num_envs = [](const common::KeyValues& params) {
-    return Config::schema().parse(params).num_envs;
-  };
-  type.num_updates = [](const common::KeyValues& params) {
-    return Config::schema().parse(params).num_updates();
-  };
-  type.cost_limit = [](const common::KeyValues& params) -> std::optional<double> {
-    const Config config = Config::schema().parse(params);
-    if (!config.lagrangian()) return std::nullopt;
-    return config.cost_limit;
-  };
-  return type;
+  return schema_learner<Config, PpoLearner>(
+      {"ppo", "lppo"}, "PPO, and PPO-Lagrangian (cost critic and Lagrange multiplier)",
+      [](const Config& c, const envs::EnvSpec& spec) {
+        return std::make_unique<nn::ActorCritic>(spec.observation_space, spec.action_space,
+                                                 c.network(), c.lagrangian() ? 2 : 1);
+      },
+      [](const Config& c) { return c.num_envs; }, [](const Config& c) { return c.num_updates(); },
+      [](const Config& c) {
+        return c.lagrangian() ? std::optional<double>(c.cost_limit) : std::nullopt;
+      });
 }
 
 }  // namespace surgym::agents::ppo

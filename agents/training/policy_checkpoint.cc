@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "agents/learners/learners.h"
+#include "agents/nn/checkpoint_sections.h"
 
 namespace surgym::agents::training {
 
@@ -33,10 +34,7 @@ std::unique_ptr<nn::ActorCritic> load_network(const CheckpointInfo& info,
                               "' does not fit " + spec.id + " as configured ('" +
                               net->architecture() + "')");
   net->set_params(info.checkpoint.floats("params", static_cast<long long>(net->params().size())));
-  if (auto* norm = net->normalizer())
-    norm->restore(info.checkpoint.doubles("obs_mean", norm->size()),
-                  info.checkpoint.doubles("obs_var", norm->size()),
-                  info.checkpoint.doubles("obs_count", 1)[0]);
+  nn::restore_normalizer(info.checkpoint, net->normalizer());
   return net;
 }
 
