@@ -341,23 +341,13 @@ nn::Checkpoint A3c::checkpoint(nlohmann::json header) const {
   return out;
 }
 
-void A3c::initialize_from(const nn::Checkpoint& ck) {
-  if (!shared_->accepts_architecture(ck.header.value("architecture", "")))
-    throw nn::CheckpointError("the checkpoint to start from has network '" +
-                              ck.header.value("architecture", "?") + "', this run needs '" +
-                              shared_->architecture() + "'");
-  shared_->set_params(ck.floats("params", static_cast<long long>(shared_->params().size())));
-  nn::restore_normalizer(ck, shared_->normalizer());
-}
+void A3c::initialize_from(const nn::Checkpoint& ck) { nn::initialize_from(ck, *shared_); }
 
 void A3c::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   check_envs(envs);
   const auto& h = ck.header;
-  if (h.value("algo", "") != params_.algo)
-    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
-                              "', this run is '" + params_.algo + "'");
+  nn::check_resume(ck, params_.algo, *shared_);
   initialize_from(ck);
-  const long long count = static_cast<long long>(shared_->params().size());
   nn::restore_adam(ck, "adam", *adam_);
   global_step_ = h.at("global_step").get<long long>();
   update_ = h.at("update").get<long long>();

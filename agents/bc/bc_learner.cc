@@ -206,12 +206,7 @@ BcLearner::BcLearner(const LearnerConfig& config, const envs::EnvSpec& spec, std
 bool BcLearner::prepare(const RunContext& context) {
   if (context.init_from.empty()) return true;
   const nn::Checkpoint ck = nn::Checkpoint::load(context.init_from);
-  if (!net_->accepts_architecture(ck.header.value("architecture", "")))
-    throw nn::CheckpointError("the checkpoint to start from has network '" +
-                              ck.header.value("architecture", "?") + "', this run needs '" +
-                              net_->architecture() + "'");
-  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  nn::restore_normalizer(ck, net_->normalizer());
+  nn::initialize_from(ck, *net_);
   best_params_.assign(net_->params().begin(), net_->params().end());
   return true;
 }
@@ -290,12 +285,7 @@ nn::Checkpoint BcLearner::checkpoint(const envs::VectorEnv&, nlohmann::json head
 
 void BcLearner::resume(const nn::Checkpoint& ck, envs::VectorEnv&) {
   const auto& h = ck.header;
-  if (h.value("algo", "") != config_.algo)
-    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
-                              "', this run is '" + config_.algo + "'");
-  if (!net_->accepts_architecture(h.value("architecture", "")))
-    throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
-                              "' does not match this run's '" + net_->architecture() + "'");
+  nn::check_resume(ck, config_.algo, *net_);
   if (h.value("demos_digest", "") != digest_)
     throw nn::CheckpointError("demos: " + config_.demos +
                               " is not the file this run started on (its samples differ)");

@@ -178,12 +178,7 @@ bool DdpgHer::prepare(const RunContext& context) {
   if (context.init_from.empty()) return true;
   // Fine-tuning: the actor, its normaliser and (from a ddpg_her run) the critic; targets follow.
   const nn::Checkpoint ck = nn::Checkpoint::load(context.init_from);
-  if (!actor_->accepts_architecture(ck.header.value("architecture", "")))
-    throw nn::CheckpointError("the checkpoint to start from has network '" +
-                              ck.header.value("architecture", "?") + "', this run needs '" +
-                              actor_->architecture() + "'");
-  actor_->set_params(ck.floats("params", static_cast<long long>(actor_->params().size())));
-  nn::restore_normalizer(ck, actor_->normalizer());
+  nn::initialize_from(ck, *actor_);
   target_actor_->set_params(actor_->params());
   if (ck.header.value("algo", "") == config_.algo) {
     const auto critic = ck.floats("critic_params", critic_params_.size());

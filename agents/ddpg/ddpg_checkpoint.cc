@@ -34,12 +34,7 @@ nn::Checkpoint DdpgHer::checkpoint(const envs::VectorEnv& envs, nlohmann::json h
 
 void DdpgHer::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   const auto& h = ck.header;
-  if (h.value("algo", "") != config_.algo)
-    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
-                              "', this run is '" + config_.algo + "'");
-  if (!actor_->accepts_architecture(h.value("architecture", "")))
-    throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
-                              "' does not match this run's '" + actor_->architecture() + "'");
+  nn::check_resume(ck, config_.algo, *actor_);
   const auto actor_size = static_cast<long long>(actor_->params().size());
   actor_->set_params(ck.floats("params", actor_size));
   target_actor_->set_params(ck.floats("target_actor_params", actor_size));

@@ -33,4 +33,23 @@ void restore_normalizer(const Checkpoint& in, RunningNormalizer* normalizer) {
                       in.doubles("obs_var", normalizer->size()), in.doubles("obs_count", 1)[0]);
 }
 
+void initialize_from(const Checkpoint& in, ActorCritic& net) {
+  if (!net.accepts_architecture(in.header.value("architecture", "")))
+    throw CheckpointError("the checkpoint to start from has network '" +
+                          in.header.value("architecture", "?") + "', this run needs '" +
+                          net.architecture() + "'");
+  net.set_params(in.floats("params", static_cast<long long>(net.params().size())));
+  restore_normalizer(in, net.normalizer());
+}
+
+void check_resume(const Checkpoint& in, const std::string& algo, const ActorCritic& net) {
+  const auto& h = in.header;
+  if (h.value("algo", "") != algo)
+    throw CheckpointError("checkpoint is for algo '" + h.value("algo", "?") + "', this run is '" +
+                          algo + "'");
+  if (!net.accepts_architecture(h.value("architecture", "")))
+    throw CheckpointError("checkpoint network '" + h.value("architecture", "?") +
+                          "' does not match this run's '" + net.architecture() + "'");
+}
+
 }  // namespace surgym::agents::nn

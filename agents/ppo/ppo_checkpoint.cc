@@ -29,23 +29,11 @@ nn::Checkpoint Ppo::checkpoint(const envs::VectorEnv& envs, nlohmann::json heade
   return out;
 }
 
-void Ppo::initialize_from(const nn::Checkpoint& ck) {
-  if (!net_->accepts_architecture(ck.header.value("architecture", "")))
-    throw nn::CheckpointError("the checkpoint to start from has network '" +
-                              ck.header.value("architecture", "?") + "', this run needs '" +
-                              net_->architecture() + "'");
-  net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
-  nn::restore_normalizer(ck, net_->normalizer());
-}
+void Ppo::initialize_from(const nn::Checkpoint& ck) { nn::initialize_from(ck, *net_); }
 
 void Ppo::resume(const nn::Checkpoint& ck, envs::VectorEnv& envs) {
   const auto& h = ck.header;
-  if (h.value("algo", "") != params_.algo)
-    throw nn::CheckpointError("checkpoint is for algo '" + h.value("algo", "?") +
-                              "', this run is '" + params_.algo + "'");
-  if (!net_->accepts_architecture(h.value("architecture", "")))
-    throw nn::CheckpointError("checkpoint network '" + h.value("architecture", "?") +
-                              "' does not match this run's '" + net_->architecture() + "'");
+  nn::check_resume(ck, params_.algo, *net_);
   net_->set_params(ck.floats("params", static_cast<long long>(net_->params().size())));
   nn::restore_adam(ck, "adam", *adam_);
   nn::restore_normalizer(ck, net_->normalizer());
