@@ -28,7 +28,8 @@ const std::vector<Benchmark>& all_benchmarks() {
        "raw/env time)",
        run_panda},
       {"learner",
-       "PPO update and CNN encoder fwd+bwd vs PyTorch CPU, one thread each (ratio = torch/ours)",
+       "PPO update, CNN encoder fwd+bwd and DDPG update vs PyTorch CPU, one thread each "
+       "(ratio = torch/ours); HER sampling",
        run_learner},
       {"verify",
        "formal verification of a trained ColonNavSafe-v0 policy's four properties, interval vs "
