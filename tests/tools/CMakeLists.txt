@@ -42,6 +42,9 @@ cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_
 set_tests_properties(cli.video PROPERTIES FIXTURES_SETUP cli_video)
 foreach(bench env-overhead vector-scaling render colon panda learner sweep)
   cli_success(bench_${bench} "ratio" bench ${bench} --quick --json ${TMP}/${bench}.json)
+  # A benchmark under the sanitizers times the sanitizers; the code it drives runs under them
+  # in its own tests.
+  set_tests_properties(cli.bench_${bench} PROPERTIES LABELS release-only)
 endforeach()
 
 cli_success(eval_oracle "normalized_distance.*wrote .*trajectory.png" eval ColonNav-v0
@@ -271,6 +274,9 @@ cli_error(report_empty "no finished run to report" report ${TMP})
 add_test(NAME cli.regress_curves
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh ${SURGYM}
                  ${PROJECT_SOURCE_DIR}/tests/regression/curves.toml ${TMP}/regress regress)
+# The goldens are the release build's bits; under the sanitizers cli.regress_ddpg_her runs the
+# same regress code on a shorter run.
+set_tests_properties(cli.regress_curves PROPERTIES LABELS release-only)
 # DDPG + HER's: a short PandaReach-v0 run that learns, from an empty directory.
 add_test(NAME cli.regress_ddpg_her_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/regress_ddpg_her)
 set_tests_properties(cli.regress_ddpg_her_clean PROPERTIES FIXTURES_SETUP clean_regress_ddpg_her)
@@ -403,6 +409,7 @@ set_tests_properties(cli_verify.error.no_property_file cli_verify.error.box_acti
                      FIXTURES_REQUIRED cli_train)
 cli_success(bench_verify_quick "theta_left +symbolic .*ratio = interval boxes / symbolic boxes"
             bench verify --quick --json ${TMP}/bench_verify.json)
+set_tests_properties(cli.bench_verify_quick PROPERTIES LABELS release-only)
 # select: Table 6.2 over a sweep's policies (the E5 smoke sweep's); a sweep of CNN policies
 # (E1's) cannot be verified: one line naming the run.
 set_tests_properties(cli.sweep_E5_smoke PROPERTIES FIXTURES_SETUP sweep_e5_smoke)
