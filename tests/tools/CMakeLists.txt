@@ -261,6 +261,13 @@ set_tests_properties(cli.sweep_a3c_clean PROPERTIES FIXTURES_SETUP clean_sweep_a
 cli_success(sweep_a3c "sweep a3c_smoke: 2 done.*wrote the report" sweep
             ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/a3c.toml --out ${TMP}/sweep_a3c)
 set_tests_properties(cli.sweep_a3c PROPERTIES FIXTURES_REQUIRED clean_sweep_a3c)
+# bc from a sweep file (tests/tools/sweeps/bc.toml): its demos path is relative to the directory
+# the sweep runs in, where cli.record_demos_panda writes the file.
+add_test(NAME cli.sweep_bc_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/sweep_bc)
+set_tests_properties(cli.sweep_bc_clean PROPERTIES FIXTURES_SETUP clean_sweep_bc)
+cli_success(sweep_bc "sweep bc_smoke: 2 done.*wrote the report" sweep
+            ${CMAKE_CURRENT_SOURCE_DIR}/sweeps/bc.toml --out ${TMP}/sweep_bc)
+set_tests_properties(cli.sweep_bc PROPERTIES FIXTURES_REQUIRED "clean_sweep_bc;cli_approach_demos")
 # A published sweep's hash is pinned: a new hyper-parameter that changes it would make its
 # directory (docs/results/E5/ablations/E5_C3_grid) refuse to resume.
 cli_success(sweep_hash_pinned "sweep E5_C3_grid \\(hash 493335cf0ff0b2e2\\): 6 runs" sweep
