@@ -267,10 +267,6 @@ void DdpgHer::update_normalizer() {
                             normalizer_batch_.size);
 }
 
-const Matrix& DdpgHer::critic_forward(nn::Sequential& net, nn::Sequential::Workspace& ws) {
-  return net.forward(critic_in_, ws);
-}
-
 void DdpgHer::train_batch() {
   if (!reward_env_) throw std::logic_error("ddpg_her: train_batch before start");
   sampler_.sample(replay_, *reward_env_, rng_, batch_);
@@ -300,7 +296,7 @@ void DdpgHer::train_batch() {
   actor_->forward(x_, B, {}, nullptr, nullptr, actor_ws_);
   critic_in_.topRows(inputs) = x_;
   critic_in_.bottomRows(A_) = actor_ws_.dist_out->array().tanh().matrix();
-  const Matrix& q_pi = critic_forward(critic_, critic_ws_);
+  const Matrix& q_pi = critic_.forward(critic_in_, critic_ws_);
   const auto u = critic_in_.bottomRows(A_);
   stats_.actor_loss =
       -q_pi.mean() + config_.action_l2 * static_cast<double>(u.array().square().mean());
@@ -315,7 +311,7 @@ void DdpgHer::train_batch() {
   // Critic: mean squared error to the targets, on the replayed actions.
   critic_grads_.setZero();
   critic_in_.bottomRows(A_) = Eigen::Map<const Matrix>(batch_.actions.data(), A_, B);
-  const Matrix& q = critic_forward(critic_, critic_ws_);
+  const Matrix& q = critic_.forward(critic_in_, critic_ws_);
   dq_ = (q - y_) * (2.0f / static_cast<float>(B));
   stats_.critic_loss = static_cast<double>((q - y_).array().square().mean());
   stats_.q_value = static_cast<double>(q.mean());

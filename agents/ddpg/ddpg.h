@@ -121,8 +121,6 @@ class DdpgHer : public Learner {
   void start_checks(envs::VectorEnv& envs);
   void evaluate_epoch();
   void update_normalizer();
-  // The critic on [stored observations; unit actions] (critic_in_ filled by the caller).
-  const nn::Matrix& critic_forward(nn::Sequential& net, nn::Sequential::Workspace& ws);
 
   Config config_;
   std::uint64_t seed_;

@@ -132,6 +132,10 @@ cli_success(eval_ddpg_her "PandaReach-v0, policy .*final.ckpt, 2 episodes.*is_su
 set_tests_properties(cli.eval_ddpg_her PROPERTIES FIXTURES_REQUIRED cli_train_ddpg)
 cli_error(train_ddpg_her_ppo_flag "--total-steps is not a hyper-parameter of ddpg_her \\(its are: --algo, --epochs"
           train --env PandaReach-v0 --algo ddpg_her --total-steps 100 --out ${TMP}/train_bad)
+cli_error(train_resume_other_algo
+          "--algo ddpg_her: the run in .*cli_train was trained with lppo; --resume continues it with lppo"
+          train --env Fixture-v0 --algo ddpg_her --out ${TMP}/cli_train --resume)
+set_tests_properties(cli.error.train_resume_other_algo PROPERTIES FIXTURES_REQUIRED cli_train)
 cli_error(train_ddpg_her_not_goal "ColonNavSafe-v0's observation .* is not a goal env's"
           train --env ColonNavSafe-v0 --algo ddpg_her --out ${TMP}/train_bad)
 # A3C, the high-level choreographer (2 workers on 2 threads, 16 choices), and its checkpoint

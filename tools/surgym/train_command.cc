@@ -86,6 +86,13 @@ void run_train(TrainArgs& a) {
       throw common::ConfigError("--algo: bad value '" + a.params["algo"] +
                                 "' for 'algo': expected one of: " + agents::algo_names());
     }
+    // A run continues with the learner that wrote it (the other's hyper-parameters mean nothing
+    // to this one).
+    const auto saved = given.find("algo");
+    if (resuming && saved != given.end() && saved->second != a.params["algo"])
+      throw common::ConfigError("--algo " + a.params["algo"] + ": the run in " + a.out +
+                                " was trained with " + saved->second +
+                                "; --resume continues it with " + saved->second);
     given["algo"] = a.params["algo"];
   }
   const agents::LearnerType& learner = agents::learner_of(given);
