@@ -153,7 +153,7 @@ class DdpgHer : public Learner {
   std::vector<std::string> columns_;
 
   // Scratch, sized once.
-  std::vector<float> obs_before_, unit_actions_, explore_;
+  std::vector<float> obs_before_, unit_actions_;
   std::vector<double> env_actions_;
   std::vector<std::byte> stored_;
   nn::Matrix x_, next_x_, critic_in_, target_in_, dq_, d_critic_in_, y_;
