@@ -42,6 +42,8 @@ class Renderer {
   // Geoms drawn in the last frame (after culling).
   int last_geom_count() const { return last_geom_count_; }
   void set_cull_distance(double metres) { settings_.cull_distance = metres; }
+  // What the next render() draws (geom and skin groups, ...): MuJoCo's defaults until changed.
+  mjvOption& options() { return option_; }
 
  private:
   void ensure_initialised();

@@ -9,6 +9,7 @@
 #include "envs/core/space.h"
 #include "envs/fixture/register.h"
 #include "envs/panda/register.h"
+#include "envs/tissue/register.h"
 
 namespace surgym::envs::suite {
 namespace {
@@ -63,6 +64,7 @@ const std::vector<Family>& families() {
       fixture::family(),
       colon::family(),
       panda::family(),
+      tissue::family(),
   };
   return list;
 }
