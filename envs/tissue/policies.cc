@@ -11,9 +11,10 @@
 namespace surgym::envs::tissue {
 namespace {
 
-// Below this distance to the tumour's centre the EE has passed the fat over it (the fat lies
-// ~14 mm above the centre): the retract env's expert, which does not observe the grasp, lifts.
-constexpr double kHeldDistance = 0.016;
+// Within this distance of the tumour's centre the EE has passed through the fat over it (the
+// fat rests on the tumour), so it holds it: the retract env's expert, which does not observe the
+// grasp, lifts.
+constexpr double kHeldDistance = Layout::kTumourRadius + 0.002;
 // Horizontal distance to the tumour at which the descent starts.
 constexpr double kAboveTolerance = 0.001;
 

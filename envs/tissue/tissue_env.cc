@@ -12,7 +12,7 @@ namespace {
 constexpr double kShaftRadius = 0.004;    // the instrument's 8 mm shaft
 constexpr double kJawOpen = 0.6;          // jaw angle when open (rad)
 // p0 is drawn in this box above the settled fat (the retract env) (m).
-constexpr double kStartLow[3] = {-0.04, -0.05, 0.068}, kStartHigh[3] = {0.04, 0.03, 0.095};
+constexpr double kStartLow[3] = {-0.04, -0.04, 0.068}, kStartHigh[3] = {0.04, 0.04, 0.095};
 
 const std::vector<std::string>& info_fields() {
   static const std::vector<std::string> fields = {

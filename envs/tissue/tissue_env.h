@@ -68,8 +68,8 @@ struct SafeCylinder {
   double centre[2], radius, z_low, z_high;
   bool contains(const double p[3]) const;
 };
-inline constexpr SafeCylinder kApproachWorkspace = {{0.0, -0.01}, 0.045, 0.035, 0.12};
-inline constexpr SafeCylinder kRetractWorkspace = {{0.01, 0.0}, 0.035, 0.035, 0.12};
+inline constexpr SafeCylinder kApproachWorkspace = {{0.0, 0.0}, 0.045, 0.03, 0.12};
+inline constexpr SafeCylinder kRetractWorkspace = {{-0.004, -0.015}, 0.03, 0.03, 0.12};
 
 envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& config);
 

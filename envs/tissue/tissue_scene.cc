@@ -7,22 +7,30 @@
 namespace surgym::envs::tissue {
 namespace {
 
+// How far the kidney's poles bend towards its hilum, as a fraction of its width.
+constexpr double kBend = 0.3;
+
+// Contacts act on the particles alone: spheres of 0.4 spacing keep the sheet between them from
+// sagging through the tumour (the skin rests up to ~2 mm above what it lies on).
+double contact_radius(int n) { return 0.4 * Layout::kFatSize / (n - 1); }
+
 // Skin vertices per particle spacing: the rendered fat is a bilinear refinement of the particle
 // grid (each skin vertex bound to up to four particles), smooth enough for the camera without
 // simulating more particles.
 constexpr int kSkinRefine = 2;
 
-// The kidney: an ellipsoid bent towards its hilum (+y, the spine's side) and indented there.
+// The kidney, in its own frame (long axis x, hilum +y; the geom turns it): an ellipsoid bent
+// towards its hilum and indented there.
 void write_kidney_mesh(std::ostringstream& x) {
   constexpr int kRings = 14, kSegments = 28;
-  const double a = Layout::kKidneyHalf[0], b = Layout::kKidneyHalf[1], c = Layout::kKidneyHalf[2];
+  const double a = Layout::kKidneyLong, b = Layout::kKidneyWide, c = Layout::kKidneyTall;
   x << "    <mesh name=\"kidney\" vertex=\"";
-  // Poles on the long axis (x), rings around it.
+  // Poles on the long axis, rings around it.
   auto vertex = [&](double u, double v) {
     const double px = a * std::cos(u), r = std::sin(u);
     double py = b * r * std::cos(v), pz = c * r * std::sin(v);
     const double along = px / a;
-    py += 0.3 * b * along * along;  // the ends bend towards the hilum
+    py += kBend * b * along * along;  // the poles bend towards the hilum
     if (py > 0) py -= 0.35 * b * std::exp(-along * along / 0.12) * (py / b);  // the hilum
     x << px << ' ' << py << ' ' << pz << ' ';
   };
@@ -45,20 +53,27 @@ void write_kidney_mesh(std::ostringstream& x) {
   x << "\"/>\n";
 }
 
-// The flat patch's particle (i, j) position.
+// Height of the kidney's upper surface at world (x, y) (the bent ellipsoid, without the hilum,
+// which only lowers it), or its centre height off its footprint.
+double kidney_top(double wx, double wy) {
+  const double along = wy / Layout::kKidneyLong;
+  const double across = (wx - kBend * Layout::kKidneyWide * along * along) / Layout::kKidneyWide;
+  const double inside = 1 - along * along - across * across;
+  return Layout::kKidneyCentre[2] + (inside > 0 ? Layout::kKidneyTall * std::sqrt(inside) : 0);
+}
+
+// Particle (i, j)'s start: on a regular grid over the kidney, a few millimetres above its
+// surface, so the patch settles from a nearly draped shape (it would slide off from a flat one).
 void particle_position(int n, int i, int j, double p[3]) {
   const double spacing = Layout::kFatSize / (n - 1);
   p[0] = -Layout::kFatSize / 2 + i * spacing;
-  p[1] = Layout::kFatBack - Layout::kFatSize + j * spacing;
-  p[2] = Layout::kFatHeight;
+  p[1] = -Layout::kFatSize / 2 + j * spacing;
+  p[2] = kidney_top(p[0], p[1]) + contact_radius(n) + 0.004;
 }
 
 void write_fat_bodies(std::ostringstream& x, const FatParameters& f) {
   const int n = f.grid;
-  // Contacts act on the particles alone: spheres of 0.4 spacing keep the sheet between them from
-  // sagging through the tumour (the skin rests up to ~2 mm above what it lies on).
   const double particle_mass = f.mass / (n * n);
-  const double contact_radius = 0.4 * Layout::kFatSize / (n - 1);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       double p[3];
@@ -70,7 +85,7 @@ void write_fat_bodies(std::ostringstream& x, const FatParameters& f) {
         for (const char* axis : {"1 0 0", "0 1 0", "0 0 1"})
           x << "      <joint type=\"slide\" axis=\"" << axis << "\" damping=\"" << f.damping
             << "\" group=\"" << kHiddenGroup << "\"/>\n";
-      x << "      <geom class=\"fat\" size=\"" << contact_radius << "\" mass=\"" << particle_mass
+      x << "      <geom class=\"fat\" size=\"" << contact_radius(n) << "\" mass=\"" << particle_mass
         << "\" friction=\"" << f.friction << " 0.005 0.0001\"/>\n";
       x << "      <site name=\"fat_" << i << '_' << j << "\" group=\"" << kHiddenGroup << "\"/>\n";
       x << "    </body>\n";
@@ -101,15 +116,21 @@ void write_fat_skin(std::ostringstream& x, const FatParameters& f) {
   const int n = f.grid, m = (n - 1) * kSkinRefine + 1;
   x << "    <skin name=\"fat\" material=\"fat\" inflate=\"" << Layout::kFatThickness / 2
     << "\" group=\"" << kFatSkinGroup << "\" vertex=\"";
+  // Each skin vertex bilinear in the particles' start positions, as its bones weigh them.
   for (int layer = 0; layer < 2; ++layer)
     for (int a = 0; a < m; ++a)
       for (int b = 0; b < m; ++b) {
-        double p0[3], p1[3];
-        particle_position(n, 0, 0, p0);
-        particle_position(n, n - 1, n - 1, p1);
-        const double u = double(a) / (m - 1), v = double(b) / (m - 1);
-        x << p0[0] + u * (p1[0] - p0[0]) << ' ' << p0[1] + v * (p1[1] - p0[1]) << ' ' << p0[2]
-          << ' ';
+        const int i = std::min(a / kSkinRefine, n - 2), j = std::min(b / kSkinRefine, n - 2);
+        const double u = double(a) / kSkinRefine - i, v = double(b) / kSkinRefine - j;
+        double p00[3], p10[3], p01[3], p11[3];
+        particle_position(n, i, j, p00);
+        particle_position(n, i + 1, j, p10);
+        particle_position(n, i, j + 1, p01);
+        particle_position(n, i + 1, j + 1, p11);
+        for (int k = 0; k < 3; ++k)
+          x << (1 - u) * (1 - v) * p00[k] + u * (1 - v) * p10[k] + (1 - u) * v * p01[k] +
+                   u * v * p11[k]
+            << ' ';
       }
   x << "\" face=\"";
   auto id = [&](int layer, int a, int b) { return layer * m * m + a * m + b; };
@@ -147,16 +168,16 @@ void write_fat_skin(std::ostringstream& x, const FatParameters& f) {
 }
 
 void write_anatomy(std::ostringstream& x) {
-  // The spinal column: vertebral bodies along x behind the kidney, discs between them.
-  const double y = Layout::kSpineY, z = Layout::kSpineZ;
+  // The spinal column: vertebral bodies along y, medial to the kidney (+x).
+  const double sx = Layout::kSpineX, sz = Layout::kSpineZ;
   for (int k = -4; k <= 4; ++k)
     x << "    <geom name=\"vertebra_" << k + 4 << "\" class=\"bone\" type=\"cylinder\" size=\"0.016 "
-      << "0.011\" pos=\"" << 0.026 * k << ' ' << y << ' ' << z << "\" zaxis=\"1 0 0\"/>\n";
-  // Two ribs from the column arching forward over the kidney's upper pole (+x).
+      << "0.011\" pos=\"" << sx << ' ' << 0.026 * k << ' ' << sz << "\" zaxis=\"0 1 0\"/>\n";
+  // Two ribs from the column arching laterally (-x) over the kidney's upper pole (+y).
   for (int r = 0; r < 2; ++r) {
-    const double rx = Layout::kRibX + 0.022 * r;
-    const double pts[4][3] = {{rx, y, z + 0.01}, {rx + 0.01, 0.04, 0.07},
-                              {rx + 0.015, 0.0, 0.08}, {rx + 0.02, -0.035, 0.07}};
+    const double ry = Layout::kRibY + 0.022 * r;
+    const double pts[4][3] = {{sx, ry, sz + 0.01}, {0.04, ry + 0.01, 0.07},
+                              {0.0, ry + 0.015, 0.08}, {-0.035, ry + 0.02, 0.07}};
     for (int s = 0; s < 3; ++s)
       x << "    <geom name=\"rib_" << r << '_' << s << "\" class=\"bone\" type=\"capsule\" "
         << "size=\"0.005\" fromto=\"" << pts[s][0] << ' ' << pts[s][1] << ' ' << pts[s][2] << ' '
@@ -204,14 +225,15 @@ std::string tissue_scene_xml(const SceneConfig& config) {
     << "material=\"bed\"/>\n"
     << "    <geom name=\"kidney\" class=\"organ\" type=\"mesh\" mesh=\"kidney\" pos=\""
     << Layout::kKidneyCentre[0] << ' ' << Layout::kKidneyCentre[1] << ' '
-    << Layout::kKidneyCentre[2] << "\" material=\"kidney\"/>\n"
+    << Layout::kKidneyCentre[2] << "\" axisangle=\"0 0 1 " << -std::numbers::pi / 2
+    << "\" material=\"kidney\"/>\n"
     << "    <geom name=\"tumour\" class=\"organ\" type=\"sphere\" size=\"" << Layout::kTumourRadius
     << "\" pos=\"" << Layout::kTumourCentre[0] << ' ' << Layout::kTumourCentre[1] << ' '
     << Layout::kTumourCentre[2] << "\" material=\"tumour\"/>\n"
     << "    <camera name=\"front\" pos=\"" << Layout::kCameraPos[0] << ' ' << Layout::kCameraPos[1]
     << ' ' << Layout::kCameraPos[2] << "\" fovy=\"" << Layout::kCameraFovy
     << "\" mode=\"targetbody\" target=\"tumour_mark\"/>\n"
-    << "    <camera name=\"side\" pos=\"0.22 -0.12 0.16\" fovy=\"45\" mode=\"targetbody\" "
+    << "    <camera name=\"side\" pos=\"-0.2 -0.14 0.16\" fovy=\"45\" mode=\"targetbody\" "
     << "target=\"tumour_mark\"/>\n"
     << "    <body name=\"tumour_mark\" pos=\"" << Layout::kTumourCentre[0] << ' '
     << Layout::kTumourCentre[1] << ' ' << Layout::kTumourCentre[2] << "\"/>\n"
@@ -231,11 +253,14 @@ std::string tissue_scene_xml(const SceneConfig& config) {
   x << "  </worldbody>\n  <tendon>\n";
   write_fat_springs(x, f);
   x << "  </tendon>\n  <equality>\n";
-  // The grasp: the jaw holds one particle where it was when the jaw closed (envs/tissue/fat.h).
+  // The grasp: the jaw holds one particle where it was when the jaw closed (tissue_sim.h). Nearly
+  // hard: a soft constraint's force scales with the particle's small mass, and the springs of a
+  // stretched patch would pull the particle centimetres out of the jaw.
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n - 1; ++j)
       x << "    <connect name=\"grasp_" << i << '_' << j << "\" body1=\"grasp\" body2=\"fat_"
-        << i << '_' << j << "\" anchor=\"0 0 0\" active=\"false\"/>\n";
+        << i << '_' << j << "\" anchor=\"0 0 0\" active=\"false\" solref=\"0.004 1\" "
+        << "solimp=\"0.9999 0.9999 0.001\"/>\n";
   x << "  </equality>\n  <asset>\n";
   write_fat_skin(x, f);
   x << "  </asset>\n</mujoco>\n";

@@ -3,10 +3,11 @@
 // upper face), a 90 x 90 mm patch of perirenal fat pinned along its back edge, the da Vinci PSM
 // (models/tissue/psm.xml) and, for the safe env, a spinal column and ribs (Fig 9.1).
 //
-// Frame (m): z up; the kidney's long axis along x; the camera that measures tumour exposure
-// looks along +y from the front; the fat's attachment is its back edge (y = +45 mm), so lifting
-// its free front edge exposes the tumour. The spine runs along x behind the kidney (+y side),
-// the ribs arch over its upper pole (+x side).
+// Frame (m): z up; the kidney's long axis along y, its upper pole at +y, its hilum and the
+// spine at +x; the camera that measures tumour exposure looks along +y from the front; the fat
+// lies on the kidney, attached along its back edge (y = +45 mm, over the upper pole) and free at
+// the front, where it covers the tumour: lifting the free edge exposes it. The ribs arch over
+// the upper pole.
 //
 // The fat is a mass-spring sheet of our own rather than a `composite` grid: particles on three
 // slide joints each, linked by structural, shear and bending springs (tendon stiffness). Springs
@@ -33,27 +34,29 @@ struct FatParameters {
 
 // Where things are (m). The tumour, the target p_T and the workspace are fixed (thesis 8.3.2).
 struct Layout {
+  // The kidney: semi-axes along its long axis (world y), across (x, its hilum faces +x, the
+  // spine's side) and up (z).
   static constexpr double kKidneyCentre[3] = {0, 0, 0.025};
-  static constexpr double kKidneyHalf[3] = {0.055, 0.03, 0.025};  // semi-axes of the bean
-  static constexpr double kTumourCentre[3] = {0.012, -0.012, 0.043};
+  static constexpr double kKidneyLong = 0.055, kKidneyWide = 0.03, kKidneyTall = 0.025;
+  // The tumour: on the kidney's upper face near its lower pole (-y), under the fat's free edge.
+  static constexpr double kTumourCentre[3] = {-0.004, -0.03, 0.041};
   static constexpr double kTumourRadius = 0.009;
-  static constexpr double kFatSize = 0.09;        // side of the square patch
+  static constexpr double kFatSize = 0.09;        // side of the square patch, centred on the kidney
   static constexpr double kFatThickness = 0.003;  // particle diameter (thesis: 3 mm)
-  static constexpr double kFatHeight = 0.058;     // the flat patch's start; the pins stay there
-  static constexpr double kFatBack = 0.035;       // y of the attachment edge (x spans +-45 mm)
-  // The fixed target p_T of the retraction: above the kidney, towards the attachment.
-  static constexpr double kTarget[3] = {0.01, 0.015, 0.095};
+  // The fixed target p_T of the retraction: above the tumour and behind it, so the lifted flap
+  // hangs behind the tumour as the front camera sees it.
+  static constexpr double kTarget[3] = {-0.004, 0.0, 0.095};
   // The EE workspace (positions are normalised to it): the box the PSM reaches with the
-  // tool's fixed orientation, above the floor.
-  static constexpr double kWorkLow[3] = {-0.06, -0.06, 0.005};
-  static constexpr double kWorkHigh[3] = {0.06, 0.06, 0.125};
-  // The tumour-exposure camera: in front of the kidney, looking at the tumour.
-  static constexpr double kCameraPos[3] = {0.012, -0.16, 0.10};
+  // tool's fixed orientation, above the bed.
+  static constexpr double kWorkLow[3] = {-0.06, -0.07, 0.005};
+  static constexpr double kWorkHigh[3] = {0.06, 0.07, 0.125};
+  // The tumour-exposure camera: in front of the kidney's lower pole, looking at the tumour.
+  static constexpr double kCameraPos[3] = {-0.004, -0.17, 0.10};
   static constexpr double kCameraFovy = 30;  // deg
   // The PSM's remote centre of motion: the port, above and in front of the kidney.
   static constexpr double kRcmPos[3] = {0, -0.11, 0.17};
-  // The safe scene's rigid anatomy: the spine's axis (along x) and the ribs' start.
-  static constexpr double kSpineY = 0.075, kSpineZ = 0.02, kRibX = 0.07;
+  // The safe scene's rigid anatomy: the spine's axis (along y, medial: +x) and its ribs' start.
+  static constexpr double kSpineX = 0.075, kSpineZ = 0.02, kRibY = 0.06;
 };
 
 struct SceneConfig {
