@@ -5,3 +5,5 @@ target_compile_definitions(psm_test PRIVATE SURGYM_MODELS_DIR="${PROJECT_SOURCE_
 
 # --- The tissue-retraction envs -------------------------------------------------------------
 surgym_test(tissue_env_test SOURCES tissue_env_test.cc LIBS surgym_tissue_family)
+surgym_test(tissue_properties_test SOURCES tissue_properties_test.cc
+  LIBS surgym_tissue surgym_suite surgym_verify)
