@@ -11,7 +11,7 @@ std::vector<EpisodeRow> evaluate(envs::Env& env, Policy& policy, const Evaluatio
   std::vector<EpisodeRow> rows;
   for (int e = 0; e < options.episodes && !stop(); ++e) {
     const std::uint64_t seed = options.seed + static_cast<std::uint64_t>(e);
-    env.reset(seed, obs, info);
+    env.reset(seed, options.reset_options ? options.reset_options(e) : envs::Options{}, obs, info);
     policy.reset(0);
     if (hooks.on_reset) hooks.on_reset(e, seed);
     EvaluationStep s;

@@ -21,6 +21,8 @@ struct EvaluationOptions {
   // Whether `stop` is asked before every step too (it ends the episode there), or only before
   // each episode.
   bool stop_within_episodes = false;
+  // Optional: each episode's reset options (e.g. the start of a grid of starts).
+  std::function<envs::Options(int episode)> reset_options;
 };
 
 // What a hook sees after each step.

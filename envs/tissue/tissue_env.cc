@@ -97,6 +97,11 @@ bool SafeCylinder::contains(const double p[3]) const {
   return dx * dx + dy * dy <= radius * radius && p[2] >= z_low && p[2] <= z_high;
 }
 
+std::array<double, 3> TeGrid::start(int row, int column) const {
+  return {x_low + (column + 0.5) * (x_high - x_low) / columns,
+          y_low + (row + 0.5) * (y_high - y_low) / rows, kTeGridHeight};
+}
+
 const common::ConfigSchema<TissueRetractConfig>& TissueRetractConfig::schema() {
   static const auto schema = tissue_schema<TissueRetractConfig>("TissueRetract-v0");
   return schema;

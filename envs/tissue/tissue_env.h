@@ -71,6 +71,18 @@ struct SafeCylinder {
 inline constexpr SafeCylinder kApproachWorkspace = {{0.0, 0.0}, 0.045, 0.03, 0.12};
 inline constexpr SafeCylinder kRetractWorkspace = {{-0.004, -0.015}, 0.03, 0.03, 0.12};
 
+// The starts of a tumour-exposure map: a grid of columns x rows cells over the fat (Fig 8.8's 7 x 7;
+// the safe env's 5 x 5 of Fig 9.4 covers the approach workspace, the same square), one start at
+// each cell's centre at kTeGridHeight; row 0 lies at the front (-y), the attachment behind the
+// last row.
+struct TeGrid {
+  int columns = 7, rows = 7;
+  double x_low = -Layout::kFatSize / 2, x_high = Layout::kFatSize / 2;
+  double y_low = -Layout::kFatSize / 2, y_high = Layout::kFatSize / 2;
+  static constexpr double kTeGridHeight = 0.08;
+  std::array<double, 3> start(int row, int column) const;
+};
+
 envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& config);
 
 class TissueEnv : public envs::Env {
