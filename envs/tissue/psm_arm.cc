@@ -113,4 +113,21 @@ bool PsmArm::reachable(const double world_position[3]) const {
   return solve_tip(world_position, q).within_limits;
 }
 
+bool PsmArm::box_reachable(const double lo[3], const double hi[3], int samples,
+                           double* unreachable) const {
+  if (samples < 2)
+    throw std::invalid_argument("box_reachable: samples " + std::to_string(samples) + " < 2");
+  for (int i = 0; i < samples; ++i)
+    for (int j = 0; j < samples; ++j)
+      for (int k = 0; k < samples; ++k) {
+        const int index[3] = {i, j, k};
+        double p[3];
+        for (int a = 0; a < 3; ++a) p[a] = lo[a] + (hi[a] - lo[a]) * index[a] / (samples - 1);
+        if (reachable(p)) continue;
+        if (unreachable != nullptr) mju_copy3(unreachable, p);
+        return false;
+      }
+  return true;
+}
+
 }  // namespace surgym::envs::tissue

@@ -42,6 +42,11 @@ class PsmArm {
   PsmIkResult solve_tip(const double world_position[3], PsmJoints& q_out) const;
   // Whether solve_tip finds joints within the limits.
   bool reachable(const double world_position[3]) const;
+  // Whether every point of a samples^3 grid over the world box [lo, hi] (corners included,
+  // samples >= 2) is reachable; the first that is not goes to `unreachable` when not null. For
+  // checking an env's Cartesian workspace once, at construction.
+  bool box_reachable(const double lo[3], const double hi[3], int samples,
+                     double* unreachable = nullptr) const;
 
  private:
   enum Body { kStage, kCarriage, kShaft, kWrist, kJawA, kJawB, kTip, kBodies };

@@ -166,12 +166,9 @@ PsmIkResult psm_inverse(const double tip_position[3], const double tip_rotation[
       candidate[1] = std::atan2(-u[1], std::hypot(u[0], u[2]));
       candidate[2] = side * r - kPitchPointOffset;
 
-      PsmFrames outer;
-      PsmJoints partial = candidate;
-      partial[3] = partial[4] = partial[5] = 0;
-      psm_forward(partial, outer);
-      const Mat3& r03 = outer.link[2].rotation;
-      const Mat3 r36 = mul_transposed(r03, r06);
+      Pose frame3;
+      for (int j = 0; j < 3; ++j) frame3 = dh_step(frame3, kPsmDh[j], candidate[j]);
+      const Mat3 r36 = mul_transposed(frame3.rotation, r06);
       // Third column of R36: (cos q4 cos q5, sin q4 cos q5, -sin q5); third row: (cos q5 sin
       // q6, cos q5 cos q6, -sin q5); and cos q5 = x5 . shaft.
       const double cos5 = dot(x5, u);

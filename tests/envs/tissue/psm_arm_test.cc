@@ -132,6 +132,23 @@ TEST_F(PsmArmTest, SolveTipHoldsTheToolOrientation) {
   EXPECT_FALSE(arm.reachable(deep));
 }
 
+TEST_F(PsmArmTest, ChecksAWorkspaceBox) {
+  load();
+  PsmArm arm(model_.get(), data_.get());
+  const std::array<double, 3> c = arm.tip_position();
+  const double lo[3] = {c[0] - 0.045, c[1] - 0.045, c[2] - 0.03};
+  const double hi[3] = {c[0] + 0.045, c[1] + 0.045, c[2] + 0.03};
+  EXPECT_TRUE(arm.box_reachable(lo, hi, 5));
+  // 200 mm beyond the tip along the shaft: past the insertion range.
+  mj_kinematics(model_.get(), data_.get());
+  const double* shaft = data_->xmat + 9 * body("psm_shaft");
+  const double far[3] = {c[0] + 0.2 * shaft[2], c[1] + 0.2 * shaft[5], c[2] + 0.2 * shaft[8]};
+  double bad[3] = {0, 0, 0};
+  EXPECT_FALSE(arm.box_reachable(lo, far, 3, bad));
+  EXPECT_FALSE(arm.reachable(bad));
+  EXPECT_EQ(error_of([&] { arm.box_reachable(lo, hi, 1); }), "box_reachable: samples 1 < 2");
+}
+
 TEST_F(PsmArmTest, InsertionMovesTheSiteAlongTheShaft) {
   load();
   PsmArm arm(model_.get(), data_.get());
