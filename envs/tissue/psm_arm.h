@@ -11,11 +11,6 @@
 
 namespace surgym::envs::tissue {
 
-// The nominal pose: shaft along the RCM frame's -z, 120 mm of insertion (the tip about 124 mm
-// beyond the RCM), wrist straight. The tool's fixed orientation is the tip's at this pose: the
-// jaws point along the shaft.
-inline constexpr PsmJoints kPsmNominal = {0, 0, 0.12, 0, 0, 0};
-
 class PsmArm {
  public:
   // `model` includes models/tissue/psm.xml and has a site "psm_rcm" (on the world body or a
@@ -32,7 +27,8 @@ class PsmArm {
   double jaw_angle() const { return jaw_; }
   // The tool tip (world, m) at the last set_joints, from the kinematics.
   const std::array<double, 3>& tip_position() const { return tip_world_.position; }
-  // The fixed tool orientation (world, row-major): the tip's at the nominal pose.
+  // The fixed tool orientation (world, row-major): the tip's at the nominal pose (with
+  // kPsmNominal: the jaws along the shaft, which runs along the RCM frame's -z).
   const std::array<double, 9>& tool_rotation() const { return tool_world_; }
   // The RCM frame in the world.
   const Pose& rcm() const { return rcm_; }

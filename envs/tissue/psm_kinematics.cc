@@ -30,6 +30,7 @@ Mat3 mul(const Mat3& a, const Mat3& b) {
       c[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
   return c;
 }
+Mat3 transposed(const Mat3& a) { return {a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8]}; }
 // a^T b
 Mat3 mul_transposed(const Mat3& a, const Mat3& b) {
   Mat3 c{};
@@ -121,9 +122,7 @@ PsmIkResult psm_inverse(const double tip_position[3], const double tip_rotation[
   Mat3 tip_r;
   for (int k = 0; k < 9; ++k) tip_r[k] = tip_rotation[k];
   // Frame 6's rotation (tip = frame 6 * tooltip-offset) and its origin, on the yaw axis.
-  const Mat3 r06 = mul(tip_r, {kToolTipRotation[0], kToolTipRotation[3], kToolTipRotation[6],
-                               kToolTipRotation[1], kToolTipRotation[4], kToolTipRotation[7],
-                               kToolTipRotation[2], kToolTipRotation[5], kToolTipRotation[8]});
+  const Mat3 r06 = mul(tip_r, transposed(kToolTipRotation));
   const Vec3 tip_z = column(tip_r, 2), z6 = column(r06, 2);
   const Vec3 p6 = {tip_position[0] - kJawLength * tip_z[0], tip_position[1] - kJawLength * tip_z[1],
                    tip_position[2] - kJawLength * tip_z[2]};
@@ -145,7 +144,7 @@ PsmIkResult psm_inverse(const double tip_position[3], const double tip_rotation[
   const Vec3 in_plane = cross(n, z6);
   const double a5 = kPsmDh[5].a;
 
-  PsmIkResult best;
+  bool found = false;  // a NaN input leaves every comparison false: the first candidate stands
   double best_excess = std::numeric_limits<double>::infinity();
   double best_distance = std::numeric_limits<double>::infinity();
   PsmJoints candidate;
@@ -181,7 +180,8 @@ PsmIkResult psm_inverse(const double tip_position[3], const double tip_rotation[
         candidate[3] = roll + turn;
         const double excess = limit_excess(candidate);
         const double distance = branch_distance(candidate, reference);
-        if (excess < best_excess || (excess == best_excess && distance < best_distance)) {
+        if (!found || excess < best_excess || (excess == best_excess && distance < best_distance)) {
+          found = true;
           best_excess = excess;
           best_distance = distance;
           q = candidate;
@@ -189,15 +189,15 @@ PsmIkResult psm_inverse(const double tip_position[3], const double tip_rotation[
       }
     }
   }
-  best.joint = psm_joint_out_of_limits(q);
-  best.within_limits = best.joint < 0;
-  return best;
+  PsmIkResult result;
+  result.joint = psm_joint_out_of_limits(q);
+  result.within_limits = result.joint < 0;
+  return result;
 }
 
 bool psm_reachable(const double tip_position[3], const double tip_rotation[9]) {
   PsmJoints q;
-  constexpr PsmJoints kMiddle = {0, 0, 0.12, 0, 0, 0};
-  return psm_inverse(tip_position, tip_rotation, kMiddle, q).within_limits;
+  return psm_inverse(tip_position, tip_rotation, kPsmNominal, q).within_limits;
 }
 
 }  // namespace surgym::envs::tissue

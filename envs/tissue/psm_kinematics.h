@@ -61,6 +61,10 @@ inline constexpr PsmJoints kPsmUpper = {1.5882496, 0.9250245, 0.24,
 inline constexpr double kJawMin = -0.3490659;
 inline constexpr double kJawMax = 1.3962634;
 
+// The nominal pose: shaft along the RCM frame's -z, 120 mm of insertion (the tip 123.7 mm beyond
+// the RCM), wrist straight, so the jaws point along the shaft.
+inline constexpr PsmJoints kPsmNominal = {0, 0, 0.12, 0, 0, 0};
+
 // A rigid transform: rotation (row-major 3x3) and translation (m).
 struct Pose {
   std::array<double, 9> rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};

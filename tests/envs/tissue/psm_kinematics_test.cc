@@ -224,6 +224,10 @@ TEST(PsmKinematics, InverseNamesTheJointOutsideItsLimits) {
   EXPECT_FALSE(r.within_limits);
   EXPECT_EQ(r.joint, 1);
   EXPECT_GT(q[1], kPsmUpper[1]);
+  // A NaN target is never within the limits, whatever q held before.
+  q = kPsmNominal;
+  const double nan[3] = {std::nan(""), 0, -0.1};
+  EXPECT_FALSE(psm_inverse(nan, nominal.rotation.data(), kPsmNominal, q).within_limits);
   // The nominal tip itself is reachable.
   EXPECT_TRUE(psm_reachable(nominal.position.data(), nominal.rotation.data()));
   EXPECT_EQ(psm_joint_out_of_limits({0, 0, 0.12, 0, 0, 0}), -1);
