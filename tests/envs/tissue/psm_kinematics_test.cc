@@ -224,6 +224,12 @@ TEST(PsmKinematics, InverseNamesTheJointOutsideItsLimits) {
   EXPECT_FALSE(r.within_limits);
   EXPECT_EQ(r.joint, 1);
   EXPECT_GT(q[1], kPsmUpper[1]);
+  // The wrist bent past its 80 deg: the joints returned still reach the pose, and name it.
+  const PsmJoints bent = {0.3, 0.2, 0.15, 0.5, 1.8, 0.3};
+  const Pose bent_tip = psm_tip_pose(bent);
+  r = psm_inverse(bent_tip.position.data(), bent_tip.rotation.data(), bent, q);
+  EXPECT_EQ(r.joint, 4);
+  for (int j = 0; j < kPsmJoints; ++j) EXPECT_NEAR(q[j], bent[j], 1e-9) << j;
   // A NaN target is never within the limits, whatever q held before.
   q = kPsmNominal;
   const double nan[3] = {std::nan(""), 0, -0.1};
