@@ -9,6 +9,7 @@ nlohmann::json run_vector_scaling(const BenchOptions& options);
 nlohmann::json run_render(const BenchOptions& options);
 nlohmann::json run_colon(const BenchOptions& options);
 nlohmann::json run_panda(const BenchOptions& options);
+nlohmann::json run_tissue(const BenchOptions& options);
 nlohmann::json run_learner(const BenchOptions& options);
 nlohmann::json run_verify(const BenchOptions& options);
 nlohmann::json run_sweep_overhead(const BenchOptions& options);
@@ -27,6 +28,10 @@ const std::vector<Benchmark>& all_benchmarks() {
        "PandaPickAndPlace-v0 steps/s per core vs the raw mj_step loop of the same states (ratio = "
        "raw/env time)",
        run_panda},
+      {"tissue",
+       "TissueRetract-v0 steps/s per core vs the raw mj_step loop of the same states (ratio = "
+       "raw/env time); the tumour-exposure render + mask",
+       run_tissue},
       {"learner",
        "PPO update, CNN encoder fwd+bwd and DDPG update vs PyTorch CPU, one thread each "
        "(ratio = torch/ours); HER sampling",

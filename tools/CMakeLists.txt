@@ -10,6 +10,7 @@ add_library(surgym_cli STATIC
   surgym/interrupt.cc
   surgym/policy.cc
   surgym/regress_command.cc
+  surgym/te_map_command.cc
   surgym/sweep_command.cc
   surgym/sweep_report.cc
   surgym/train_command.cc
@@ -19,7 +20,7 @@ surgym_target(surgym_cli)
 # The instruction set names the reward-curve goldens (surgym regress): it is part of the numbers.
 target_compile_definitions(surgym_cli PRIVATE
                            SURGYM_ARCH_NAME="$<IF:$<BOOL:${SURGYM_ARCH}>,${SURGYM_ARCH},default>")
-target_link_libraries(surgym_cli PUBLIC surgym_training surgym_demos surgym_verify surgym_sweep surgym_sweep_statistics surgym_plots surgym_suite surgym_colon surgym_colon_model surgym_benchmarks CLI11::CLI11
+target_link_libraries(surgym_cli PUBLIC surgym_training surgym_demos surgym_verify surgym_sweep surgym_sweep_statistics surgym_plots surgym_suite surgym_colon surgym_colon_model surgym_tissue surgym_benchmarks CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 
 add_executable(surgym surgym/main.cc)

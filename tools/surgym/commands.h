@@ -31,6 +31,8 @@ void add_report(CLI::App& app);
 void add_regress(CLI::App& app);
 // record-demos and describe-demos.
 void add_record_demos(CLI::App& app);
+// te-map: tumour exposure from a grid of starts (tissue envs).
+void add_te_map(CLI::App& app);
 
 // eval and video, callable by other commands (a sweep's runs evaluate and film their policy).
 struct EvalArgs : PolicyArgs {

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   surgym::tools::add_video(app);
   surgym::tools::add_eval(app);
   surgym::tools::add_record_demos(app);
+  surgym::tools::add_te_map(app);
   surgym::tools::add_train(app);
   surgym::tools::add_verify(app);
   surgym::tools::add_export(app);
