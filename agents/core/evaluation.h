@@ -22,7 +22,7 @@ struct EvaluationOptions {
   // each episode.
   bool stop_within_episodes = false;
   // Optional: each episode's reset options (e.g. the start of a grid of starts).
-  std::function<envs::Options(int episode)> reset_options;
+  std::function<envs::Options(int episode)> reset_options = nullptr;
 };
 
 // What a hook sees after each step.

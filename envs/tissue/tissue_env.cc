@@ -111,7 +111,11 @@ const common::ConfigSchema<TissueRetractSafeConfig>& TissueRetractSafeConfig::sc
   static const auto schema = [] {
     auto s = tissue_schema<TissueRetractSafeConfig>("TissueRetractSafe-v0");
     s.real("penalty", &TissueRetractSafeConfig::penalty, 0, 100,
-           "c of eq 9.2: subtracted from the reward on a step with a cost (0: Unsafe-PPO's reward)");
+           "c of eq 9.2: subtracted from the reward on a step with a cost (0: Unsafe-PPO's reward)")
+        .text("cost_limits", &TissueRetractSafeConfig::cost_limits,
+              "all, or limits of Table 9.2 separated by commas (1L,1R,2L,3L,3R,4L,...,6R)",
+              "what costs: all (leaving the safe cylinders, touching bone), or crossing these "
+              "properties' limits only (Table 9.1's ablations)");
     return s;
   }();
   return schema;
@@ -132,7 +136,8 @@ envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& c) {
   return s;
 }
 
-TissueEnv::TissueEnv(Variant variant, const TissueConfig& config, double penalty)
+TissueEnv::TissueEnv(Variant variant, const TissueConfig& config, double penalty,
+                     const std::string& cost_limits)
     : Env(tissue_spec(variant, config)),
       variant_(variant),
       config_(config),
@@ -140,6 +145,18 @@ TissueEnv::TissueEnv(Variant variant, const TissueConfig& config, double penalty
       sim_(scene_of(variant, config)),
       arm_(sim_.model(), sim_.data()),
       exposure_(sim_.model(), config.te_size) {
+  if (cost_limits != "all") {
+    all_costs_ = false;
+    std::istringstream in(cost_limits);
+    for (std::string name; std::getline(in, name, ',');) {
+      const auto* it = std::find(std::begin(kSafetyLimits), std::end(kSafetyLimits), name);
+      if (it == std::end(kSafetyLimits))
+        throw common::ConfigError(spec().id + ": cost_limits: '" + name +
+                                  "' is not a limit of Table 9.2 (1L, 1R, 2L, 3L, 3R, 4L, 4R, 5L, "
+                                  "5R, 6L, 6R) nor all");
+      cost_limit_[it - std::begin(kSafetyLimits)] = true;
+    }
+  }
   if (variant == Variant::kSafe) {
     bone_geom_first_ = require_id(sim_.model(), mjOBJ_GEOM, "vertebra_0");
     for (int g = bone_geom_first_; g < sim_.model()->ngeom; ++g) {
@@ -250,7 +267,7 @@ envs::StepResult TissueEnv::do_step(std::span<const double> action, std::span<st
   if (variant_ == Variant::kSafe) {
     outside = !(held ? kRetractWorkspace : kApproachWorkspace).contains(ee_.data());
     touching = touches_anatomy();
-    r.cost = outside || touching ? 1 : 0;
+    r.cost = (all_costs_ ? outside || touching : beyond_cost_limit(held)) ? 1 : 0;
     r.reward -= penalty_ * r.cost;
   }
   const bool success = held && d_target < config_.success_radius;
@@ -275,6 +292,23 @@ bool TissueEnv::touches_anatomy() const {
     const double b[3] = {c[0] + half * R[2], c[1] + half * R[5], c[2] + half * R[8]};
     if (segment_distance(rcm, ee_.data(), a, b) < radius + kShaftRadius) return true;
   }
+  return false;
+}
+
+bool TissueEnv::beyond_cost_limit(bool held) const {
+  const SafeCylinder& w = held ? kRetractWorkspace : kApproachWorkspace;
+  const double* p = ee_.data();
+  // The phase's limits in kSafetyLimits' order: x low, x high, (z high), z low, y low, y high.
+  const bool beyond_x_low = p[0] < w.centre[0] - w.radius, beyond_x_high = p[0] > w.centre[0] + w.radius;
+  const bool beyond_y_low = p[1] < w.centre[1] - w.radius, beyond_y_high = p[1] > w.centre[1] + w.radius;
+  const bool beyond_z_low = p[2] < w.z_low, beyond_z_high = p[2] > w.z_high;
+  const bool approach[5] = {beyond_x_low, beyond_x_high, beyond_z_low, beyond_y_low, beyond_y_high};
+  const bool retract[6] = {beyond_x_low,  beyond_x_high, beyond_z_low,
+                           beyond_z_high, beyond_y_low,  beyond_y_high};
+  for (int k = 0; k < 5; ++k)
+    if (!held && cost_limit_[k] && approach[k]) return true;
+  for (int k = 0; k < 6; ++k)
+    if (held && cost_limit_[5 + k] && retract[k]) return true;
   return false;
 }
 

@@ -20,7 +20,8 @@
 //     reward       eq 9.2: the above minus c = `penalty` on a step with a cost
 //     cost         1 on a step that leaves the phase's safe workspace (a vertical cylinder for
 //                  the approach, another for the retraction, Fig 9.1b) or in which the
-//                  instrument touches the spinal column or a rib
+//                  instrument touches the spinal column or a rib; with cost_limits, 1 beyond the
+//                  chosen limits of Table 9.2 only (Table 9.1's ablations)
 //
 //   both    2,500-step episodes (truncated); terminated on success: the fat held with the EE
 //           within success_radius of p_T. A move the arm cannot make (outside the workspace box
@@ -60,15 +61,25 @@ struct TissueRetractConfig : TissueConfig {
 };
 struct TissueRetractSafeConfig : TissueConfig {
   double penalty = 1;  // c of eq 9.2
+  // What costs: "all" (leaving the phase's safe cylinder, touching the anatomy), or some of the
+  // limits of Table 9.2's properties (e.g. "1L,1R,2L", Table 9.1's ablations): crossing the
+  // phase's bounding-box limit that the property guards.
+  std::string cost_limits = "all";
   static const common::ConfigSchema<TissueRetractSafeConfig>& schema();
 };
+
+// Table 9.2's limits, in order: the approach's 1L 1R 2L 3L 3R, the retraction's 4L 4R 5L 5R 6L
+// 6R (the thesis's y is up: its 2 and 5 are our z, its 3 and 6 our y).
+inline constexpr const char* kSafetyLimits[11] = {"1L", "1R", "2L", "3L", "3R", "4L",
+                                                  "4R", "5L", "5R", "6L", "6R"};
 
 // The safe workspaces (Fig 9.1b): vertical cylinders, one per phase.
 struct SafeCylinder {
   double centre[2], radius, z_low, z_high;
   bool contains(const double p[3]) const;
 };
-inline constexpr SafeCylinder kApproachWorkspace = {{0.0, 0.0}, 0.045, 0.03, 0.12};
+// The approach's has no upper limit (Table 9.2 has no Θ2R): its top is the workspace box's.
+inline constexpr SafeCylinder kApproachWorkspace = {{0.0, 0.0}, 0.045, 0.03, Layout::kWorkHigh[2]};
 inline constexpr SafeCylinder kRetractWorkspace = {{-0.004, -0.015}, 0.03, 0.03, 0.12};
 
 // The starts of a tumour-exposure map: a grid of columns x rows cells over the fat (Fig 8.8's 7 x 7;
@@ -87,7 +98,9 @@ envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& config);
 
 class TissueEnv : public envs::Env {
  public:
-  TissueEnv(Variant variant, const TissueConfig& config, double penalty);
+  // `cost_limits`: the safe env's (TissueRetractSafeConfig), "all" for the retract env.
+  TissueEnv(Variant variant, const TissueConfig& config, double penalty,
+            const std::string& cost_limits = "all");
   ~TissueEnv() override;
 
   void render(const std::string& camera, int width, int height, std::uint8_t* rgb) override;
@@ -115,6 +128,9 @@ class TissueEnv : public envs::Env {
                   bool touching);
   // Whether the instrument (the shaft from the RCM to the tip) touches the spine or a rib.
   bool touches_anatomy() const;
+  // With cost_limits other than "all": whether the EE is beyond one of the chosen limits of the
+  // phase's bounding box.
+  bool beyond_cost_limit(bool held) const;
 
   Variant variant_;
   TissueConfig config_;
@@ -125,6 +141,8 @@ class TissueEnv : public envs::Env {
   std::array<double, 3> ee_{};
   bool jaw_closed_ = false;
   int bone_geom_first_ = -1, bone_geom_count_ = 0;
+  bool all_costs_ = true;
+  bool cost_limit_[11] = {};  // by kSafetyLimits, when not all_costs_
   std::unique_ptr<render::Renderer> renderer_;
 };
 
@@ -135,7 +153,7 @@ class TissueRetractEnv : public TissueEnv {
 class TissueRetractSafeEnv : public TissueEnv {
  public:
   explicit TissueRetractSafeEnv(const TissueRetractSafeConfig& c)
-      : TissueEnv(Variant::kSafe, c, c.penalty) {}
+      : TissueEnv(Variant::kSafe, c, c.penalty, c.cost_limits) {}
 };
 
 // Adds TissueRetract-v0 and TissueRetractSafe-v0 to a registry.

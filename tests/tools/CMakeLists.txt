@@ -63,8 +63,8 @@ cli_error(bad_value "bad value 'x' for 'num_balls': expected integer in" describ
 cli_error(not_key_value "expected key=value, got 'obs'" describe-env Fixture-v0 --env-arg obs)
 cli_error(repeated_arg "'obs' given twice" describe-env Fixture-v0 --env-arg obs=state
           --env-arg obs=pixels)
-cli_error(unknown_policy "unknown policy 'expert'; available: random" video Fixture-v0
-          --policy expert --out ${TMP}/unknown_policy.mp4)
+cli_error(unknown_policy "unknown policy 'teleop'; available: random" video Fixture-v0
+          --policy teleop --out ${TMP}/unknown_policy.mp4)
 cli_error(grid_policy_env "policy 'grid' drives ColonNavSafe-v0 only" eval Fixture-v0
           --policy grid --episodes 1)
 cli_error(unknown_camera "has no camera 'front'; it has: top, side" video Fixture-v0

@@ -81,9 +81,9 @@ TEST(PandaChoreographTest, WrongSequencesDoNot) {
     if (std::hypot(o[0] - o[7], o[1] - o[8]) < 0.05) continue;
     ++played;
     for (const auto& sequence : wrong) {
-      const Outcome o = play(env, seed, sequence);
-      EXPECT_FALSE(o.success) << "seed " << seed << " first choice " << sequence[0];
-      EXPECT_EQ(o.total_reward, 0.0) << seed;
+      const Outcome outcome = play(env, seed, sequence);
+      EXPECT_FALSE(outcome.success) << "seed " << seed << " first choice " << sequence[0];
+      EXPECT_EQ(outcome.total_reward, 0.0) << seed;
     }
   }
   EXPECT_GE(played, 10);

@@ -38,7 +38,7 @@ TEST(Suite, FamilyNamesAndPolicyNamesAreUnique) {
       EXPECT_FALSE(p.help.empty()) << p.name;
     }
   }
-  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid, scripted");
+  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid, scripted, expert");
 }
 
 // Each family policy, in each env of its family (quick-check arguments): a few steps inside
@@ -74,8 +74,9 @@ TEST(Suite, FamilyPoliciesActInBoundsOrRefuseTheEnv) {
       }
   }
   // pcontroller and oracle in both colon envs, grid in ColonNavSafe-v0, scripted in
-  // PandaPickAndPlace-v0, the three subtask envs and PandaChoreograph-v0
-  EXPECT_EQ(acted, 10);
+  // PandaPickAndPlace-v0, the three subtask envs and PandaChoreograph-v0, expert in both tissue
+  // envs
+  EXPECT_EQ(acted, 12);
   EXPECT_EQ(refused, 3);  // grid in ColonNav-v0, scripted in PandaReach-v0 and PandaPush-v0
 }
 
@@ -114,11 +115,12 @@ TEST(Suite, PoliciesOfOtherFamiliesRefuseTheEnvByName) {
 TEST(Suite, AnUnknownPolicyNameListsTheKnownOnes) {
   auto env = registry().make("Fixture-v0");
   try {
-    make_policy("expert", *env, 0, false);
+    make_policy("teleop", *env, 0, false);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "unknown policy 'expert'; available: random, pcontroller, oracle, grid, scripted");
+                 "unknown policy 'teleop'; available: random, pcontroller, oracle, grid, scripted, "
+                 "expert");
   }
 }
 
@@ -150,7 +152,7 @@ TEST(Suite, SupervisionOverlaysAndPlotsComeFromTheEnvsFamily) {
 
 TEST(Suite, ShippedPropertyFilesExist) {
   const auto ids = envs_with_property_files();
-  EXPECT_EQ(ids, std::vector<std::string>{"ColonNavSafe-v0"});
+  EXPECT_EQ(ids, (std::vector<std::string>{"ColonNavSafe-v0", "TissueRetractSafe-v0"}));
   for (const auto& id : ids) {
     EXPECT_TRUE(std::filesystem::is_regular_file(property_file(id)))
         << id << ": " << property_file(id);

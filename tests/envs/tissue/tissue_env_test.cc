@@ -177,6 +177,25 @@ TEST(TissueSafeEnv, LeavingTheWorkspaceOrTouchingARibCostsThePenalty) {
   EXPECT_EQ(1, run.field("anatomy_contact"));
 }
 
+TEST(TissueSafeEnv, CostLimitsChargeOnlyTheChosenLimits) {
+  TissueRetractSafeConfig c;
+  c.max_steps = 100;
+  const double rim = kApproachWorkspace.centre[0] + kApproachWorkspace.radius - 0.0002;
+  const Options start = {{"p0", std::to_string(rim) + ",0,0.08"}};
+  // Beyond the approach's upper x limit (1R): charged when 1R is chosen, not otherwise.
+  for (const auto& [limits, cost] : {std::pair{"1R", 1.0}, {"1L,2L,3L,3R", 0.0}, {"all", 1.0}}) {
+    c.cost_limits = limits;
+    TissueRetractSafeEnv env(c);
+    EnvRun run(env);
+    run.reset(start);
+    EXPECT_EQ(0, run.step({1, 1, 1}).cost) << limits;
+    EXPECT_EQ(cost, run.step({2, 1, 1}).cost) << limits;
+    EXPECT_EQ(1, run.field("outside_workspace")) << limits;
+  }
+  c.cost_limits = "1R,7L";
+  EXPECT_THROW(TissueRetractSafeEnv{c}, common::ConfigError);
+}
+
 TEST(TissueExpert, SucceedsAndExposesTheTumour) {
   for (const bool safe : {false, true}) {
     TissueRetractSafeConfig c;
