@@ -17,7 +17,7 @@ constexpr double kStartLow[3] = {-0.04, -0.04, 0.068}, kStartHigh[3] = {0.04, 0.
 const std::vector<std::string>& info_fields() {
   static const std::vector<std::string> fields = {
       "distance_tumour", "distance_target", "grasped", "jaw_closed", "fat_lift", "ee_x", "ee_y",
-      "ee_z", "outside_workspace", "anatomy_contact", "success", "te"};
+      "ee_z", "outside_workspace", "anatomy_contact", "success", "te", "unstable"};
   return fields;
 }
 
@@ -129,7 +129,7 @@ envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& c) {
   s.action_space = safe ? envs::Space::multi_discrete({3, 3, 3})
                         : envs::Space::multi_discrete({3, 3, 3, 2});
   s.info_fields = info_fields();
-  s.episode_metrics = {"success", "te"};
+  s.episode_metrics = {"success", "te", "unstable"};
   s.max_episode_steps = c.max_steps;
   s.fps = 1.0 / (0.002 * c.frame_skip);
   s.cameras = {"front", "side", "top"};
@@ -254,7 +254,22 @@ envs::StepResult TissueEnv::do_step(std::span<const double> action, std::span<st
     jaw_closed_ = true;
     arm_.set_joints(arm_.joints(), 0.0);
   }
-  for (int k = 0; k < config_.frame_skip; ++k) sim_.step();
+  bool stable = true;
+  for (int k = 0; k < config_.frame_skip && stable; ++k) stable = sim_.step();
+  if (!stable) {
+    // Rare: the episode cannot go on from MuJoCo's reset state. It ends here (truncated, not
+    // the policy's doing) from the settled state, and the info says so.
+    sim_.reset();
+    move_ee(ee_.data());
+    mj_forward(sim_.model(), sim_.data());
+    envs::StepResult r;
+    r.reward = -0.5 - 0.5 / workspace_diagonal() * distance3(ee_.data(), Layout::kTumourCentre);
+    r.truncated = true;
+    write_observation(obs);
+    write_info(info, true, false, 0.0, false, false);
+    info[spec().info_fields.size() - 1] = 1;
+    return r;
+  }
 
   const double* target = Layout::kTarget;
   const bool held = sim_.grasped();
@@ -352,7 +367,8 @@ void TissueEnv::write_info(std::span<double> info, bool ended, bool success, dou
                            outside ? 1.0 : 0.0,
                            touching ? 1.0 : 0.0,
                            ended && success ? 1.0 : 0.0,
-                           te};
+                           te,
+                           0.0};
   std::copy(std::begin(values), std::end(values), info.begin());
 }
 

@@ -28,7 +28,9 @@
 //           or the joint limits) leaves the EE where it is. p0 is drawn above the fat per episode
 //           (uniform in a box; in the approach workspace for the safe env), or given by the
 //           reset option p0=x,y,z (m). Info: the distances, grasped, the fat's lift, the EE
-//           position, and the episode metrics success and te (tumour exposure at the end).
+//           position, and the episode metrics success, te (tumour exposure at the end) and
+//           unstable (1 when MuJoCo found the simulation unstable: the episode is then truncated
+//           from the settled state; rare, counted so that it cannot go unnoticed).
 #pragma once
 
 #include <array>

@@ -13,6 +13,7 @@ namespace surgym::envs::tissue {
 constexpr int kSettleSteps = 2500;
 
 struct TissueSim::Settled {
+  ModelPtr model;  // as compiled: every TissueSim of the scene gets a copy (each toggles its grasps)
   std::vector<mjtNum> qpos, qvel, qacc_warmstart, mocap_pos, mocap_quat;
   std::vector<double> particle_z;
 };
@@ -84,10 +85,19 @@ double point_triangle_distance2(const double* p, const double* a, const double* 
 
 }  // namespace
 
-TissueSim::TissueSim(const SceneConfig& config)
-    : model_(load_scene(tissue_scene_xml(config))),
-      data_(make_data(model_.get())),
-      grid_(config.fat.grid) {
+TissueSim::TissueSim(const SceneConfig& config) : grid_(config.fat.grid) {
+  // One compilation and one settling per distinct scene (the MJCF is the key): compiling takes
+  // about 0.5 s, copying the compiled model a millisecond.
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const Settled>> cache;
+  const std::string xml = tissue_scene_xml(config);
+  {
+    const std::lock_guard lock(mutex);
+    if (auto it = cache.find(xml); it != cache.end()) settled_ = it->second;
+  }
+  model_ = settled_ ? ModelPtr(mj_copyModel(nullptr, settled_->model.get())) : load_scene(xml);
+  if (!model_) throw ModelError("tissue scene: MuJoCo could not copy the compiled model");
+  data_ = make_data(model_.get());
   grasp_body_ = require_id(model_.get(), mjOBJ_BODY, "grasp");
   grasp_mocap_ = model_->body_mocapid[grasp_body_];
   first_grasp_eq_ = require_id(model_.get(), mjOBJ_EQUALITY, "grasp_0_0");
@@ -96,20 +106,10 @@ TissueSim::TissueSim(const SceneConfig& config)
     for (int j = 0; j < grid_; ++j)
       particle_body_[i * grid_ + j] =
           require_id(model_.get(), mjOBJ_BODY, "fat_" + std::to_string(i) + "_" + std::to_string(j));
-
-  // One settling per distinct scene; the key is the MJCF itself.
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const Settled>> cache;
-  const std::string key = tissue_scene_xml(config);
-  {
-    const std::lock_guard lock(mutex);
-    auto it = cache.find(key);
-    if (it != cache.end()) settled_ = it->second;
-  }
   if (!settled_) {
     settle();
     const std::lock_guard lock(mutex);
-    cache.emplace(key, settled_);
+    cache.emplace(xml, settled_);
   }
   reset();
 }
@@ -122,6 +122,7 @@ void TissueSim::settle() {
   mj_resetData(m, d);
   for (int k = 0; k < kSettleSteps; ++k) mj_step(m, d);
   auto s = std::make_shared<Settled>();
+  s->model = ModelPtr(mj_copyModel(nullptr, m));
   s->qpos.assign(d->qpos, d->qpos + m->nq);
   s->qvel.assign(d->qvel, d->qvel + m->nv);
   s->qacc_warmstart.assign(d->qacc_warmstart, d->qacc_warmstart + m->nv);
@@ -143,6 +144,17 @@ void TissueSim::reset() {
   std::copy(s.mocap_pos.begin(), s.mocap_pos.end(), d->mocap_pos);
   std::copy(s.mocap_quat.begin(), s.mocap_quat.end(), d->mocap_quat);
   mj_forward(m, d);
+}
+
+bool TissueSim::step() {
+  // MuJoCo's checks of qpos, qvel and qacc reset mjData when they find a bad value.
+  auto bad = [this] {
+    return data_->warning[mjWARN_BADQPOS].number + data_->warning[mjWARN_BADQVEL].number +
+           data_->warning[mjWARN_BADQACC].number;
+  };
+  const int before = bad();
+  mj_step(model_.get(), data_.get());
+  return bad() == before;
 }
 
 const double* TissueSim::particle(int i, int j) const {

@@ -36,8 +36,10 @@ class TissueSim {
 
   // The settled state, no grasp; the grasp anchor and the mocap bodies at their settled poses.
   void reset();
-  // One physics step (2 ms).
-  void step() { mj_step(model_.get(), data_.get()); }
+  // One physics step (2 ms). False when MuJoCo found the simulation unstable (a bad position,
+  // velocity or acceleration): it has then reset mjData to the model's initial state, and the
+  // caller must start again from reset().
+  bool step();
 
   // World position of particle (i, j) (row j = grid - 1 is the attachment).
   const double* particle(int i, int j) const;

@@ -40,7 +40,7 @@ cli_success(check_env "passed all 7 checks" check-env Fixture-v0 --env-arg max_s
 cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4
             --max-frames 20 --size 128 --metrics ${TMP}/cli_video.json)
 set_tests_properties(cli.video PROPERTIES FIXTURES_SETUP cli_video)
-foreach(bench env-overhead vector-scaling render colon panda learner sweep)
+foreach(bench env-overhead vector-scaling render colon panda tissue learner sweep)
   cli_success(bench_${bench} "ratio" bench ${bench} --quick --json ${TMP}/${bench}.json)
   # A benchmark under the sanitizers times the sanitizers; the code it drives runs under them
   # in its own tests.
@@ -441,3 +441,14 @@ set_tests_properties(cli.crash_report PROPERTIES LABELS release-only)
 # The files the help texts' examples name exist (users copy them as they are).
 add_test(NAME cli.help_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_paths.sh ${SURGYM}
                                      ${PROJECT_SOURCE_DIR})
+
+# The tissue envs: a TE map of the expert over a small grid, and its bad grid.
+cli_success(te_map "TissueRetract-v0, expert: mean TE 1.00, success 1.00.*wrote .*te_map.png"
+            te-map TissueRetract-v0 --policy expert --grid 2x2 --env-arg max_steps=400
+            --out ${TMP}/te_map)
+cli_error(te_map_grid "--grid '7by7' is not COLUMNSxROWS" te-map TissueRetract-v0
+          --policy expert --grid 7by7 --out ${TMP}/te_map_bad)
+cli_error(te_map_env "te-map: Fixture-v0 is not a tissue env" te-map Fixture-v0 --policy random
+          --out ${TMP}/te_map_fixture)
+cli_error(tissue_cost_limits "cost_limits: '7L' is not a limit of Table 9.2" eval
+          TissueRetractSafe-v0 --env-arg cost_limits=1L,7L --episodes 1)

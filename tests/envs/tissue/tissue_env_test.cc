@@ -140,6 +140,25 @@ TEST(TissueEnv, RewardsFollowEq83AndObservationsAreNormalised) {
   EXPECT_EQ(0, held.cost);
 }
 
+TEST(TissueEnv, AnUnstableStepEndsTheEpisodeFromTheSettledState) {
+  TissueRetractEnv env(short_config());
+  EnvRun run(env);
+  run.reset(kAboveTumour);
+  const std::vector<mjtNum> settled(env.sim().data()->qpos,
+                                    env.sim().data()->qpos + env.sim().model()->nq);
+  env.sim().data()->qvel[0] = NAN;  // what a blown-up step leaves
+  const auto r = run.step({1, 1, 1, 0});
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_EQ(1, run.field("unstable"));
+  for (float v : run.floats()) EXPECT_TRUE(std::isfinite(v));
+  EXPECT_EQ(0, std::memcmp(settled.data(), env.sim().data()->qpos,
+                           sizeof(mjtNum) * settled.size()));
+  run.reset(kAboveTumour);
+  EXPECT_EQ(0, run.step({1, 1, 1, 0}).truncated);
+  EXPECT_EQ(0, run.field("unstable"));
+}
+
 TEST(TissueEnv, ABadStartIsRefusedByName) {
   TissueRetractEnv env(short_config());
   EnvRun run(env);
