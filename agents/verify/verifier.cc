@@ -5,11 +5,22 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "agents/verify/crown.h"
 #include "common/rng.h"
 
 namespace surgym::agents::verify {
 
-const char* name(Method method) { return method == Method::kInterval ? "interval" : "symbolic"; }
+const char* name(Method method) {
+  switch (method) {
+    case Method::kInterval:
+      return "interval";
+    case Method::kSymbolic:
+      return "symbolic";
+    case Method::kAlphaCrown:
+      break;
+  }
+  return "alpha-crown";
+}
 const char* name(SplitRule split) { return split == SplitRule::kWidest ? "widest" : "influence"; }
 const char* name(Verdict verdict) {
   switch (verdict) {
@@ -26,8 +37,9 @@ const char* name(Verdict verdict) {
 Method parse_method(const std::string& text) {
   if (text == "interval") return Method::kInterval;
   if (text == "symbolic") return Method::kSymbolic;
+  if (text == "alpha-crown") return Method::kAlphaCrown;
   throw std::invalid_argument("unknown verification method '" + text +
-                              "'; available: interval, symbolic");
+                              "'; available: interval, symbolic, alpha-crown");
 }
 
 SplitRule parse_split(const std::string& text) {
@@ -42,6 +54,13 @@ SplitRule parse_split(const std::string& text) {
 
 namespace {
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+// alpha-crown optimises the slopes of a box only when its symbolic slack is at least -kReach
+// times |g| at the attack's best point (g: Attack::objective), and splits its ReLUs only when
+// the optimised slack is at least -kSplitReach |g|: bounds that far from a proof are rarely
+// closed within a few domains, and bisecting the box costs less (measured on the bench
+// policies, docs/verification.md).
+constexpr double kReach = 0.25, kSplitReach = 0.03;
+constexpr int kRootAttacks = 8, kRootAttackSteps = 30;  // PGD on the whole precondition
 }  // namespace
 
 BoundPropagator::BoundPropagator(const ReluNetwork& net)
@@ -54,6 +73,7 @@ BoundPropagator::BoundPropagator(const ReluNetwork& net)
   gamma_.assign(layers_, Eigen::VectorXd());
   lo_[0].resize(net.input_size());
   hi_[0].resize(net.input_size());
+  hidden_offset_.push_back(0);
   for (int k = 1; k <= layers_; ++k) {
     const AffineLayer& l = net.layers()[k - 1];
     abs_weight_.push_back(l.weight.cwiseAbs());
@@ -61,6 +81,7 @@ BoundPropagator::BoundPropagator(const ReluNetwork& net)
     lo_[k].resize(l.weight.rows());
     hi_[k].resize(l.weight.rows());
     if (k < layers_) {
+      hidden_offset_.push_back(hidden_offset_.back() + static_cast<int>(l.weight.rows()));
       alpha_[k].resize(l.weight.rows());
       beta_[k].resize(l.weight.rows());
       gamma_[k].resize(l.weight.rows());
@@ -182,9 +203,11 @@ const double* BoundPropagator::back_substitute(int k, int m) {
 
 void BoundPropagator::propagate(Method method, int last) {
   const std::size_t width = static_cast<std::size_t>(net_.max_width());
+  const bool symbolic = method != Method::kInterval;
+  feasible_ = true;
   for (int k = 1; k <= last; ++k) {
     interval_layer(k, lo_[k], hi_[k]);
-    if (method == Method::kSymbolic && k > 1) {
+    if (symbolic && k > 1) {
       // Back-substitution only where interval bounds leave the ReLU unstable: a stable
       // neuron's relaxation is exact whatever its bounds.
       unstable_.clear();
@@ -214,7 +237,15 @@ void BoundPropagator::propagate(Method method, int last) {
         }
       }
     }
-    if (method == Method::kSymbolic && k < layers_) relax(k);
+    if (!splits_.empty() && k < layers_) {
+      const signed char* s = splits_.data() + hidden_offset(k);
+      for (Eigen::Index j = 0; j < lo_[k].size(); ++j) {
+        if (s[j] > 0) lo_[k][j] = std::max(lo_[k][j], 0.0);
+        if (s[j] < 0) hi_[k][j] = std::min(hi_[k][j], 0.0);
+        feasible_ = feasible_ && lo_[k][j] <= hi_[k][j];
+      }
+    }
+    if (symbolic && k < layers_) relax(k);
   }
 }
 
@@ -228,6 +259,18 @@ void BoundPropagator::output_bounds(std::span<const double> low, std::span<const
 void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const double> high,
                                     Method method, const Eigen::MatrixXd& margins,
                                     std::span<double> lower, std::span<double> upper) {
+  margin_bounds(low, high, method, margins, lower, upper, {});
+}
+
+void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const double> high,
+                                    Method method, const Eigen::MatrixXd& margins,
+                                    std::span<double> lower, std::span<double> upper,
+                                    std::span<const signed char> splits) {
+  if (!splits.empty() && static_cast<int>(splits.size()) != hidden_size())
+    throw std::invalid_argument("bounds: " + std::to_string(splits.size()) +
+                                " ReLU splits for a network of " + std::to_string(hidden_size()) +
+                                " hidden neurons");
+  splits_ = splits;
   input_box(low, high);
   has_linear_ = false;
   propagate(method, layers_ - 1);
@@ -244,7 +287,8 @@ void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const
     lower[r] = lo;
     upper[r] = hi;
   }
-  if (method != Method::kSymbolic || layers_ == 1) return;
+  splits_ = {};
+  if (method == Method::kInterval || layers_ == 1) return;
   // The margins as linear functions, back-substituted from the logits.
   const AffineLayer& l = net_.layers().back();
   const Eigen::Index rows = 2 * m;
@@ -265,7 +309,8 @@ void BoundPropagator::margin_bounds(std::span<const double> low, std::span<const
   }
   margin_coef_ = Eigen::Map<const RowMajor>(z_coef, rows, net_.input_size());
   margin_const_ = constant_.head(rows);
-  has_linear_ = true;
+  // Tail bounds integrate over the whole box; split bounds hold on part of it only.
+  has_linear_ = splits.empty();
 }
 
 void BoundPropagator::input_moments(int i, double low, double high, double& mean,
@@ -517,6 +562,20 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
 
   PropertyResult result;
   result.name = property.name;
+  result.method = options.method;
+  // The margin a bound must clear. The round-off of a bound computed in double precision grows
+  // with the magnitude of the values it sums (verifier.h), so the tolerance scales with the
+  // largest |pre-activation| interval arithmetic allows on the precondition.
+  {
+    std::vector<double> lo(net.output_size()), hi(net.output_size());
+    bounds.output_bounds(property.low, property.high, Method::kInterval, lo, hi);
+    double magnitude = 1;
+    for (int k = 1; k <= static_cast<int>(net.layers().size()); ++k)
+      magnitude = std::max({magnitude, bounds.pre_lower(k).cwiseAbs().maxCoeff(),
+                            bounds.pre_upper(k).cwiseAbs().maxCoeff()});
+    result.tolerance = options.tolerance * magnitude;
+  }
+  const double tolerance = result.tolerance;
 
   // Counterexamples: plain forward passes.
   Eigen::VectorXd scratch_a(net.max_width()), scratch_b(net.max_width());
@@ -550,11 +609,11 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     if (options.keep_leaves) result.leaves.push_back({low, high, status, depth});
   };
   // The fractions of the box [lo, hi] that the last bounded box's linear bounds prove.
-  const bool tails = options.tail_bounds && options.method == Method::kSymbolic;
+  const bool tails = options.tail_bounds && options.method != Method::kInterval;
   auto credit_on = [&](std::span<const double> lo, std::span<const double> hi) {
     Credit c;
     if (!tails) return c;
-    bounds.margin_tails(lo, hi, options.tolerance, not_positive, not_negative);
+    bounds.margin_tails(lo, hi, tolerance, not_positive, not_negative);
     double not_safe_sum = 0;  // safe: every postcondition proven (some row > 0)
     for (std::size_t p = 0; p < property.postconditions.size(); ++p) {
       double not_safe = 1, not_violated = 0;  // violated: some postcondition's rows all < 0
@@ -573,6 +632,57 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     violated += c.violated * volume;
     safe += c.safe * volume;
     unknown += std::max(0.0, 1 - c.violated - c.safe) * volume;
+  };
+
+  // alpha-crown: a box the symbolic bounds leave undecided is attacked both ways from its
+  // centre. Points of both kinds: only input splits can separate them. Otherwise the box is
+  // one-sided as far as the attacks can tell, and the ReLU branch and bound tries to prove it
+  // so whole (optimised slopes first, then ReLU splits, at most relu_domains domains).
+  const bool crown = options.method == Method::kAlphaCrown;
+  Attack attack(net, margins, first_row);
+  ReluBranchAndBound relu_search(net, property, margins, first_row);
+  Slopes warm;
+  std::vector<double> value(m);
+  auto violating = [&](std::span<const double> x) {
+    net.forward(x, y, scratch_a, scratch_b);
+    if (!violates(property, net, y)) return false;
+    if (result.counterexample.empty()) {
+      result.counterexample.assign(x.begin(), x.end());
+      result.counterexample_outputs = y;
+    }
+    return true;
+  };
+  // Counterexamples before the search: PGD on the whole box from its centre and from random
+  // points (the random samples above did not find one).
+  for (int a = 0; crown && a < kRootAttacks && result.counterexample.empty(); ++a) {
+    for (int i = 0; i < n; ++i)
+      point[i] = a == 0 ? 0.5 * (property.low[i] + property.high[i])
+                            : rng.uniform(property.low[i], property.high[i]);
+    attack.run(property.low, property.high, -1, kRootAttackSteps, point);
+    violating(point);
+  }
+  auto prove_whole = [&](int depth) {
+    // The centre's side is the goal; cheap test first: the symbolic slack must be within
+    // kReach times the centre's margin g of being a proof.
+    for (int i = 0; i < n; ++i) point[i] = 0.5 * (low[i] + high[i]);
+    const double centre = attack.objective(point);
+    const Goal goal = violating(point) ? Goal::kViolated : Goal::kSafe;
+    for (std::size_t r = 0; r < lower.size(); ++r)
+      value[r] = goal == Goal::kSafe ? lower[r] : -upper[r];
+    const double slack = goal_slack(first_row, goal, value);
+    if (slack < -kReach * std::abs(centre)) return false;
+    // Then an attack the other way: a point of the other kind makes the box mixed.
+    const double best = attack.run(low, high, goal == Goal::kSafe ? -1 : 1, options.attack_steps,
+                                   point);
+    if (violating(point) != (goal == Goal::kViolated)) return false;
+    const double reach = kReach * std::abs(best);
+    if (!relu_search.prove(bounds, low, high, lower, upper, goal, options.relu_domains,
+                           options.slope_steps, tolerance, reach, kSplitReach * std::abs(best),
+                           warm, result.relu_domains, result.relu_splits))
+      return false;
+    ++result.relu_proven;
+    (goal == Goal::kSafe ? safe : violated) += std::ldexp(1.0, -depth);
+    return true;
   };
 
   while (!frontier.empty()) {
@@ -599,7 +709,7 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     const double volume = std::ldexp(1.0, -depth);
 
     bounds.margin_bounds(low, high, options.method, margins, lower, upper);
-    const BoxStatus status = classify(property, first_row, lower, upper, options.tolerance);
+    const BoxStatus status = classify(property, first_row, lower, upper, tolerance);
     if (status == BoxStatus::kSafe) {
       safe += volume;
       leaf(status, depth);
@@ -640,10 +750,10 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
         for (std::size_t p = 0; p < property.postconditions.size(); ++p) {
           bool proven = false;
           for (int r = first_row[p]; r < first_row[p + 1]; ++r)
-            proven = proven || lower[r] > options.tolerance;
+            proven = proven || lower[r] > tolerance;
           if (proven) continue;
           for (int r = first_row[p]; r < first_row[p + 1]; ++r)
-            if (upper[r] >= -options.tolerance) bounds.add_gradient_bound(margins, r, score);
+            if (upper[r] >= -tolerance) bounds.add_gradient_bound(margins, r, score);
         }
         for (int i = 0; i < n; ++i) {
           const double s = score[i] * (high[i] - low[i]);
@@ -661,18 +771,30 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
           }
       }
     }
+    // Each half starts with what this box's bounds prove on it, computed before a ReLU search
+    // bounds parts of the box.
+    const double mid = split >= 0 ? 0.5 * (low[split] + high[split]) : 0.0;
+    Credit halves[2];
+    for (int half = 0; half < 2 && split >= 0; ++half) {
+      child_low = low;
+      child_high = high;
+      (half == 0 ? child_high : child_low)[split] = mid;
+      halves[half] = credit_on(child_low, child_high);
+    }
+    if (crown && prove_whole(depth)) {
+      leaf(status, depth);
+      continue;
+    }
     if (split < 0) {
       claim(credit, volume);
       leaf(status, depth);
       continue;
     }
-    // Each half starts with what this box's bounds prove on it.
-    const double mid = 0.5 * (low[split] + high[split]);
     for (int half = 0; half < 2; ++half) {
       child_low = low;
       child_high = high;
       (half == 0 ? child_high : child_low)[split] = mid;
-      frontier.push(child_low, child_high, depth + 1, credit_on(child_low, child_high));
+      frontier.push(child_low, child_high, depth + 1, halves[half]);
     }
   }
 

@@ -14,13 +14,28 @@
 //              margins themselves are linear functions of z, concretised on the z box; each bound
 //              is intersected with the interval one, so it is never looser.
 // Both are sound for the double-precision network up to double round-off; margins within
-// `tolerance` of 0 count as undecided.
+// the tolerance (below) of 0 count as undecided.
 //
 // Tail bounds (symbolic). A box the bounds leave undecided can still be proven in part: the
 // linear bounds hold on all of it, and at a uniform random point of a box in n dimensions a
 // linear function concentrates about its mean (BoundPropagator::margin_tails), so the volume
 // where it is beyond 0 has a sound lower bound. Each box carries that credit from its parent's
 // bounds and its own; the credited part counts as safe or violating, the rest as unknown.
+//
+// alpha-crown (the default). Symbolic bounds first; a box they leave undecided is tested with
+// its centre and a short PGD attack (crown.h) the other way: when it has points of both kinds
+// only input bisection can separate them. Otherwise, when its symbolic bounds are near enough
+// to a proof, the ReLU lower slopes are optimised on it (alpha-CROWN, warm-started from the
+// box optimised before it, in breadth-first order mostly its sibling), and if that is near
+// too, a small branch and bound on ReLU splits (beta-CROWN-style split multipliers, worst
+// domain first, BaBSR-like neuron scores) tries to prove the box whole; else it is bisected.
+// Counterexamples come from PGD on the whole box before the search and on every box tested.
+// Rounding. Every bound is computed in double precision without directed rounding; a margin
+// counts as proven only beyond tolerance = VerifyOptions::tolerance x max(1, the largest
+// |pre-activation| interval arithmetic allows on the precondition). The round-off of one bound
+// is at most about (layers x width) x 2^-53 x the sum of the magnitudes it adds up (Higham,
+// Accuracy and Stability of Numerical Algorithms, 3.1), orders of magnitude below that margin
+// for networks of policy size (a documented margin, not outward rounding).
 //
 // Search. A box is SAFE when every postcondition is proven on all of it, VIOLATED when some
 // postcondition is proven false on all of it, UNKNOWN otherwise; UNKNOWN boxes are bisected at
@@ -42,7 +57,9 @@
 
 namespace surgym::agents::verify {
 
-enum class Method { kInterval, kSymbolic };
+// kAlphaCrown: symbolic bounds, then optimised lower slopes and ReLU splits where they do not
+// decide (agents/verify/crown.h), with PGD counterexamples.
+enum class Method { kInterval, kSymbolic, kAlphaCrown };
 // kWidest: the widest input. kInfluence: the input maximising width x |gradient bound| of the
 // undecided margins (ReluVal's smear function), summed over those margins.
 enum class SplitRule { kWidest, kInfluence };
@@ -72,6 +89,16 @@ class BoundPropagator {
   void margin_bounds(std::span<const double> low, std::span<const double> high, Method method,
                      const Eigen::MatrixXd& margins, std::span<double> lower,
                      std::span<double> upper);
+  // The same on the part of the box where the ReLU splits hold: `splits` has one entry per
+  // hidden neuron (hidden_offset(k) + j for neuron j of hidden layer k): +1 = active
+  // (pre-activation >= 0), -1 = inactive (<= 0), 0 = free. Each split clamps its neuron's
+  // pre-activation bounds before the layers above are bounded; feasible() is false when the
+  // bounds prove that no point of the box satisfies the splits. kAlphaCrown bounds here as
+  // kSymbolic (SlopeOptimizer optimises on top).
+  void margin_bounds(std::span<const double> low, std::span<const double> high, Method method,
+                     const Eigen::MatrixXd& margins, std::span<double> lower,
+                     std::span<double> upper, std::span<const signed char> splits);
+  bool feasible() const { return feasible_; }
   // After margin_bounds: adds to `out` (input_size()) a bound of |d (margins.row(row) y) / d x_i|
   // on that box, from interval arithmetic on the gradient through the ReLUs' derivative bounds.
   void add_gradient_bound(const Eigen::MatrixXd& margins, int row, std::span<double> out);
@@ -86,6 +113,14 @@ class BoundPropagator {
   // `tolerance`: a row counts as proven only where it is beyond +-tolerance.
   void margin_tails(std::span<const double> low, std::span<const double> high, double tolerance,
                     std::span<double> not_positive, std::span<double> not_negative);
+
+  // After bounds: the normalised input box (k = 0) and the pre-activation bounds of layer k
+  // (1..layers; hidden layers clamped by the splits).
+  const Eigen::VectorXd& pre_lower(int k) const { return lo_[k]; }
+  const Eigen::VectorXd& pre_upper(int k) const { return hi_[k]; }
+  // Hidden neurons in all (the length of a split vector) and where layer k's start (k >= 1).
+  int hidden_size() const { return hidden_offset_.back(); }
+  int hidden_offset(int k) const { return hidden_offset_[k - 1]; }
 
  private:
   const ReluNetwork& net_;
@@ -104,6 +139,9 @@ class BoundPropagator {
   RowMajorMatrix margin_coef_;
   Eigen::VectorXd margin_const_;
   bool has_linear_ = false;
+  std::vector<int> hidden_offset_;       // per hidden layer, and the total last
+  std::span<const signed char> splits_;  // of the current bounds
+  bool feasible_ = true;
   Eigen::VectorXd z_mean_, z_proxy_;  // margin_tails: each z_i's mean and variance proxy
 
   void input_box(std::span<const double> low, std::span<const double> high);
@@ -122,13 +160,15 @@ class BoundPropagator {
 };
 
 struct VerifyOptions {
-  Method method = Method::kSymbolic;
+  Method method = Method::kAlphaCrown;
   SplitRule split = SplitRule::kInfluence;
   int max_depth = 40;
   double time_limit_s = 10;
   int samples = 1000;  // random inputs tried for a counterexample before the search
   std::uint64_t seed = 1;
-  double tolerance = 1e-9;   // |margin| bounds within this of 0 are undecided
+  // |margin| bounds within tolerance x max(1, the network's magnitude on the box) of 0 are
+  // undecided (the rounding margin, above).
+  double tolerance = 1e-9;
   bool keep_leaves = false;  // record every leaf box (tests)
   // symbolic: also prove the parts of undecided boxes where the linear bounds concentrate
   // beyond 0 (BoundPropagator::margin_tails); such a box partly proven violating is a leaf once
@@ -142,6 +182,11 @@ struct VerifyOptions {
   // Stop after bounding this many boxes (0 = no budget): unlike the time limit, a box budget
   // gives the same result on every machine.
   long long max_boxes = 0;
+  // kAlphaCrown: projected-gradient steps on the slopes per domain, ReLU-split domains per box
+  // at most (0 = no ReLU splits), and PGD steps per attack on a box.
+  int slope_steps = 10;
+  int relu_domains = 4;
+  int attack_steps = 3;
 };
 
 struct LeafBox {
@@ -160,6 +205,11 @@ struct PropertyResult {
   int max_depth_reached = 0;
   double time_s = 0;
   bool timed_out = false;  // stopped by the time limit or the box budget
+  Method method = Method::kSymbolic;  // the bounds used
+  long long relu_domains = 0;         // kAlphaCrown: ReLU-split domains bounded
+  long long relu_splits = 0;          // ReLU splits made
+  long long relu_proven = 0;          // boxes decided by optimised slopes or ReLU splits
+  double tolerance = 0;               // the margin a bound had to clear (options.tolerance scaled)
   long long retired = 0;   // boxes left undecided to make room in a full frontier
   // A concrete violating input, checked with a plain forward pass, and its logits; empty when
   // none was found.

@@ -71,12 +71,15 @@ std::string numbers(const std::vector<double>& v) {
 
 // The search options verify and select share.
 struct SearchArgs {
-  std::string method = "symbolic", split = "influence";
+  std::string method = "alpha-crown", split = "influence";
   int max_depth = 40;
   double time_limit = 10;
   bool no_tail_bounds = false;
   std::size_t frontier = verify::VerifyOptions{}.frontier_limit;
   long long max_boxes = 0;
+  int slope_steps = verify::VerifyOptions{}.slope_steps;
+  int relu_domains = verify::VerifyOptions{}.relu_domains;
+  int attack_steps = verify::VerifyOptions{}.attack_steps;
 
   verify::VerifyOptions options() const {
     verify::VerifyOptions o;
@@ -87,11 +90,16 @@ struct SearchArgs {
     o.tail_bounds = !no_tail_bounds;
     o.frontier_limit = frontier;
     o.max_boxes = max_boxes;
+    o.slope_steps = slope_steps;
+    o.relu_domains = relu_domains;
+    o.attack_steps = attack_steps;
     return o;
   }
   void add_to(CLI::App* cmd, const char* time_limit_help) {
-    cmd->add_option("--method", method, "bounds: interval | symbolic")
-        ->check(CLI::IsMember({"interval", "symbolic"}))
+    cmd->add_option("--method", method,
+                    "bounds: interval | symbolic | alpha-crown (symbolic, then optimised slopes, "
+                    "ReLU splits and PGD attacks on the boxes symbolic leaves undecided)")
+        ->check(CLI::IsMember({"interval", "symbolic", "alpha-crown"}))
         ->capture_default_str();
     cmd->add_option("--split", split,
                     "input to bisect: widest | influence (width x gradient bound)")
@@ -112,6 +120,18 @@ struct SearchArgs {
                     "stop a property after bounding this many boxes (0 = no budget); the same "
                     "result on every machine, unlike --time-limit")
         ->check(CLI::Range(0LL, 1LL << 50))
+        ->capture_default_str();
+    cmd->add_option("--slope-steps", slope_steps,
+                    "alpha-crown: gradient steps on the ReLU slopes per domain")
+        ->check(CLI::Range(0, 10000))
+        ->capture_default_str();
+    cmd->add_option("--relu-domains", relu_domains,
+                    "alpha-crown: ReLU-split domains per box at most (0 = optimised slopes only)")
+        ->check(CLI::Range(0, 1000000))
+        ->capture_default_str();
+    cmd->add_option("--attack-steps", attack_steps,
+                    "alpha-crown: PGD steps per attack on a box (0 = its centre only)")
+        ->check(CLI::Range(0, 10000))
         ->capture_default_str();
     cmd->add_flag("--no-tail-bounds", no_tail_bounds,
                   "symbolic: count only boxes proven whole (no concentration bounds on the rest)");
@@ -138,14 +158,15 @@ void run_verify(const VerifyArgs& a) {
       policy.info.env_id.c_str(), a.checkpoint.c_str(), net.describe().c_str(),
       policy.info.global_step, path.c_str(), verify::name(options.method),
       verify::name(options.split), options.max_depth, options.time_limit_s, budget.c_str());
-  std::printf("%-16s %-9s %15s %15s %10s %9s\n", "property", "verdict", "violation rate",
-              "unknown volume", "boxes", "time s");
+  std::printf("%-16s %-9s %15s %15s %10s %11s %9s\n", "property", "verdict", "violation rate",
+              "unknown volume", "boxes", "relu splits", "time s");
   nlohmann::json rows = nlohmann::json::array();
   std::vector<verify::PropertyResult> results;
   for (const auto& property : properties) {
     const auto r = verify::verify_property(net, property, options);
-    std::printf("%-16s %-9s %15.6f %15.6f %10lld %9.3f\n", r.name.c_str(), verify::name(r.verdict),
-                r.violation_rate, r.unknown_volume, r.boxes, r.time_s);
+    std::printf("%-16s %-9s %15.6f %15.6f %10lld %11lld %9.3f\n", r.name.c_str(),
+                verify::name(r.verdict), r.violation_rate, r.unknown_volume, r.boxes,
+                r.relu_splits, r.time_s);
     std::fflush(stdout);
     rows.push_back({{"name", r.name},
                     {"verdict", verify::name(r.verdict)},
