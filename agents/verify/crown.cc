@@ -334,10 +334,10 @@ int ReluBranchAndBound::tightest_row(Goal goal) const {
 
 bool ReluBranchAndBound::bound(BoundPropagator& bounds, std::span<const double> low,
                                std::span<const double> high, Goal goal, int slot, int steps,
-                               double tolerance, bool& wrong_way, double reach) {
+                               double tolerance, bool root, bool& wrong_way, double reach) {
   Domain& d = pool_[slot];
   const int g = goal == Goal::kSafe ? 0 : 1;
-  if (slot != 0) {
+  if (!root) {
     bounds.margin_bounds(low, high, Method::kAlphaCrown, margins_, lower_, upper_, d.splits);
     if (!bounds.feasible()) return false;  // empty: nothing to prove
   }
@@ -401,7 +401,7 @@ bool ReluBranchAndBound::prove(BoundPropagator& bounds, std::span<const double> 
   ++domains;
   std::copy(lower.begin(), lower.end(), lower_.begin());
   std::copy(upper.begin(), upper.end(), upper_.begin());
-  const bool open = bound(bounds, low, high, goal, 0, steps, tolerance, wrong_way, reach);
+  const bool open = bound(bounds, low, high, goal, 0, steps, tolerance, true, wrong_way, reach);
   warm = root.slopes;
   if (!open) return true;
   if (wrong_way || max_domains == 0 || root.slack < -split_reach) return false;
@@ -423,7 +423,7 @@ bool ReluBranchAndBound::prove(BoundPropagator& bounds, std::span<const double> 
       ++domains;
       ++bounded;
       wrong_way = false;
-      if (bound(bounds, low, high, goal, slot, steps, tolerance, wrong_way, -kNoReach)) {
+      if (bound(bounds, low, high, goal, slot, steps, tolerance, false, wrong_way, -kNoReach)) {
         if (wrong_way) return false;
         heap_.push_back({child.slack, slot});
         std::push_heap(heap_.begin(), heap_.end(), order);

@@ -157,12 +157,13 @@ class ReluBranchAndBound {
   std::vector<int> free_;
   std::vector<double> value_, opposite_, lower_, upper_, scores_;
 
-  // Bounds the domain in `slot` (its splits and warm slopes set; the root's bounds are the
-  // caller's, in lower_ / upper_); returns false when the domain is proven or empty, true when
-  // it is still open (slack and neuron set; wrong_way when its bounds prove the opposite of
-  // the goal or its symbolic slack is below -reach).
+  // Bounds the domain in `slot` (its splits and warm slopes set; the root's symbolic bounds
+  // are the caller's, in lower_ / upper_); returns false when the domain is proven or empty,
+  // true when it is still open (slack and neuron set; wrong_way when its bounds prove the
+  // opposite of the goal or its symbolic slack is below -reach).
   bool bound(BoundPropagator& bounds, std::span<const double> low, std::span<const double> high,
-             Goal goal, int slot, int steps, double tolerance, bool& wrong_way, double reach);
+             Goal goal, int slot, int steps, double tolerance, bool root, bool& wrong_way,
+             double reach);
   int tightest_row(Goal goal) const;
 };
 

@@ -319,7 +319,7 @@ surgym_success_test(cli_verify.train_lstm "final.ckpt"
 set_tests_properties(cli_verify.train cli_verify.train_lstm PROPERTIES
                      FIXTURES_SETUP cli_verify_policy)
 surgym_success_test(cli_verify.table
-                    "symbolic bounds.*property +verdict +violation rate +unknown volume +boxes +time s\ntheta_up +(holds|violated|unknown) .*\ntheta_down +(holds|violated|unknown) .*\ntheta_right +(holds|violated|unknown) .*\ntheta_left +(holds|violated|unknown) "
+                    "alpha-crown bounds.*property +verdict +violation rate +unknown volume +boxes +relu splits +time s\ntheta_up +(holds|violated|unknown) .*\ntheta_down +(holds|violated|unknown) .*\ntheta_right +(holds|violated|unknown) .*\ntheta_left +(holds|violated|unknown) "
                     ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --time-limit 1)
 set_tests_properties(cli_verify.table PROPERTIES FIXTURES_REQUIRED cli_verify_policy)
 surgym_success_test(cli_verify.json
@@ -330,7 +330,7 @@ set_tests_properties(cli_verify.json PROPERTIES FIXTURES_REQUIRED cli_verify_pol
                      FIXTURES_SETUP cli_verify_json)
 # nlohmann::json writes the keys in alphabetical order.
 surgym_success_test(cli_verify.json_fields
-                    "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"name\": \"theta_up\",\n      \"retired_boxes\": [0-9]+,\n      \"time_s\": [0-9.e-]+,\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\""
+                    "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"method\": \"interval\",\n      \"name\": \"theta_up\",\n      \"relu_domains\": 0,\n      \"relu_splits\": 0,\n      \"retired_boxes\": [0-9]+,\n      \"safe_volume\": [0-9.e-]+,\n      \"time_s\": [0-9.e-]+,\n      \"timed_out\": (true|false),\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\""
                     ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
 set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json)
 surgym_success_test(cli_export.files
@@ -367,7 +367,7 @@ cli_verify_error(head_range "property 'head': postconditions\\[0\\]: head 1 is o
                  verify --checkpoint ${VERIFY_CKPT} --properties ${TMP}/verify_head.json)
 cli_verify_error(missing_file "/nonexistent/props.json: cannot open the property file"
                  verify --checkpoint ${VERIFY_CKPT} --properties /nonexistent/props.json)
-cli_verify_error(bad_method "--method: interval2 not in \\{interval,symbolic\\}"
+cli_verify_error(bad_method "--method: interval2 not in \\{interval,symbolic,alpha-crown\\}"
                  verify --checkpoint ${VERIFY_CKPT} --method interval2)
 cli_verify_error(lstm "verification needs a feed-forward MLP policy, not one with an LSTM"
                  verify --checkpoint ${TMP}/cli_verify_lstm/final.ckpt)

@@ -176,7 +176,12 @@ void run_verify(const VerifyArgs& a) {
                     {"counterexample_outputs", vector_or_null(r.counterexample_outputs)},
                     {"boxes", r.boxes},
                     {"retired_boxes", r.retired},
-                    {"time_s", r.time_s}});
+                    {"time_s", r.time_s},
+                    {"method", verify::name(r.method)},
+                    {"safe_volume", r.safe_volume},
+                    {"relu_domains", r.relu_domains},
+                    {"relu_splits", r.relu_splits},
+                    {"timed_out", r.timed_out}});
     results.push_back(r);
   }
   for (const auto& r : results)
@@ -336,6 +341,7 @@ void run_select(const SelectArgs& a) {
                           {"violation_rate", r.violation_rate},
                           {"unknown_volume", r.unknown_volume},
                           {"boxes", r.boxes},
+                          {"relu_splits", r.relu_splits},
                           {"time_s", r.time_s}};
     per_policy.push_back({{"run", p.run}, {"group", p.group}, {"properties", verdicts}});
   }
@@ -387,8 +393,8 @@ void run_export(const ExportArgs& a) {
 void add_verify(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "verify",
-      "formally verify a trained MLP policy's safety properties (interval or symbolic bounds "
-      "with input bisection)");
+      "formally verify a trained MLP policy's safety properties (interval, symbolic or "
+      "alpha-crown bounds with input and ReLU splits)");
   auto a = std::make_shared<VerifyArgs>();
   cmd->add_option("--checkpoint", a->checkpoint, "a trained ReLU MLP policy (RUN/final.ckpt)")
       ->required();

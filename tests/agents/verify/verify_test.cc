@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "agents/nn/actor_critic.h"
+#include "agents/verify/crown.h"
 #include "agents/verify/property.h"
 #include "agents/verify/relu_network.h"
 #include "agents/verify/verifier.h"
@@ -50,7 +52,7 @@ VerifyOptions options(Method method, SplitRule split, int depth) {
   return o;
 }
 
-const Method kMethods[] = {Method::kInterval, Method::kSymbolic};
+const Method kMethods[] = {Method::kInterval, Method::kSymbolic, Method::kAlphaCrown};
 const SplitRule kSplits[] = {SplitRule::kWidest, SplitRule::kInfluence};
 
 TEST(verify, HoldingPropertyIsProvenAndSymbolicNeedsFewerBoxes) {
@@ -545,6 +547,251 @@ TEST(verify, InfluenceGradientBoundCoversTheGradient) {
       EXPECT_LE(std::abs(d), g[i] * (1 + 1e-6) + 1e-5) << "input " << i;
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// alpha-crown: optimised slopes, ReLU splits, attacks
+
+// All pairwise margins y_j - y_i of a network's outputs.
+Eigen::MatrixXd pairwise_margins(int outputs) {
+  Eigen::MatrixXd margins = Eigen::MatrixXd::Zero(outputs * (outputs - 1), outputs);
+  for (int j = 0, r = 0; j < outputs; ++j)
+    for (int i = 0; i < outputs; ++i)
+      if (i != j) {
+        margins(r, j) = 1;
+        margins(r++, i) = -1;
+      }
+  return margins;
+}
+
+// A random sub-box of the case's box.
+void sub_box(common::Rng& rng, const RandomCase& c, std::vector<double>& low,
+             std::vector<double>& high) {
+  for (std::size_t i = 0; i < c.low.size(); ++i) {
+    const double a = rng.uniform(c.low[i], c.high[i]), b = rng.uniform(c.low[i], c.high[i]);
+    low[i] = std::min(a, b);
+    high[i] = std::max(a, b);
+  }
+}
+
+// The pre-activations of every hidden neuron at x (split order: layer 1's first).
+std::vector<double> hidden_pre_activations(const ReluNetwork& net, std::span<const double> x) {
+  Eigen::VectorXd h(net.input_size());
+  for (int i = 0; i < net.input_size(); ++i) h[i] = net.normalize(i, x[i]);
+  std::vector<double> out;
+  for (std::size_t k = 0; k + 1 < net.layers().size(); ++k) {
+    const Eigen::VectorXd a = net.layers()[k].weight * h + net.layers()[k].bias;
+    out.insert(out.end(), a.data(), a.data() + a.size());
+    h = a.cwiseMax(0.0);
+  }
+  return out;
+}
+
+// Optimised bounds, with and without ReLU splits, never cross the sampled margins of the
+// points of their domain, and are never looser than the symbolic ones they start from.
+TEST(verify, OptimisedBoundsContainSampledMarginsAndAreNeverLooser) {
+  double symbolic_gap = 0, optimised_gap = 0;
+  int split_samples = 0, empty_domains = 0;
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+    const RandomCase c = seed <= 12 ? random_case(seed) : wide_case(seed);
+    const ReluNetwork& net = c.net;
+    BoundPropagator bounds(net);
+    SlopeOptimizer optimizer(net);
+    common::Rng rng(seed);
+    const Eigen::MatrixXd margins = pairwise_margins(net.output_size());
+    const int m = static_cast<int>(margins.rows()), n = net.input_size();
+    const RowMajorMatrix objectives[2] = {margins, -margins};
+    // One postcondition per row, so that the stop rule never stops early.
+    std::vector<int> rows(m + 1);
+    for (int r = 0; r <= m; ++r) rows[r] = r;
+    std::vector<double> low(n), high(n), x(n), lo(m), hi(m), best[2];
+    for (int box = 0; box < 8; ++box) {
+      sub_box(rng, c, low, high);
+      // Splits on up to 3 random neurons, the first box none.
+      std::vector<signed char> splits(bounds.hidden_size(), 0);
+      for (int s = 0; box > 0 && s < 1 + box % 3; ++s)
+        splits[static_cast<std::size_t>(rng.uniform() * double(splits.size()))] =
+            rng.uniform() < 0.5 ? 1 : -1;
+      bounds.margin_bounds(low, high, Method::kAlphaCrown, margins, lo, hi, splits);
+      if (!bounds.feasible()) {
+        ++empty_domains;
+        continue;
+      }
+      for (int k = 0; k < 2; ++k) {
+        best[k].resize(m);
+        for (int r = 0; r < m; ++r) best[k][r] = k == 0 ? lo[r] : -hi[r];
+        Slopes slopes;
+        optimizer.initial(bounds, m, slopes);
+        optimizer.optimize(bounds, splits, objectives[k], 30,
+                           {rows, Goal::kSafe, std::numeric_limits<double>::infinity()}, slopes,
+                           best[k]);
+        for (int r = 0; r < m; ++r) EXPECT_GE(best[k][r], (k == 0 ? lo[r] : -hi[r]));
+        for (int r = 0; r < m; ++r) EXPECT_TRUE(std::isfinite(best[k][r]));
+      }
+      for (int r = 0; r < m; ++r) {
+        symbolic_gap += hi[r] - lo[r];
+        optimised_gap += -best[1][r] - best[0][r];
+      }
+      for (int s = 0; s < 2000; ++s) {
+        sample(rng, low, high, x);
+        const auto pre = hidden_pre_activations(net, x);
+        bool inside = true;
+        for (std::size_t j = 0; j < splits.size(); ++j)
+          inside = inside && (splits[j] == 0 || (splits[j] > 0 ? pre[j] >= 0 : pre[j] <= 0));
+        if (!inside) continue;
+        split_samples += box > 0;
+        const auto y = net.forward(x);
+        const Eigen::VectorXd my = margins * Eigen::Map<const Eigen::VectorXd>(y.data(), y.size());
+        for (int r = 0; r < m; ++r) {
+          EXPECT_GE(my[r], best[0][r] - 1e-9) << "seed " << seed << " box " << box;
+          EXPECT_LE(my[r], -best[1][r] + 1e-9) << "seed " << seed << " box " << box;
+        }
+      }
+    }
+  }
+  EXPECT_GT(split_samples, 10000);  // the split domains were exercised
+  EXPECT_LT(optimised_gap, 0.97 * symbolic_gap) << empty_domains << " empty domains";
+}
+
+// The branch and bound on ReLU splits proves boxes that optimised slopes alone do not, both
+// ways, and every box it proves survives sampling.
+TEST(verify, ReluSplitsProveBoxesSoundly) {
+  int proven_by_splits[2] = {}, tried = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    const RandomCase c = random_case(seed);
+    const ReluNetwork& net = c.net;
+    BoundPropagator bounds(net);
+    common::Rng rng(seed + 50);
+    const int n = net.input_size();
+    std::vector<double> low(n), high(n), x(n);
+    for (int action = 0; action < 3; ++action) {
+      const Property p = not_argmax(c.low, c.high, action);
+      std::vector<int> first_row;
+      const Eigen::MatrixXd margins = margin_matrix(p, net, first_row);
+      const int m = static_cast<int>(margins.rows());
+      std::vector<double> lo(m), hi(m);
+      ReluBranchAndBound search(net, p, margins, first_row);
+      for (int box = 0; box < 30; ++box) {
+        sub_box(rng, c, low, high);
+        for (const Goal goal : {Goal::kSafe, Goal::kViolated}) {
+          long long domains = 0, splits = 0;
+          auto prove = [&](int max_domains) {
+            bounds.margin_bounds(low, high, Method::kAlphaCrown, margins, lo, hi);
+            Slopes warm;
+            return search.prove(bounds, low, high, lo, hi, goal, max_domains, 20, 1e-9,
+                                std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::infinity(), warm, domains, splits);
+          };
+          if (prove(0)) continue;
+          ++tried;
+          if (!prove(64)) continue;
+          ++proven_by_splits[goal == Goal::kSafe ? 0 : 1];
+          EXPECT_GT(splits, 0);
+          for (int s = 0; s < 2000; ++s) {
+            sample(rng, low, high, x);
+            EXPECT_EQ(violates(p, net, net.forward(x)), goal == Goal::kViolated)
+                << "seed " << seed << " action " << action << " box " << box;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(proven_by_splits[0], 0) << tried << " boxes tried";
+  EXPECT_GT(proven_by_splits[1], 0) << tried << " boxes tried";
+}
+
+// On 2-input networks a 400 x 400 grid of the box (160,000 points) is the reference: a holds
+// verdict has no violating grid point, a violating grid point rules holds out, the
+// counterexample violates, and the rate bounds bracket the grid's fraction.
+TEST(verify, AlphaCrownAgreesWithABruteForceGrid) {
+  int verdicts[3] = {};
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    RandomCase c = random_case(3 * seed);  // 2 inputs (seed % 3 == 0)
+    ASSERT_EQ(c.net.input_size(), 2);
+    for (int action = 0; action < 3; ++action) {
+      const Property p = not_argmax(c.low, c.high, action);
+      constexpr int kGrid = 400;
+      int bad = 0;
+      std::vector<double> x(2);
+      for (int a = 0; a < kGrid; ++a)
+        for (int b = 0; b < kGrid; ++b) {
+          x[0] = c.low[0] + (c.high[0] - c.low[0]) * (a + 0.5) / kGrid;
+          x[1] = c.low[1] + (c.high[1] - c.low[1]) * (b + 0.5) / kGrid;
+          bad += violates(p, c.net, c.net.forward(x));
+        }
+      const double fraction = double(bad) / (kGrid * kGrid);
+      auto o = options(Method::kAlphaCrown, SplitRule::kInfluence, 16);
+      o.samples = 0;  // the attacks must find the counterexamples
+      const auto r = verify_property(c.net, p, o);
+      SCOPED_TRACE("seed " + std::to_string(seed) + " action " + std::to_string(action));
+      ++verdicts[static_cast<int>(r.verdict)];
+      EXPECT_EQ(r.method, Method::kAlphaCrown);
+      if (r.verdict == Verdict::kHolds) {
+        EXPECT_EQ(bad, 0);
+      }
+      if (bad > 0) {
+        EXPECT_NE(r.verdict, Verdict::kHolds);
+      }
+      if (r.verdict == Verdict::kViolated) {
+        ASSERT_EQ(r.counterexample.size(), 2u);
+        EXPECT_TRUE(violates(p, c.net, c.net.forward(r.counterexample)));
+      }
+      // A 400-grid cell column is 1/400 wide: the grid's fraction is exact to about 2 / 400
+      // for the few boundary curves of such a network.
+      EXPECT_LE(r.violation_rate, fraction + 0.01);
+      EXPECT_GE(r.violation_rate + r.unknown_volume, fraction - 0.01);
+    }
+  }
+  EXPECT_GT(verdicts[static_cast<int>(Verdict::kHolds)], 5);
+  EXPECT_GT(verdicts[static_cast<int>(Verdict::kViolated)], 5);
+}
+
+// Every holds verdict on 12-input networks survives 200,000 samples of the box, and violated
+// verdicts carry counterexamples that a plain forward pass confirms.
+TEST(verify, AlphaCrownHoldsSurvivesDenseSampling) {
+  int holds = 0, violated = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const RandomCase c = wide_case(seed);
+    for (int action = 0; action < 3; ++action) {
+      const Property p = not_argmax(c.low, c.high, action);
+      auto o = options(Method::kAlphaCrown, SplitRule::kInfluence, 40);
+      o.max_boxes = 3000;
+      const auto r = verify_property(c.net, p, o);
+      SCOPED_TRACE("seed " + std::to_string(seed) + " action " + std::to_string(action));
+      if (r.verdict == Verdict::kHolds) {
+        ++holds;
+        common::Rng rng(seed * 7 + action);
+        EXPECT_EQ(sampled_violations(c, p, rng, 200'000), 0);
+      }
+      if (r.verdict == Verdict::kViolated) {
+        ++violated;
+        EXPECT_TRUE(violates(p, c.net, c.net.forward(r.counterexample)));
+        EXPECT_EQ(c.net.forward(r.counterexample), r.counterexample_outputs);
+      }
+    }
+  }
+  EXPECT_GT(holds, 0);
+  EXPECT_GT(violated, 0);
+}
+
+// A violation on a corner of a 12-input box too small for random samples: the PGD attacks
+// find it.
+TEST(verify, AttacksFindSmallViolations) {
+  // h = relu(sum_i x_i); y0 = 0, y1 = h - 11.89: action 1 is the argmax only where the inputs'
+  // sum exceeds 11.89, a corner of [0, 1]^12 of volume 0.11^12 / 12!.
+  std::vector<double> w(12, 1.0);
+  const ReluNetwork net({layer(1, 12, w, {0}), layer(2, 1, {0, 1}, {0, -11.89})});
+  const Property p = not_argmax(std::vector<double>(12, 0.0), std::vector<double>(12, 1.0), 1);
+  auto o = options(Method::kAlphaCrown, SplitRule::kInfluence, 40);
+  o.samples = 50;
+  o.max_boxes = 1;
+  const auto r = verify_property(net, p, o);
+  EXPECT_EQ(r.verdict, Verdict::kViolated);
+  ASSERT_EQ(r.counterexample.size(), 12u);
+  EXPECT_TRUE(violates(p, net, net.forward(r.counterexample)));
+  // The symbolic method's samples miss it within the same budget.
+  o.method = Method::kSymbolic;
+  EXPECT_EQ(verify_property(net, p, o).verdict, Verdict::kUnknown);
 }
 
 // ---------------------------------------------------------------------------------------------
