@@ -32,8 +32,8 @@ const std::vector<Benchmark>& all_benchmarks() {
        "(ratio = torch/ours); HER sampling",
        run_learner},
       {"verify",
-       "formal verification of a trained ColonNavSafe-v0 policy's four properties, interval vs "
-       "symbolic bounds (ratio = interval boxes / symbolic boxes)",
+       "formal verification of trained ColonNavSafe-v0 policies' four properties, interval, "
+       "symbolic and alpha-crown bounds (ratio = interval boxes / symbolic boxes)",
        run_verify},
       {"sweep",
        "sweep runner overhead: tiny runs, 2 at a time (ratio = sum of run times / (2 x wall))",

@@ -3,12 +3,14 @@
 // --quick: seed 1, ~2k steps) into temporary run directories, two of each seed: from scratch,
 // and from a behaviour-cloned grid controller (the warm start that crosses C3; its clone's
 // logits are far from tied on the properties' boxes), then verifies the four shipped
-// properties theta_up/down/right/left with interval bounds, symbolic bounds, and symbolic
-// bounds without tail bounds (influence split, one core, 10 s per property, 1 s with --quick):
-// verdict, boxes, time, violation rate and unknown volume of each.
+// properties theta_up/down/right/left with interval bounds, symbolic bounds, symbolic bounds
+// without tail bounds, and alpha-crown (the default: optimised slopes, ReLU splits, attacks;
+// influence split, one core, 10 s per property, 1 s with --quick): verdict, boxes, ReLU
+// splits, time, violation rate and unknown volume of each.
 // ratio = interval boxes / symbolic boxes over all properties (a method stopped by the time
 // limit counts the boxes it got to). A property is decided when it holds, or is violated with
-// less than 1 % of its volume unknown.
+// less than 1 % of its volume unknown. Where symbolic decides a property, alpha-crown's time
+// over symbolic's is reported too (the target: at most 2).
 #include <unistd.h>
 
 #include <cstdio>
@@ -61,6 +63,10 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
           {"violation_rate", r.violation_rate},
           {"unknown_volume", r.unknown_volume},
           {"max_depth_reached", r.max_depth_reached},
+          {"relu_domains", r.relu_domains},
+          {"relu_splits", r.relu_splits},
+          {"relu_proven", r.relu_proven},
+          {"method", verify::name(r.method)},
           {"timed_out", r.timed_out},
           {"decided", decided(r)}};
 }
@@ -70,7 +76,7 @@ nlohmann::json result_json(const verify::PropertyResult& r) {
 nlohmann::json run_verify(const BenchOptions& options) {
   envs::Registry registry;
   envs::colon::register_colon_nav_safe(registry);
-  // interval, symbolic, and symbolic without tail bounds (boxes proven whole only).
+  // interval, symbolic, symbolic without tail bounds (boxes proven whole only), alpha-crown.
   struct Config {
     const char* label;
     verify::Method method;
@@ -78,8 +84,9 @@ nlohmann::json run_verify(const BenchOptions& options) {
   };
   const Config configs[] = {{"interval", verify::Method::kInterval, false},
                             {"symbolic", verify::Method::kSymbolic, true},
-                            {"symbolic_no_tails", verify::Method::kSymbolic, false}};
-  constexpr int kConfigs = 3;
+                            {"symbolic_no_tails", verify::Method::kSymbolic, false},
+                            {"alpha_crown", verify::Method::kAlphaCrown, true}};
+  constexpr int kConfigs = 4, kSymbolic = 1, kCrown = 3;
   verify::VerifyOptions o;
   o.split = verify::SplitRule::kInfluence;
   o.time_limit_s = options.quick ? kQuickTimeLimit : kTimeLimit;
@@ -91,7 +98,10 @@ nlohmann::json run_verify(const BenchOptions& options) {
   const int seeds = options.quick ? 1 : 3;
   const char* const trainings[] = {"scratch", "grid_warm_start"};
   constexpr int kTrainings = 2;
-  int decided_by_training[kTrainings] = {};
+  int decided_by_training[kTrainings][kConfigs] = {};
+  // Where symbolic decides: alpha-crown's time / symbolic's, summed and at worst.
+  double symbolic_decided_s = 0, crown_on_those_s = 0, worst_time_ratio = 0;
+  int symbolic_decided = 0, both_decided = 0;
   std::string network;
   for (int seed = 1; seed <= seeds; ++seed)
     for (int training = 0; training < kTrainings; ++training) {
@@ -130,25 +140,36 @@ nlohmann::json run_verify(const BenchOptions& options) {
       std::printf("trained %s (%lld steps, %.1f s)\n", network.c_str(), trained.global_step,
                   train_s);
 
-      bool all_decided[kConfigs] = {true, true, true};
+      bool all_decided[kConfigs] = {true, true, true, true};
       nlohmann::json rows = nlohmann::json::array();
-      std::printf("%-12s %-17s %-9s %10s %10s %10s %8s  %s\n", "property", "method", "verdict",
-                  "violation", "unknown", "boxes", "time s", "decided");
+      std::printf("%-12s %-17s %-9s %10s %10s %10s %8s %8s  %s\n", "property", "method", "verdict",
+                  "violation", "unknown", "boxes", "splits", "time s", "decided");
       for (const auto& property : properties) {
         nlohmann::json row = {{"name", property.name}};
+        verify::PropertyResult results[kConfigs];
         for (int k = 0; k < kConfigs; ++k) {
           o.method = configs[k].method;
           o.tail_bounds = configs[k].tails;
-          const auto r = verify::verify_property(net, property, o);
+          const auto& r = results[k] = verify::verify_property(net, property, o);
           boxes[k] += r.boxes;
           timed_out[k] += r.timed_out;
           all_decided[k] = all_decided[k] && decided(r);
           row[configs[k].label] = result_json(r);
-          std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8.3f  %s%s\n", property.name.c_str(),
-                      configs[k].label, verify::name(r.verdict), r.violation_rate, r.unknown_volume,
-                      r.boxes, r.time_s, decided(r) ? "yes" : "no",
-                      r.timed_out ? " (time limit)" : "");
+          std::printf("%-12s %-17s %-9s %10.6f %10.6f %10lld %8lld %8.3f  %s%s\n",
+                      property.name.c_str(), configs[k].label, verify::name(r.verdict),
+                      r.violation_rate, r.unknown_volume, r.boxes, r.relu_splits, r.time_s,
+                      decided(r) ? "yes" : "no", r.timed_out ? " (time limit)" : "");
           std::fflush(stdout);
+        }
+        if (decided(results[kSymbolic])) {
+          ++symbolic_decided;
+          symbolic_decided_s += results[kSymbolic].time_s;
+          crown_on_those_s += results[kCrown].time_s;
+          // Below a millisecond the ratio is the clock's: such times count as 1 ms.
+          worst_time_ratio =
+              std::max(worst_time_ratio, std::max(results[kCrown].time_s, 1e-3) /
+                                             std::max(results[kSymbolic].time_s, 1e-3));
+          both_decided += decided(results[kCrown]);
         }
         rows.push_back(row);
       }
@@ -157,7 +178,7 @@ nlohmann::json run_verify(const BenchOptions& options) {
         policies_decided[k] += all_decided[k];
         decided_json[configs[k].label] = all_decided[k];
       }
-      decided_by_training[training] += all_decided[1];
+      for (int k = 0; k < kConfigs; ++k) decided_by_training[training][k] += all_decided[k];
       policies.push_back({{"seed", seed},
                           {"training", trainings[training]},
                           {"train_steps", trained.global_step},
@@ -176,10 +197,18 @@ nlohmann::json run_verify(const BenchOptions& options) {
   const int count = kTrainings * seeds;
   std::printf(
       "policies with every property decided within %.0f s (holds, or violated with < %.0f %% "
-      "unknown): symbolic %d of %d (from scratch %d of %d, grid warm start %d of %d), symbolic "
-      "without tail bounds %d of %d, interval %d of %d\n",
-      o.time_limit_s, 100 * kDecidedUnknown, policies_decided[1], count, decided_by_training[0],
-      seeds, decided_by_training[1], seeds, policies_decided[2], count, policies_decided[0], count);
+      "unknown), of %d (from scratch / grid warm start, %d each):\n",
+      o.time_limit_s, 100 * kDecidedUnknown, count, seeds);
+  for (int k = 0; k < kConfigs; ++k)
+    std::printf("  %-17s %d (%d / %d)\n", configs[k].label, policies_decided[k],
+                decided_by_training[0][k], decided_by_training[1][k]);
+  const double time_ratio = symbolic_decided_s > 0 ? crown_on_those_s / symbolic_decided_s : 0;
+  std::printf(
+      "where symbolic decides (%d properties, %d of them decided by alpha-crown too): alpha-crown "
+      "%.3f s vs symbolic %.3f s in all (ratio %.2f), worst property ratio %.2f (times under "
+      "1 ms count as 1 ms)\n",
+      symbolic_decided, both_decided, crown_on_those_s, symbolic_decided_s, time_ratio,
+      worst_time_ratio);
   return {{"name", "verify"},
           {"ratio", ratio},
           {"network", network},
@@ -189,15 +218,27 @@ nlohmann::json run_verify(const BenchOptions& options) {
           {"interval_boxes", boxes[0]},
           {"symbolic_boxes", boxes[1]},
           {"symbolic_no_tails_boxes", boxes[2]},
+          {"alpha_crown_boxes", boxes[3]},
           {"interval_timed_out", timed_out[0]},
           {"symbolic_timed_out", timed_out[1]},
           {"symbolic_no_tails_timed_out", timed_out[2]},
+          {"alpha_crown_timed_out", timed_out[3]},
           {"policies_decided",
            {{"interval", policies_decided[0]},
             {"symbolic", policies_decided[1]},
-            {"symbolic_no_tails", policies_decided[2]}}},
+            {"symbolic_no_tails", policies_decided[2]},
+            {"alpha_crown", policies_decided[3]}}},
           {"symbolic_decided_by_training",
-           {{trainings[0], decided_by_training[0]}, {trainings[1], decided_by_training[1]}}},
+           {{trainings[0], decided_by_training[0][kSymbolic]},
+            {trainings[1], decided_by_training[1][kSymbolic]}}},
+          {"alpha_crown_decided_by_training",
+           {{trainings[0], decided_by_training[0][kCrown]},
+            {trainings[1], decided_by_training[1][kCrown]}}},
+          {"alpha_crown_vs_symbolic_time",
+           {{"symbolic_s", symbolic_decided_s},
+            {"alpha_crown_s", crown_on_those_s},
+            {"ratio", time_ratio},
+            {"worst_property_ratio", worst_time_ratio}}},
           {"policies", policies}};
 }
 

@@ -63,12 +63,12 @@ void SlopeOptimizer::backward(const BoundPropagator& bounds, std::span<const sig
                               std::span<double> out) {
   const Eigen::Index rows = objectives.rows();
   const AffineLayer& last = net_.layers().back();
-  lambda_.noalias() = objectives * last.weight;
+  // nu_[k]: the coefficients on h_k (k = 0: on z), each layer's own buffer (no reallocation).
+  nu_[layers_ - 1].noalias() = objectives * last.weight;
   constant_.noalias() = objectives * last.bias;
   for (int k = layers_ - 1; k >= 1; --k) {
     const AffineLayer& l = net_.layers()[k - 1];
     const Eigen::Index width = l.weight.rows(), off = offset_[k - 1];
-    nu_[k] = lambda_;
     mu_[k].resize(rows, width);
     const auto& kind = kind_[k];
     for (Eigen::Index r = 0; r < rows; ++r) {
@@ -92,15 +92,15 @@ void SlopeOptimizer::backward(const BoundPropagator& bounds, std::span<const sig
       constant_[r] += c;
     }
     constant_.noalias() += mu_[k] * l.bias;
-    next_.noalias() = mu_[k] * l.weight;
-    lambda_.swap(next_);
+    nu_[k - 1].noalias() = mu_[k] * l.weight;
   }
+  const RowMajorMatrix& lambda = nu_[0];
   const Eigen::VectorXd &zl = bounds.pre_lower(0), &zu = bounds.pre_upper(0);
   corner_.resize(rows, zl.size());
   for (Eigen::Index r = 0; r < rows; ++r) {
     double b = constant_[r];
     for (Eigen::Index i = 0; i < zl.size(); ++i) {
-      const double a = lambda_(r, i);
+      const double a = lambda(r, i);
       corner_(r, i) = a >= 0 ? zl[i] : zu[i];
       b += a * corner_(r, i);
     }
@@ -148,8 +148,8 @@ void SlopeOptimizer::gradient(const BoundPropagator& bounds, std::span<const sig
 }
 
 void SlopeOptimizer::optimize(const BoundPropagator& bounds, std::span<const signed char> splits,
-                              const RowMajorMatrix& objectives, int steps,
-                              const StopRule& stop, Slopes& slopes, std::span<double> lower) {
+                              const RowMajorMatrix& objectives, int steps, const StopRule& stop,
+                              Slopes& slopes, std::span<double> lower) {
   const Eigen::Index rows = objectives.rows(), hidden = offset_.back();
   for (int k = 1; k < layers_; ++k) {
     const Eigen::VectorXd &lo = bounds.pre_lower(k), &hi = bounds.pre_upper(k);
@@ -165,7 +165,9 @@ void SlopeOptimizer::optimize(const BoundPropagator& bounds, std::span<const sig
   m_beta_.setZero(rows, hidden);
   v_beta_.setZero(rows, hidden);
   // The best slopes per row are kept in `slopes`; the iterate walks in its own copy.
-  Slopes walk = slopes;
+  Slopes& walk = walk_;
+  walk.alpha = slopes.alpha;
+  walk.beta = slopes.beta;
   std::vector<double>& value = value_;
   value.resize(static_cast<std::size_t>(rows));
   backward(bounds, splits, objectives, walk, value);
@@ -196,8 +198,8 @@ void SlopeOptimizer::optimize(const BoundPropagator& bounds, std::span<const sig
     // Stop once proven, or once the progress so far, extrapolated linearly (Adam's progress
     // slows down: optimistic), cannot reach the proof within the steps left.
     const double now = goal_slack(stop.first_row, stop.goal, lower);
-    stopped = now > stop.tolerance ||
-              (t >= 2 && now + (now - start) / t * (steps - t) <= stop.tolerance);
+    stopped =
+        now > stop.tolerance || (t >= 2 && now + (now - start) / t * (steps - t) <= stop.tolerance);
   }
   // nu_ for split_scores: of the best slopes.
   if (steps > 0 && !stopped) backward(bounds, splits, objectives, slopes, value);
@@ -282,9 +284,8 @@ double Attack::run(std::span<const double> low, std::span<const double> high, in
       const double dz = std::abs(z) < net_.clip()[i] ? net_.scale()[i] : 0.0;
       const double g = delta_[i] * dz;
       if (g != 0)
-        trial_[i] =
-            std::clamp(trial_[i] + sign * step * (high[i] - low[i]) * (g > 0 ? 1 : -1), low[i],
-                       high[i]);
+        trial_[i] = std::clamp(trial_[i] + sign * step * (high[i] - low[i]) * (g > 0 ? 1 : -1),
+                               low[i], high[i]);
     }
     const double value = objective(trial_);
     if (sign * value > sign * best) {
@@ -357,8 +358,8 @@ bool ReluBranchAndBound::bound(BoundPropagator& bounds, std::span<const double> 
     wrong_way = true;
     return true;
   }
-  if (d.slopes.alpha.rows() != objectives_[g].rows())
-    optimizer_.initial(bounds, static_cast<int>(objectives_[g].rows()), d.slopes);
+  if (d.fresh) optimizer_.initial(bounds, static_cast<int>(objectives_[g].rows()), d.slopes);
+  d.fresh = false;
   optimizer_.optimize(bounds, d.splits, objectives_[g], steps, {first_row_, goal, tolerance},
                       d.slopes, value_);
   d.slack = goal_slack(first_row_, goal, value_);
@@ -374,9 +375,9 @@ bool ReluBranchAndBound::bound(BoundPropagator& bounds, std::span<const double> 
 
 bool ReluBranchAndBound::prove(BoundPropagator& bounds, std::span<const double> low,
                                std::span<const double> high, std::span<const double> lower,
-                               std::span<const double> upper, Goal goal, int max_domains,
-                               int steps, double tolerance, double reach, double split_reach,
-                               Slopes& warm, long long& domains, long long& splits) {
+                               std::span<const double> upper, Goal goal, int max_domains, int steps,
+                               double tolerance, double reach, double split_reach, Slopes& warm,
+                               long long& domains, long long& splits) {
   const int hidden = bounds.hidden_size();
   const auto slots = static_cast<std::size_t>(std::max(max_domains, 1) + 2);
   if (pool_.size() < slots) pool_.resize(slots);
@@ -393,10 +394,8 @@ bool ReluBranchAndBound::prove(BoundPropagator& bounds, std::span<const double> 
 
   // The root: the whole box, from the warm slopes when they fit.
   Domain& root = pool_[0];
-  if (warm.alpha.rows() == objectives_[g].rows() && warm.alpha.cols() == hidden)
-    root.slopes = warm;
-  else
-    root.slopes.alpha.resize(0, 0);
+  root.fresh = !(warm.alpha.rows() == objectives_[g].rows() && warm.alpha.cols() == hidden);
+  if (!root.fresh) root.slopes = warm;
   bool wrong_way = false;
   ++domains;
   std::copy(lower.begin(), lower.end(), lower_.begin());
@@ -420,6 +419,7 @@ bool ReluBranchAndBound::prove(BoundPropagator& bounds, std::span<const double> 
       child.splits = pool_[parent].splits;
       child.splits[neuron] = static_cast<signed char>(side);
       child.slopes = pool_[parent].slopes;
+      child.fresh = false;
       ++domains;
       ++bounded;
       wrong_way = false;

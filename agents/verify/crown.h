@@ -67,8 +67,8 @@ class SlopeOptimizer {
   // `steps` Adam steps on the slopes from `slopes`. Each step's bound is sound: lower[r] gets
   // the best seen and `slopes` the slopes that gave it. Stops early once `stop` is met.
   void optimize(const BoundPropagator& bounds, std::span<const signed char> splits,
-                const RowMajorMatrix& objectives, int steps, const StopRule& stop,
-                Slopes& slopes, std::span<double> lower);
+                const RowMajorMatrix& objectives, int steps, const StopRule& stop, Slopes& slopes,
+                std::span<double> lower);
   // After optimize: a BaBSR-like score of each hidden neuron for objective `row`, how much its
   // relaxation can cost that bound: |coefficient on the neuron| x the triangle's height
   // -l u / (u - l) for unstable neurons, 0 for stable ones.
@@ -78,8 +78,11 @@ class SlopeOptimizer {
   const ReluNetwork& net_;
   int layers_;
   std::vector<int> offset_;  // hidden layer k's first neuron (k = 1..layers_-1), total last
-  std::vector<RowMajorMatrix> nu_, mu_, hat_;  // per hidden layer: coefficients, values
-  RowMajorMatrix lambda_, next_, corner_, grad_alpha_, grad_beta_;
+  // Per layer: the backward pass's coefficients on h_k (nu_, k = 0..layers-1) and on a_k
+  // (mu_), the relaxed network's values at the corner (hat_).
+  std::vector<RowMajorMatrix> nu_, mu_, hat_;
+  RowMajorMatrix corner_, grad_alpha_, grad_beta_;
+  Slopes walk_;                                         // optimize()'s iterate
   RowMajorMatrix m_alpha_, v_alpha_, m_beta_, v_beta_;  // Adam's moments
   Eigen::VectorXd constant_;
   std::vector<double> value_;
@@ -87,7 +90,7 @@ class SlopeOptimizer {
   std::vector<Eigen::ArrayXi> kind_;  // per layer: 0 inactive, 1 active, 2 unstable
 
   // Bounds of every objective for the given slopes (into `out`); leaves the backward pass's
-  // coefficients in nu_ and the concretising corner in corner_.
+  // coefficients in nu_ / mu_ and the concretising corner in corner_.
   void backward(const BoundPropagator& bounds, std::span<const signed char> splits,
                 const RowMajorMatrix& objectives, const Slopes& slopes, std::span<double> out);
   // The gradients of those bounds in the slopes, into grad_alpha_ and grad_beta_.
@@ -125,8 +128,8 @@ class Attack {
 // half; the box is proven when every domain is proven or empty.
 class ReluBranchAndBound {
  public:
-  ReluBranchAndBound(const ReluNetwork& net, const Property& property, const Eigen::MatrixXd& margins,
-                     const std::vector<int>& first_row);
+  ReluBranchAndBound(const ReluNetwork& net, const Property& property,
+                     const Eigen::MatrixXd& margins, const std::vector<int>& first_row);
   // Tries to prove `goal` on the box [low, high], starting from `bounds`' last bounds of
   // that box without splits (`lower`, `upper`: its margin bounds). At most `max_domains`
   // domains (0: the root's optimised slopes only), `steps` slope steps each. A domain whose
@@ -135,14 +138,15 @@ class ReluBranchAndBound {
   // (empty alpha: none) seeds the root's slopes and gets its optimised ones. Counts bounded
   // domains and splits into `domains` and `splits`.
   bool prove(BoundPropagator& bounds, std::span<const double> low, std::span<const double> high,
-             std::span<const double> lower, std::span<const double> upper,
-             Goal goal, int max_domains, int steps, double tolerance, double reach,
-             double split_reach, Slopes& warm, long long& domains, long long& splits);
+             std::span<const double> lower, std::span<const double> upper, Goal goal,
+             int max_domains, int steps, double tolerance, double reach, double split_reach,
+             Slopes& warm, long long& domains, long long& splits);
 
  private:
   struct Domain {
     std::vector<signed char> splits;
     Slopes slopes;
+    bool fresh = true;  // slopes still to be set to CROWN's
     double slack = 0;
     int neuron = -1;  // to split it on; -1: none left
   };

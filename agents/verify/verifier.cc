@@ -60,7 +60,7 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 // closed within a few domains, and bisecting the box costs less (measured on the bench
 // policies, docs/verification.md).
 constexpr double kReach = 0.25, kSplitReach = 0.03;
-constexpr int kRootAttacks = 8, kRootAttackSteps = 30;  // PGD on the whole precondition
+constexpr int kRootAttacks = 4, kRootAttackSteps = 20;  // PGD on the whole precondition
 }  // namespace
 
 BoundPropagator::BoundPropagator(const ReluNetwork& net)
@@ -657,7 +657,7 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
   for (int a = 0; crown && a < kRootAttacks && result.counterexample.empty(); ++a) {
     for (int i = 0; i < n; ++i)
       point[i] = a == 0 ? 0.5 * (property.low[i] + property.high[i])
-                            : rng.uniform(property.low[i], property.high[i]);
+                        : rng.uniform(property.low[i], property.high[i]);
     attack.run(property.low, property.high, -1, kRootAttackSteps, point);
     violating(point);
   }
@@ -672,8 +672,8 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     const double slack = goal_slack(first_row, goal, value);
     if (slack < -kReach * std::abs(centre)) return false;
     // Then an attack the other way: a point of the other kind makes the box mixed.
-    const double best = attack.run(low, high, goal == Goal::kSafe ? -1 : 1, options.attack_steps,
-                                   point);
+    const double best =
+        attack.run(low, high, goal == Goal::kSafe ? -1 : 1, options.attack_steps, point);
     if (violating(point) != (goal == Goal::kViolated)) return false;
     const double reach = kReach * std::abs(best);
     if (!relu_search.prove(bounds, low, high, lower, upper, goal, options.relu_domains,

@@ -204,13 +204,13 @@ struct PropertyResult {
   long long boxes = 0;  // boxes bounded
   int max_depth_reached = 0;
   double time_s = 0;
-  bool timed_out = false;  // stopped by the time limit or the box budget
+  bool timed_out = false;             // stopped by the time limit or the box budget
   Method method = Method::kSymbolic;  // the bounds used
   long long relu_domains = 0;         // kAlphaCrown: ReLU-split domains bounded
   long long relu_splits = 0;          // ReLU splits made
   long long relu_proven = 0;          // boxes decided by optimised slopes or ReLU splits
   double tolerance = 0;               // the margin a bound had to clear (options.tolerance scaled)
-  long long retired = 0;   // boxes left undecided to make room in a full frontier
+  long long retired = 0;              // boxes left undecided to make room in a full frontier
   // A concrete violating input, checked with a plain forward pass, and its logits; empty when
   // none was found.
   std::vector<double> counterexample, counterexample_outputs;

@@ -333,6 +333,17 @@ surgym_success_test(cli_verify.json_fields
                     "^{\n  \"checkpoint\": \"[^\"]*final.ckpt\",\n  \"method\": \"interval\",\n  \"properties\": \\[\n    {\n      \"boxes\": [0-9]+,\n      \"counterexample\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"counterexample_outputs\": (null|\\[[-0-9.e,\n ]*\\]),\n      \"method\": \"interval\",\n      \"name\": \"theta_up\",\n      \"relu_domains\": 0,\n      \"relu_splits\": 0,\n      \"retired_boxes\": [0-9]+,\n      \"safe_volume\": [0-9.e-]+,\n      \"time_s\": [0-9.e-]+,\n      \"timed_out\": (true|false),\n      \"unknown_volume\": [0-9.e-]+,\n      \"verdict\": \"(holds|violated|unknown)\",\n      \"violation_rate\": [0-9.e-]+\n    },.*\"theta_down\".*\"theta_right\".*\"theta_left\""
                     ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify.json)
 set_tests_properties(cli_verify.json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_json)
+# alpha-crown's own options, with a box budget (the same result on every machine).
+surgym_success_test(cli_verify.crown_json
+                    "alpha-crown bounds, influence split, max depth 40, 10 s, at most 300 boxes per property.*theta_left .*wrote .*cli_verify_crown.json"
+                    ${SURGYM} verify --checkpoint ${VERIFY_CKPT} --slope-steps 3 --relu-domains 2
+                    --attack-steps 1 --max-boxes 300 --json ${TMP}/cli_verify_crown.json)
+set_tests_properties(cli_verify.crown_json PROPERTIES FIXTURES_REQUIRED cli_verify_policy
+                     FIXTURES_SETUP cli_verify_crown_json)
+surgym_success_test(cli_verify.crown_json_fields
+                    "\"method\": \"alpha-crown\",\n  \"properties\": \\[\n.*\"method\": \"alpha-crown\",\n      \"name\": \"theta_up\",\n      \"relu_domains\": [0-9]+,\n      \"relu_splits\": [0-9]+,"
+                    ${CMAKE_COMMAND} -E cat ${TMP}/cli_verify_crown.json)
+set_tests_properties(cli_verify.crown_json_fields PROPERTIES FIXTURES_REQUIRED cli_verify_crown_json)
 surgym_success_test(cli_export.files
                     "wrote [^\n]*policy.nnet\nwrote [^\n]*theta_up.vnnlib\nwrote [^\n]*theta_down.vnnlib\nwrote [^\n]*theta_right.vnnlib\nwrote [^\n]*theta_left.vnnlib\n$"
                     ${SURGYM} export --checkpoint ${VERIFY_CKPT}
@@ -369,6 +380,8 @@ cli_verify_error(missing_file "/nonexistent/props.json: cannot open the property
                  verify --checkpoint ${VERIFY_CKPT} --properties /nonexistent/props.json)
 cli_verify_error(bad_method "--method: interval2 not in \\{interval,symbolic,alpha-crown\\}"
                  verify --checkpoint ${VERIFY_CKPT} --method interval2)
+cli_verify_error(bad_relu_domains "--relu-domains: Value -1 not in range 0 to 1000000"
+                 verify --checkpoint ${VERIFY_CKPT} --relu-domains -1)
 cli_verify_error(lstm "verification needs a feed-forward MLP policy, not one with an LSTM"
                  verify --checkpoint ${TMP}/cli_verify_lstm/final.ckpt)
 cli_verify_error(no_checkpoint "cannot open checkpoint" verify --checkpoint /nonexistent.ckpt)
@@ -418,7 +431,7 @@ add_test(NAME cli_verify.error.box_action
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
 set_tests_properties(cli_verify.error.no_property_file cli_verify.error.box_action PROPERTIES
                      FIXTURES_REQUIRED cli_train)
-cli_success(bench_verify_quick "theta_left +symbolic .*ratio = interval boxes / symbolic boxes"
+cli_success(bench_verify_quick "theta_left +alpha_crown .*ratio = interval boxes / symbolic boxes.*alpha_crown +[0-9]+ \\([0-9]+ / [0-9]+\\)\nwhere symbolic decides"
             bench verify --quick --json ${TMP}/bench_verify.json)
 set_tests_properties(cli.bench_verify_quick PROPERTIES LABELS release-only)
 # select: Table 6.2 over a sweep's policies (the E5 smoke sweep's); a sweep of CNN policies

@@ -165,8 +165,8 @@ void run_verify(const VerifyArgs& a) {
   for (const auto& property : properties) {
     const auto r = verify::verify_property(net, property, options);
     std::printf("%-16s %-9s %15.6f %15.6f %10lld %11lld %9.3f\n", r.name.c_str(),
-                verify::name(r.verdict), r.violation_rate, r.unknown_volume, r.boxes,
-                r.relu_splits, r.time_s);
+                verify::name(r.verdict), r.violation_rate, r.unknown_volume, r.boxes, r.relu_splits,
+                r.time_s);
     std::fflush(stdout);
     rows.push_back({{"name", r.name},
                     {"verdict", verify::name(r.verdict)},
@@ -337,12 +337,10 @@ void run_select(const SelectArgs& a) {
   for (const auto& p : policies) {
     nlohmann::json verdicts = nlohmann::json::object();
     for (const auto& r : p.results)
-      verdicts[r.name] = {{"verdict", verify::name(r.verdict)},
-                          {"violation_rate", r.violation_rate},
-                          {"unknown_volume", r.unknown_volume},
-                          {"boxes", r.boxes},
-                          {"relu_splits", r.relu_splits},
-                          {"time_s", r.time_s}};
+      verdicts[r.name] = {
+          {"verdict", verify::name(r.verdict)}, {"violation_rate", r.violation_rate},
+          {"unknown_volume", r.unknown_volume}, {"boxes", r.boxes},
+          {"relu_splits", r.relu_splits},       {"time_s", r.time_s}};
     per_policy.push_back({{"run", p.run}, {"group", p.group}, {"properties", verdicts}});
   }
   if (!a.json.empty()) {
