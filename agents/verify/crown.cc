@@ -173,7 +173,7 @@ void SlopeOptimizer::optimize(const BoundPropagator& bounds, std::span<const sig
   backward(bounds, splits, objectives, walk, value);
   for (Eigen::Index r = 0; r < rows; ++r) lower[r] = std::max(lower[r], value[r]);
   const double start = goal_slack(stop.first_row, stop.goal, lower);
-  bool stopped = start > stop.tolerance;
+  bool proven = start > stop.tolerance, stopped = proven;
   for (int t = 1; t <= steps && !stopped; ++t) {
     gradient(bounds, splits, walk);
     const double c1 = 1 - std::pow(kAdam1, t), c2 = 1 - std::pow(kAdam2, t);
@@ -198,11 +198,11 @@ void SlopeOptimizer::optimize(const BoundPropagator& bounds, std::span<const sig
     // Stop once proven, or once the progress so far, extrapolated linearly (Adam's progress
     // slows down: optimistic), cannot reach the proof within the steps left.
     const double now = goal_slack(stop.first_row, stop.goal, lower);
-    stopped =
-        now > stop.tolerance || (t >= 2 && now + (now - start) / t * (steps - t) <= stop.tolerance);
+    proven = now > stop.tolerance;
+    stopped = proven || (t >= 2 && now + (now - start) / t * (steps - t) <= stop.tolerance);
   }
-  // nu_ for split_scores: of the best slopes.
-  if (steps > 0 && !stopped) backward(bounds, splits, objectives, slopes, value);
+  // nu_ for split_scores: of the best slopes (not needed once proven).
+  if (steps > 0 && !proven) backward(bounds, splits, objectives, slopes, value);
 }
 
 void SlopeOptimizer::split_scores(const BoundPropagator& bounds, int row,

@@ -661,6 +661,7 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     attack.run(property.low, property.high, -1, kRootAttackSteps, point);
     violating(point);
   }
+  // Returns the box's status: kUnknown when it is not proven whole.
   auto prove_whole = [&](int depth) {
     // The centre's side is the goal; cheap test first: the symbolic slack must be within
     // kReach times the centre's margin g of being a proof.
@@ -670,19 +671,19 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
     for (std::size_t r = 0; r < lower.size(); ++r)
       value[r] = goal == Goal::kSafe ? lower[r] : -upper[r];
     const double slack = goal_slack(first_row, goal, value);
-    if (slack < -kReach * std::abs(centre)) return false;
+    if (slack < -kReach * std::abs(centre)) return BoxStatus::kUnknown;
     // Then an attack the other way: a point of the other kind makes the box mixed.
     const double best =
         attack.run(low, high, goal == Goal::kSafe ? -1 : 1, options.attack_steps, point);
-    if (violating(point) != (goal == Goal::kViolated)) return false;
+    if (violating(point) != (goal == Goal::kViolated)) return BoxStatus::kUnknown;
     const double reach = kReach * std::abs(best);
     if (!relu_search.prove(bounds, low, high, lower, upper, goal, options.relu_domains,
                            options.slope_steps, tolerance, reach, kSplitReach * std::abs(best),
                            warm, result.relu_domains, result.relu_splits))
-      return false;
+      return BoxStatus::kUnknown;
     ++result.relu_proven;
     (goal == Goal::kSafe ? safe : violated) += std::ldexp(1.0, -depth);
-    return true;
+    return goal == Goal::kSafe ? BoxStatus::kSafe : BoxStatus::kViolated;
   };
 
   while (!frontier.empty()) {
@@ -781,8 +782,9 @@ PropertyResult verify_property(const ReluNetwork& net, const Property& property,
       (half == 0 ? child_high : child_low)[split] = mid;
       halves[half] = credit_on(child_low, child_high);
     }
-    if (crown && prove_whole(depth)) {
-      leaf(status, depth);
+    if (const BoxStatus whole = crown ? prove_whole(depth) : BoxStatus::kUnknown;
+        whole != BoxStatus::kUnknown) {
+      leaf(whole, depth);
       continue;
     }
     if (split < 0) {
