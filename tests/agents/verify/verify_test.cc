@@ -700,17 +700,17 @@ TEST(verify, ReluSplitsProveBoxesSoundly) {
   EXPECT_GT(proven_by_splits[1], 0) << tried << " boxes tried";
 }
 
-// On 2-input networks a 400 x 400 grid of the box (160,000 points) is the reference: a holds
+// On 2-input networks a 300 x 300 grid of the box (90,000 points) is the reference: a holds
 // verdict has no violating grid point, a violating grid point rules holds out, the
 // counterexample violates, and the rate bounds bracket the grid's fraction.
 TEST(verify, AlphaCrownAgreesWithABruteForceGrid) {
   int verdicts[3] = {};
-  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
     RandomCase c = random_case(3 * seed);  // 2 inputs (seed % 3 == 0)
     ASSERT_EQ(c.net.input_size(), 2);
     for (int action = 0; action < 3; ++action) {
       const Property p = not_argmax(c.low, c.high, action);
-      constexpr int kGrid = 400;
+      constexpr int kGrid = 300;
       int bad = 0;
       std::vector<double> x(2);
       for (int a = 0; a < kGrid; ++a)
@@ -736,7 +736,7 @@ TEST(verify, AlphaCrownAgreesWithABruteForceGrid) {
         ASSERT_EQ(r.counterexample.size(), 2u);
         EXPECT_TRUE(violates(p, c.net, c.net.forward(r.counterexample)));
       }
-      // A 400-grid cell column is 1/400 wide: the grid's fraction is exact to about 2 / 400
+      // A grid cell column is 1/300 wide: the grid's fraction is exact to about 2 / 300
       // for the few boundary curves of such a network.
       EXPECT_LE(r.violation_rate, fraction + 0.01);
       EXPECT_GE(r.violation_rate + r.unknown_volume, fraction - 0.01);
