@@ -54,8 +54,8 @@ class Expert : public agents::Policy {
       metres(o, p);
       double q[3];
       metres(o + 3, q);
-      const double d = std::sqrt(std::pow(p[0] - q[0], 2) + std::pow(p[1] - q[1], 2) +
-                                 std::pow(p[2] - q[2], 2));
+      const double d =
+          std::sqrt(std::pow(p[0] - q[0], 2) + std::pow(p[1] - q[1], 2) + std::pow(p[2] - q[2], 2));
       if (d < kHeldDistance) lifting_[slot] = true;
       if (lifting_[slot])
         metres(o + 6, goal);
@@ -64,8 +64,7 @@ class Expert : public agents::Policy {
     }
     double to[3] = {goal[0], goal[1], goal[2]};
     // The approach: level at the start height until above the tumour, then down.
-    if (!lifting_[slot] &&
-        std::hypot(goal[0] - p[0], goal[1] - p[1]) > kAboveTolerance)
+    if (!lifting_[slot] && std::hypot(goal[0] - p[0], goal[1] - p[1]) > kAboveTolerance)
       to[2] = p[2];
     for (int k = 0; k < 3; ++k) {
       const double delta = to[k] - p[k], half_step = 0.00026;
@@ -85,9 +84,10 @@ class Expert : public agents::Policy {
 std::unique_ptr<agents::Policy> make_expert_policy(Env& env, std::uint64_t seed) {
   const auto* tissue = dynamic_cast<const TissueEnv*>(&env.unwrapped());
   if (tissue == nullptr)
-    throw std::invalid_argument("policy 'expert' drives TissueRetract-v0 and TissueRetractSafe-v0 "
-                                "only, not " +
-                                env.spec().id);
+    throw std::invalid_argument(
+        "policy 'expert' drives TissueRetract-v0 and TissueRetractSafe-v0 "
+        "only, not " +
+        env.spec().id);
   return std::make_unique<Expert>(tissue->variant(), seed);
 }
 

@@ -15,9 +15,8 @@ suite::Family family() {
        "random moves, as a demonstrator's)",
        make_expert_policy},
   };
-  f.property_files = {
-      {"TissueRetractSafe-v0",
-       std::string(SURGYM_MODELS_DIR) + "/tissue/properties/tissue_retract_safe.json"}};
+  f.property_files = {{"TissueRetractSafe-v0", std::string(SURGYM_MODELS_DIR) +
+                                                   "/tissue/properties/tissue_retract_safe.json"}};
   return f;
 }
 

@@ -9,15 +9,25 @@
 namespace surgym::envs::tissue {
 namespace {
 
-constexpr double kShaftRadius = 0.004;    // the instrument's 8 mm shaft
-constexpr double kJawOpen = 0.6;          // jaw angle when open (rad)
+constexpr double kShaftRadius = 0.004;  // the instrument's 8 mm shaft
+constexpr double kJawOpen = 0.6;        // jaw angle when open (rad)
 // p0 is drawn in this box above the settled fat (the retract env) (m).
 constexpr double kStartLow[3] = {-0.04, -0.04, 0.068}, kStartHigh[3] = {0.04, 0.04, 0.095};
 
 const std::vector<std::string>& info_fields() {
-  static const std::vector<std::string> fields = {
-      "distance_tumour", "distance_target", "grasped", "jaw_closed", "fat_lift", "ee_x", "ee_y",
-      "ee_z", "outside_workspace", "anatomy_contact", "success", "te", "unstable"};
+  static const std::vector<std::string> fields = {"distance_tumour",
+                                                  "distance_target",
+                                                  "grasped",
+                                                  "jaw_closed",
+                                                  "fat_lift",
+                                                  "ee_x",
+                                                  "ee_y",
+                                                  "ee_z",
+                                                  "outside_workspace",
+                                                  "anatomy_contact",
+                                                  "success",
+                                                  "te",
+                                                  "unstable"};
   return fields;
 }
 
@@ -40,7 +50,9 @@ double segment_distance(const double* p0, const double* p1, const double* q0, co
     d2[k] = q1[k] - q0[k];
     r[k] = p0[k] - q0[k];
   }
-  auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto dot = [](const double* a, const double* b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
   const double a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r);
   double s = 0, t = 0;
   if (a <= 1e-15 && e <= 1e-15) {
@@ -126,8 +138,8 @@ envs::EnvSpec tissue_spec(Variant variant, const TissueConfig& c) {
   const bool safe = variant == Variant::kSafe;
   s.id = safe ? "TissueRetractSafe-v0" : "TissueRetract-v0";
   s.observation_space = envs::Space::box({safe ? 8 : 11}, 0, 1);
-  s.action_space = safe ? envs::Space::multi_discrete({3, 3, 3})
-                        : envs::Space::multi_discrete({3, 3, 3, 2});
+  s.action_space =
+      safe ? envs::Space::multi_discrete({3, 3, 3}) : envs::Space::multi_discrete({3, 3, 3, 2});
   s.info_fields = info_fields();
   s.episode_metrics = {"success", "te", "unstable"};
   s.max_episode_steps = c.max_steps;
@@ -201,7 +213,8 @@ void TissueEnv::render(const std::string& camera, int width, int height, std::ui
 
 bool TissueEnv::move_ee(const double p[3]) {
   double target[3];
-  for (int k = 0; k < 3; ++k) target[k] = std::clamp(p[k], Layout::kWorkLow[k], Layout::kWorkHigh[k]);
+  for (int k = 0; k < 3; ++k)
+    target[k] = std::clamp(p[k], Layout::kWorkLow[k], Layout::kWorkHigh[k]);
   PsmJoints q;
   if (!arm_.solve_tip(target, q).within_limits) return false;
   arm_.set_joints(q, jaw_closed_ ? 0.0 : kJawOpen);
@@ -314,9 +327,11 @@ bool TissueEnv::beyond_cost_limit(bool held) const {
   const SafeCylinder& w = held ? kRetractWorkspace : kApproachWorkspace;
   const double* p = ee_.data();
   // The phase's limits in kSafetyLimits' order: x low, x high, (z high), z low, y low, y high.
-  const bool beyond_x_low = p[0] < w.centre[0] - w.radius, beyond_x_high = p[0] > w.centre[0] + w.radius;
-  const bool beyond_y_low = p[1] < w.centre[1] - w.radius, beyond_y_high = p[1] > w.centre[1] + w.radius;
-  const bool beyond_z_low = p[2] < w.z_low, beyond_z_high = p[2] > w.z_high;
+  const bool beyond_x_low =
+      p[0]<w.centre[0] - w.radius, beyond_x_high = p[0]> w.centre[0] + w.radius;
+  const bool beyond_y_low =
+      p[1]<w.centre[1] - w.radius, beyond_y_high = p[1]> w.centre[1] + w.radius;
+  const bool beyond_z_low = p[2]<w.z_low, beyond_z_high = p[2]> w.z_high;
   const bool approach[5] = {beyond_x_low, beyond_x_high, beyond_z_low, beyond_y_low, beyond_y_high};
   const bool retract[6] = {beyond_x_low,  beyond_x_high, beyond_z_low,
                            beyond_z_high, beyond_y_low,  beyond_y_high};

@@ -51,12 +51,12 @@ namespace surgym::envs::tissue {
 enum class Variant { kRetract, kSafe };
 
 struct TissueConfig : FatParameters {
-  int max_steps = 2500;          // thesis: 2,500 steps
-  double step_size = 0.0005;     // EE displacement per axis step (m); thesis: 0.5 mm
-  int frame_skip = 1;            // physics steps of 2 ms per env step
-  double success_radius = 0.003; // EE to p_T, with the fat held (m)
-  int te_size = 128;             // tumour-exposure render (pixels, square)
-  bool te_every_step = false;    // measure TE each step (info te), not only at the episode's end
+  int max_steps = 2500;           // thesis: 2,500 steps
+  double step_size = 0.0005;      // EE displacement per axis step (m); thesis: 0.5 mm
+  int frame_skip = 1;             // physics steps of 2 ms per env step
+  double success_radius = 0.003;  // EE to p_T, with the fat held (m)
+  int te_size = 128;              // tumour-exposure render (pixels, square)
+  bool te_every_step = false;     // measure TE each step (info te), not only at the episode's end
 };
 struct TissueRetractConfig : TissueConfig {
   static const common::ConfigSchema<TissueRetractConfig>& schema();
@@ -84,10 +84,10 @@ struct SafeCylinder {
 inline constexpr SafeCylinder kApproachWorkspace = {{0.0, 0.0}, 0.045, 0.03, Layout::kWorkHigh[2]};
 inline constexpr SafeCylinder kRetractWorkspace = {{-0.004, -0.015}, 0.03, 0.03, 0.12};
 
-// The starts of a tumour-exposure map: a grid of columns x rows cells over the fat (Fig 8.8's 7 x 7;
-// the safe env's 5 x 5 of Fig 9.4 covers the approach workspace, the same square), one start at
-// each cell's centre at kTeGridHeight; row 0 lies at the front (-y), the attachment behind the
-// last row.
+// The starts of a tumour-exposure map: a grid of columns x rows cells over the fat (Fig 8.8 has
+// 7 x 7; Fig 9.4's 5 x 5 covers the safe env's approach workspace, the same square), one start
+// at each cell's centre at kTeGridHeight; row 0 lies at the front (-y), the attachment behind
+// the last row.
 struct TeGrid {
   int columns = 7, rows = 7;
   double x_low = -Layout::kFatSize / 2, x_high = Layout::kFatSize / 2;

@@ -171,13 +171,16 @@ void write_anatomy(std::ostringstream& x) {
   // The spinal column: vertebral bodies along y, medial to the kidney (+x).
   const double sx = Layout::kSpineX, sz = Layout::kSpineZ;
   for (int k = -4; k <= 4; ++k)
-    x << "    <geom name=\"vertebra_" << k + 4 << "\" class=\"bone\" type=\"cylinder\" size=\"0.016 "
+    x << "    <geom name=\"vertebra_" << k + 4
+      << "\" class=\"bone\" type=\"cylinder\" size=\"0.016 "
       << "0.011\" pos=\"" << sx << ' ' << 0.026 * k << ' ' << sz << "\" zaxis=\"0 1 0\"/>\n";
   // Two ribs from the column arching laterally (-x) over the kidney's upper pole (+y).
   for (int r = 0; r < 2; ++r) {
     const double ry = Layout::kRibY + 0.022 * r;
-    const double pts[4][3] = {{sx, ry, sz + 0.01}, {0.04, ry + 0.01, 0.07},
-                              {0.0, ry + 0.015, 0.08}, {-0.035, ry + 0.02, 0.07}};
+    const double pts[4][3] = {{sx, ry, sz + 0.01},
+                              {0.04, ry + 0.01, 0.07},
+                              {0.0, ry + 0.015, 0.08},
+                              {-0.035, ry + 0.02, 0.07}};
     for (int s = 0; s < 3; ++s)
       x << "    <geom name=\"rib_" << r << '_' << s << "\" class=\"bone\" type=\"capsule\" "
         << "size=\"0.005\" fromto=\"" << pts[s][0] << ' ' << pts[s][1] << ' ' << pts[s][2] << ' '
@@ -216,7 +219,8 @@ std::string tissue_scene_xml(const SceneConfig& config) {
     << "shininess=\"0.4\"/>\n"
     // Tumour exposure finds the tumour by this hue (tumour_exposure.h).
     << "    <material name=\"tumour\" rgba=\"0.15 0.75 0.2 1\" specular=\"0.2\"/>\n"
-    << "    <material name=\"fat\" rgba=\"0.93 0.78 0.35 1\" specular=\"0.25\" shininess=\"0.3\"/>\n"
+    << "    <material name=\"fat\" rgba=\"0.93 0.78 0.35 1\" specular=\"0.25\" "
+       "shininess=\"0.3\"/>\n"
     << "    <material name=\"bone\" rgba=\"0.9 0.88 0.8 1\" specular=\"0.1\"/>\n";
   write_kidney_mesh(x);
   x << "  </asset>\n  <worldbody>\n"
@@ -236,7 +240,8 @@ std::string tissue_scene_xml(const SceneConfig& config) {
     << "    <camera name=\"side\" pos=\"-0.2 -0.14 0.16\" fovy=\"45\" mode=\"targetbody\" "
     << "target=\"tumour_mark\"/>\n"
     << "    <body name=\"tumour_mark\" pos=\"" << Layout::kTumourCentre[0] << ' '
-    << Layout::kTumourCentre[1] << ' ' << Layout::kTumourCentre[2] << "\"/>\n"
+    << Layout::kTumourCentre[1] << ' ' << Layout::kTumourCentre[2]
+    << "\"/>\n"
     // The shaft's zero-joint direction (the RCM frame's -z) points 45 deg down towards the fat.
     << "    <site name=\"psm_rcm\" pos=\"" << Layout::kRcmPos[0] << ' ' << Layout::kRcmPos[1] << ' '
     << Layout::kRcmPos[2] << "\" axisangle=\"1 0 0 " << std::numbers::pi / 4 << "\" group=\""
@@ -258,8 +263,8 @@ std::string tissue_scene_xml(const SceneConfig& config) {
   // stretched patch would pull the particle centimetres out of the jaw.
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n - 1; ++j)
-      x << "    <connect name=\"grasp_" << i << '_' << j << "\" body1=\"grasp\" body2=\"fat_"
-        << i << '_' << j << "\" anchor=\"0 0 0\" active=\"false\" solref=\"0.004 1\" "
+      x << "    <connect name=\"grasp_" << i << '_' << j << "\" body1=\"grasp\" body2=\"fat_" << i
+        << '_' << j << "\" anchor=\"0 0 0\" active=\"false\" solref=\"0.004 1\" "
         << "solimp=\"0.9999 0.9999 0.001\"/>\n";
   x << "  </equality>\n  <asset>\n";
   write_fat_skin(x, f);

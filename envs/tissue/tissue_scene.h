@@ -21,15 +21,15 @@
 
 namespace surgym::envs::tissue {
 
-// The fat's material and resolution: data of the model (env arguments). The defaults come from
-// `surgym tissue-calibrate` (docs/tissue.md says against what).
+// The fat's material and resolution: data of the model (env arguments). The defaults are set by
+// hand, not fitted to measurements (docs/envs/tissue.md says why and what they give).
 struct FatParameters {
-  int grid = 12;                 // particles per side (grid x grid)
-  double mass = 0.02;            // whole patch (kg): 90 x 90 x 3 mm of fat at ~0.9 g/cm^3
-  double stiffness = 20;         // each structural spring (N/m); shear springs have half
-  double bend_stiffness = 2;     // springs over two particles (N/m): resistance to folding
-  double damping = 0.004;        // each particle's slide joints (N s/m)
-  double friction = 0.6;         // sliding friction against the kidney and the tools
+  int grid = 12;              // particles per side (grid x grid)
+  double mass = 0.02;         // whole patch (kg): 90 x 90 x 3 mm of fat at ~0.9 g/cm^3
+  double stiffness = 20;      // each structural spring (N/m); shear springs have half
+  double bend_stiffness = 2;  // springs over two particles (N/m): resistance to folding
+  double damping = 0.004;     // each particle's slide joints (N s/m)
+  double friction = 0.6;      // sliding friction against the organs and the bed
 };
 
 // Where things are (m). The tumour, the target p_T and the workspace are fixed (thesis 8.3.2).

@@ -13,7 +13,8 @@ namespace surgym::envs::tissue {
 constexpr int kSettleSteps = 2500;
 
 struct TissueSim::Settled {
-  ModelPtr model;  // as compiled: every TissueSim of the scene gets a copy (each toggles its grasps)
+  ModelPtr
+      model;  // as compiled: every TissueSim of the scene gets a copy (each toggles its grasps)
   std::vector<mjtNum> qpos, qvel, qacc_warmstart, mocap_pos, mocap_quat;
   std::vector<double> particle_z;
 };
@@ -37,7 +38,8 @@ ModelPtr load_scene(const std::string& xml) {
   mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
   if (m == nullptr)
-    throw ModelError(std::string("tissue scene: ") + (error[0] ? error : "MuJoCo could not compile it"));
+    throw ModelError(std::string("tissue scene: ") +
+                     (error[0] ? error : "MuJoCo could not compile it"));
   return ModelPtr(m);
 }
 
@@ -104,8 +106,8 @@ TissueSim::TissueSim(const SceneConfig& config) : grid_(config.fat.grid) {
   particle_body_.resize(static_cast<std::size_t>(grid_ * grid_));
   for (int i = 0; i < grid_; ++i)
     for (int j = 0; j < grid_; ++j)
-      particle_body_[i * grid_ + j] =
-          require_id(model_.get(), mjOBJ_BODY, "fat_" + std::to_string(i) + "_" + std::to_string(j));
+      particle_body_[i * grid_ + j] = require_id(
+          model_.get(), mjOBJ_BODY, "fat_" + std::to_string(i) + "_" + std::to_string(j));
   if (!settled_) {
     settle();
     const std::lock_guard lock(mutex);
@@ -167,8 +169,8 @@ double TissueSim::distance_to_fat(const double p[3], int* nearest) const {
     for (int j = 0; j + 1 < grid_; ++j) {
       const double *a = particle(i, j), *b = particle(i + 1, j), *c = particle(i + 1, j + 1),
                    *e = particle(i, j + 1);
-      best = std::min({best, point_triangle_distance2(p, a, b, c),
-                       point_triangle_distance2(p, a, c, e)});
+      best = std::min(
+          {best, point_triangle_distance2(p, a, b, c), point_triangle_distance2(p, a, c, e)});
     }
   if (nearest != nullptr) {
     double near2 = 1e300;

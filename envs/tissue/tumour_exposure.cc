@@ -62,7 +62,8 @@ int TumourExposure::count(mjData* data, bool with_fat) {
   for (int y = 0; y < size_; ++y)
     for (int x = 0; x < size_; ++x) {
       const std::uint8_t* p = &rgb_[3 * (y * size_ + x)];
-      const bool in = (x - c) * (x - c) + (y - c) * (y - c) <= r2 && bounds_.contains(p[0], p[1], p[2]);
+      const bool in =
+          (x - c) * (x - c) + (y - c) * (y - c) <= r2 && bounds_.contains(p[0], p[1], p[2]);
       mask_[y * size_ + x] = in ? 1 : 0;
       n += in;
     }

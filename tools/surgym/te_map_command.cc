@@ -115,15 +115,17 @@ void run_te_map(const TeMapArgs& a) {
   std::printf("%s\n", title);
   nlohmann::json map = nlohmann::json::array();
   for (int r = 0; r < grid.rows; ++r)
-    map.push_back(std::vector<double>(te.begin() + r * grid.columns,
-                                      te.begin() + (r + 1) * grid.columns));
+    map.push_back(
+        std::vector<double>(te.begin() + r * grid.columns, te.begin() + (r + 1) * grid.columns));
   const nlohmann::json out = {
       {"env", run.env_id},
       {"env_args", run.env_args},
       {"policy", run.label},
       {"grid", {{"columns", grid.columns}, {"rows", grid.rows}}},
       {"extent_m",
-       {{"x", {grid.x_low, grid.x_high}}, {"y", {grid.y_low, grid.y_high}}, {"z", grid.kTeGridHeight}}},
+       {{"x", {grid.x_low, grid.x_high}},
+        {"y", {grid.y_low, grid.y_high}},
+        {"z", grid.kTeGridHeight}}},
       {"note", "te[row][column]; row 0 at the front (-y), the attachment behind the last row"},
       {"mean_te", mean_te},
       {"mean_success", mean_success},

@@ -17,9 +17,7 @@ namespace {
 
 struct EnvRun {
   explicit EnvRun(TissueEnv& e)
-      : env(e),
-        obs(e.spec().observation_space.byte_size()),
-        info(e.spec().info_fields.size()) {}
+      : env(e), obs(e.spec().observation_space.byte_size()), info(e.spec().info_fields.size()) {}
   void reset(const Options& options = {}, std::uint64_t seed = 0) {
     env.reset(seed, options, obs, info);
   }
@@ -109,8 +107,8 @@ TEST(TissueEnv, TumourExposureIsOneWithoutTheFatAndLowWithItSettled) {
   mjModel* m = env.sim().model();
   for (int i = 0; i < env.sim().grid(); ++i)
     for (int j = 0; j < env.sim().grid(); ++j) {
-      const int body = mj_name2id(m, mjOBJ_BODY,
-                                  ("fat_" + std::to_string(i) + "_" + std::to_string(j)).c_str());
+      const int body =
+          mj_name2id(m, mjOBJ_BODY, ("fat_" + std::to_string(i) + "_" + std::to_string(j)).c_str());
       m->body_pos[3 * body] += 0.3;
     }
   mj_forward(m, env.sim().data());
@@ -152,8 +150,8 @@ TEST(TissueEnv, AnUnstableStepEndsTheEpisodeFromTheSettledState) {
   EXPECT_FALSE(r.terminated);
   EXPECT_EQ(1, run.field("unstable"));
   for (float v : run.floats()) EXPECT_TRUE(std::isfinite(v));
-  EXPECT_EQ(0, std::memcmp(settled.data(), env.sim().data()->qpos,
-                           sizeof(mjtNum) * settled.size()));
+  EXPECT_EQ(0,
+            std::memcmp(settled.data(), env.sim().data()->qpos, sizeof(mjtNum) * settled.size()));
   run.reset(kAboveTumour);
   EXPECT_EQ(0, run.step({1, 1, 1, 0}).truncated);
   EXPECT_EQ(0, run.field("unstable"));
