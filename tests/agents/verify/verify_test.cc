@@ -455,6 +455,18 @@ TEST(verify, TailBoundsAreSoundAndProveMoreInManyDimensions) {
   EXPECT_LT(unknown_with, 0.8 * unknown_without);
 }
 
+// All pairwise margins y_j - y_i of a network's outputs.
+Eigen::MatrixXd pairwise_margins(int outputs) {
+  Eigen::MatrixXd margins = Eigen::MatrixXd::Zero(outputs * (outputs - 1), outputs);
+  for (int j = 0, r = 0; j < outputs; ++j)
+    for (int i = 0; i < outputs; ++i)
+      if (i != j) {
+        margins(r, j) = 1;
+        margins(r++, i) = -1;
+      }
+  return margins;
+}
+
 TEST(verify, BoundsContainSampledOutputsAndSymbolicIsNeverLooser) {
   double interval_width = 0, symbolic_width = 0;
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
@@ -462,14 +474,7 @@ TEST(verify, BoundsContainSampledOutputsAndSymbolicIsNeverLooser) {
     BoundPropagator bounds(c.net);
     common::Rng rng(seed);
     const int n = c.net.input_size(), outputs = c.net.output_size();
-    // All pairwise margins y_j - y_i.
-    Eigen::MatrixXd margins = Eigen::MatrixXd::Zero(outputs * (outputs - 1), outputs);
-    for (int j = 0, r = 0; j < outputs; ++j)
-      for (int i = 0; i < outputs; ++i)
-        if (i != j) {
-          margins(r, j) = 1;
-          margins(r++, i) = -1;
-        }
+    const Eigen::MatrixXd margins = pairwise_margins(outputs);
     const int m = static_cast<int>(margins.rows());
     std::vector<double> low(n), high(n), x(n);
     for (int box = 0; box < 20; ++box) {
@@ -551,18 +556,6 @@ TEST(verify, InfluenceGradientBoundCoversTheGradient) {
 
 // ---------------------------------------------------------------------------------------------
 // alpha-crown: optimised slopes, ReLU splits, attacks
-
-// All pairwise margins y_j - y_i of a network's outputs.
-Eigen::MatrixXd pairwise_margins(int outputs) {
-  Eigen::MatrixXd margins = Eigen::MatrixXd::Zero(outputs * (outputs - 1), outputs);
-  for (int j = 0, r = 0; j < outputs; ++j)
-    for (int i = 0; i < outputs; ++i)
-      if (i != j) {
-        margins(r, j) = 1;
-        margins(r++, i) = -1;
-      }
-  return margins;
-}
 
 // A random sub-box of the case's box.
 void sub_box(common::Rng& rng, const RandomCase& c, std::vector<double>& low,
