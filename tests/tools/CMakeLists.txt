@@ -210,7 +210,10 @@ cli_error(eval_not_checkpoint "not a surgym checkpoint" eval
 cli_error(eval_missing_checkpoint "cannot open checkpoint" eval --checkpoint /nonexistent.ckpt)
 cli_error(eval_merge_missing "eval-merge: cannot open '/nonexistent.json'" eval-merge
           --json ${TMP}/eval_merged.json ${TMP}/eval_checkpoint.json /nonexistent.json)
-set_tests_properties(cli.error.eval_merge_missing PROPERTIES FIXTURES_REQUIRED cli_train)
+# It reads eval_checkpoint's JSON: run after it.
+set_tests_properties(cli.eval_checkpoint PROPERTIES FIXTURES_SETUP cli_eval_checkpoint)
+set_tests_properties(cli.error.eval_merge_missing PROPERTIES FIXTURES_REQUIRED
+                     "cli_train;cli_eval_checkpoint")
 cli_error(eval_merge_one "evals: At least 2 required but received 1" eval-merge --json ${TMP}/eval_merged.json
           ${TMP}/eval_checkpoint.json)
 
