@@ -41,7 +41,7 @@ void write_map(const std::vector<double>& te, const envs::tissue::TeGrid& grid,
                const std::string& title, const std::string& png) {
   constexpr int kCell = 64, kMargin = 40;
   // At least wide enough for the title.
-  const int width = std::max(grid.columns * kCell + 2 * kMargin, 600);
+  const int width = std::max(grid.columns * kCell + 2 * kMargin, 720);
   const int height = grid.rows * kCell + 2 * kMargin;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::Mat level(1, 1, CV_8UC1), colour;
@@ -61,8 +61,8 @@ void write_map(const std::vector<double>& te, const envs::tissue::TeGrid& grid,
   // The fat's attachment (its back edge, +y) as the thesis marks it: a solid red line.
   cv::line(image, {kMargin, kMargin - 4}, {kMargin + grid.columns * kCell, kMargin - 4},
            cv::Scalar(0, 0, 220), 3);
-  cv::putText(image, title, {kMargin, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  cv::putText(image, title, {kMargin / 2, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0),
+              1, cv::LINE_AA);
   cv::putText(image, "x ->   (attachment: red line)", {kMargin, height - 14},
               cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   if (!cv::imwrite(png, image)) throw std::runtime_error("te-map: cannot write '" + png + "'");
@@ -109,10 +109,14 @@ void run_te_map(const TeMapArgs& a) {
     mean_te += te[k] / cells;
     mean_success += success[k] / cells;
   }
+  // A checkpoint's path shortened to its end, so the title fits the map.
+  const std::string label =
+      run.label.size() > 36 ? "..." + run.label.substr(run.label.size() - 33) : run.label;
   char title[160];
   std::snprintf(title, sizeof title, "%s, %s: mean TE %.2f, success %.2f", run.env_id.c_str(),
-                run.label.c_str(), mean_te, mean_success);
-  std::printf("%s\n", title);
+                label.c_str(), mean_te, mean_success);
+  std::printf("%s, %s: mean TE %.2f, success %.2f\n", run.env_id.c_str(), run.label.c_str(),
+              mean_te, mean_success);
   nlohmann::json map = nlohmann::json::array();
   for (int r = 0; r < grid.rows; ++r)
     map.push_back(
