@@ -468,3 +468,13 @@ cli_error(te_map_env "te-map: Fixture-v0 is not a tissue env" te-map Fixture-v0 
           --out ${TMP}/te_map_fixture)
 cli_error(tissue_cost_limits "cost_limits: '7L' is not a limit of Table 9.2" eval
           TissueRetractSafe-v0 --env-arg cost_limits=1L,7L --episodes 1)
+# The expert's demonstrations of TissueRetract-v0 (the GAIL issue's input), read back.
+cli_success(record_demos_tissue
+            "TissueRetract-v0, policy expert, 2 episodes.*final success +1.0000.*wrote "
+            record-demos TissueRetract-v0 --policy expert --episodes 2
+            --out ${TMP}/tissue_demos.h5)
+set_tests_properties(cli.record_demos_tissue PROPERTIES FIXTURES_SETUP cli_tissue_demos)
+cli_success(describe_demos_tissue
+            "TissueRetract-v0, policy expert, 2 episodes.*action space       MultiDiscrete\\(\\[3,3,3,2\\]\\)"
+            describe-demos ${TMP}/tissue_demos.h5)
+set_tests_properties(cli.describe_demos_tissue PROPERTIES FIXTURES_REQUIRED cli_tissue_demos)
