@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "benchmarks/benchmarks.h"
+#include "benchmarks/recorded_actions.h"
 #include "benchmarks/timing.h"
 #include "envs/panda/panda_env.h"
 #include "envs/panda/policies.h"
@@ -58,17 +59,7 @@ nlohmann::json run_panda(const BenchOptions& options) {
 
   // The episodes' actions (the scripted pick and place), recorded before any timing.
   const auto policy = envs::panda::make_scripted_policy(env, 0);
-  std::vector<std::vector<double>> actions(episodes);
-  for (int e = 0; e < episodes; ++e) {
-    env.reset(static_cast<std::uint64_t>(e), obs, info);
-    policy->reset(0);
-    double a[4];
-    while (!env.episode_over()) {
-      policy->act_one(obs, a);
-      actions[e].insert(actions[e].end(), a, a + 4);
-      env.step(a, obs, info);
-    }
-  }
+  const auto actions = record_actions(env, *policy, episodes);
 
   // The env's rounds record what the raw loop replays: each episode's start and the controls.
   std::vector<StartState> starts(episodes);

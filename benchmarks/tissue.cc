@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "benchmarks/benchmarks.h"
+#include "benchmarks/recorded_actions.h"
 #include "benchmarks/timing.h"
 #include "envs/tissue/policies.h"
 #include "envs/tissue/tissue_env.h"
@@ -26,17 +27,7 @@ nlohmann::json run_tissue(const BenchOptions& options) {
 
   // The episodes' actions (the expert's), recorded before any timing.
   const auto policy = envs::tissue::make_expert_policy(env, 0);
-  std::vector<std::vector<double>> actions(episodes);
-  for (int e = 0; e < episodes; ++e) {
-    env.reset(static_cast<std::uint64_t>(e), obs, info);
-    policy->reset(0);
-    double a[4];
-    while (!env.episode_over()) {
-      policy->act_one(obs, a);
-      actions[e].insert(actions[e].end(), a, a + 4);
-      env.step(a, obs, info);
-    }
-  }
+  const auto actions = record_actions(env, *policy, episodes);
   long steps = 0;
   for (const auto& a : actions) steps += static_cast<long>(a.size() / 4);
 
