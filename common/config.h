@@ -3,6 +3,7 @@
 // table and saving the config beside results all come from that one declaration.
 #pragma once
 
+#include <algorithm>
 #include <charconv>
 #include <concepts>
 #include <functional>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace surgym::common {
@@ -104,13 +106,18 @@ class ConfigSchema {
 
   // Adds every field of `part`, the schema of one of Config's base classes: a config composed
   // of parts (an algorithm's, a network's, ...) reads and writes as one flat list of keys.
+  // Fields named in `except` are left out (a config that fixes or redefines them).
   template <class Part>
-  requires std::derived_from<Config, Part> ConfigSchema& include(const ConfigSchema<Part>& part) {
+  requires std::derived_from<Config, Part> ConfigSchema& include(
+      const ConfigSchema<Part>& part, std::initializer_list<std::string_view> except = {}) {
     for (const auto& f : part.fields_)
-      fields_.push_back(
-          {f.info,
-           [set = f.set](Config& c, const std::string& v) { return set(static_cast<Part&>(c), v); },
-           [get = f.get](const Config& c) { return get(static_cast<const Part&>(c)); }});
+      if (std::find(except.begin(), except.end(), f.info.name) == except.end())
+        fields_.push_back(
+            {f.info,
+             [set = f.set](Config& c, const std::string& v) {
+               return set(static_cast<Part&>(c), v);
+             },
+             [get = f.get](const Config& c) { return get(static_cast<const Part&>(c)); }});
     return *this;
   }
 

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
-#include <tuple>
 
 #include "agents/nn/checkpoint_sections.h"
+#include "common/hash.h"
 
 namespace surgym::agents::bc {
 namespace {
@@ -16,26 +16,17 @@ namespace {
 constexpr std::uint64_t kSplitStream = 0x5B1175EED0000003ull;
 constexpr std::uint64_t kShuffleStream = 0xB0C5EED0000004ull;
 
-std::string hex(std::uint64_t v) {
-  char text[24];
-  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(v));
-  return text;
-}
-
 // FNV-1a over the samples: a resumed run must fit the same demonstrations.
 std::string digest_of(const Demonstrations& train, const Demonstrations& validation) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  const auto add = [&](const void* data, std::size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  };
+  std::uint64_t h = common::kFnvOffset;
+  const auto add = [&](const void* data, std::size_t bytes) { h = common::fnv1a(data, bytes, h); };
   for (const Demonstrations* d : {&train, &validation}) {
     const long long n = d->size();
     add(&n, sizeof(n));
     add(d->obs.data(), d->obs.size());
     add(d->actions.data(), d->actions.size() * sizeof(float));
   }
-  return hex(h);
+  return common::hex_digest(h);
 }
 
 }  // namespace
@@ -45,7 +36,8 @@ const common::ConfigSchema<LearnerParams>& LearnerParams::schema() {
   static const auto schema =
       common::ConfigSchema<P>("train")
           .choice("algo", &P::algo, {"bc"}, "bc: behavioural cloning of a demonstration file")
-          .text("demos", &P::demos, "a path", "bc: the demonstration file (surgym record-demos)")
+          .text("demos", &P::demos, "a path",
+                "bc, gail: the demonstration file (surgym record-demos)")
           .choice("loss", &P::loss, {"auto", "mse", "l1", "nll"},
                   "bc: mse or l1 on the mean of Box actions, nll: likelihood (always for "
                   "discrete actions); auto: mse for Box, nll otherwise")
@@ -145,16 +137,7 @@ BcLearner::BcLearner(const LearnerConfig& config, const envs::EnvSpec& spec, std
       accuracy_(std::nan("")) {
   config_.validate();
   const demos::DemoSet set = demos::read_demos(config_.demos);
-  if (set.env_id != spec.id)
-    throw std::invalid_argument("demos: " + config_.demos + " holds demonstrations of " +
-                                set.env_id + ", this run's env is " + spec.id);
-  for (const auto& [what, theirs, ours] :
-       {std::tuple{"observation", &set.observation_space, &spec.observation_space},
-        std::tuple{"action", &set.action_space, &spec.action_space}})
-    if (theirs->describe() != ours->describe())
-      throw std::invalid_argument("demos: " + config_.demos + "'s " + what + " space " +
-                                  theirs->describe() + " differs from " + spec.id + "'s " +
-                                  ours->describe() + " (other env arguments?)");
+  demos::check_demos_fit(set, config_.demos, spec.id, spec.observation_space, spec.action_space);
   const ActionLoss loss = config_.action_loss(spec.action_space);
 
   // Whole episodes are held out: steps of one episode are too alike to validate each other.

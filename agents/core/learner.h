@@ -67,6 +67,8 @@ class Learner {
   virtual void log_values(std::span<double> out) const = 0;
   // A few words for the progress line ("lambda 0.31"); "" = none.
   virtual std::string progress_note() const { return ""; }
+  // Fields the learner adds to a finished run's summary.json (its own timings, ...).
+  virtual nlohmann::json summary() const { return nlohmann::json::object(); }
 
   // Everything needed to continue the run bitwise; `header` gets the learner's fields added.
   virtual nn::Checkpoint checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const = 0;

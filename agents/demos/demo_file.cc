@@ -5,6 +5,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 namespace surgym::agents::demos {
@@ -688,6 +689,20 @@ DemoSet read_demos(const fs::path& path) {
   if (read_integer(w, data.get(), "total", "data.total") != total)
     w.fail("data.total differs from the episodes' num_samples (" + std::to_string(total) + ")");
   return set;
+}
+
+void check_demos_fit(const DemoSet& set, const std::string& path, const std::string& env_id,
+                     const envs::Space& observation_space, const envs::Space& action_space) {
+  if (set.env_id != env_id)
+    throw std::invalid_argument("demos: " + path + " holds demonstrations of " + set.env_id +
+                                ", this run's env is " + env_id);
+  for (const auto& [what, theirs, ours] :
+       {std::tuple{"observation", &set.observation_space, &observation_space},
+        std::tuple{"action", &set.action_space, &action_space}})
+    if (theirs->describe() != ours->describe())
+      throw std::invalid_argument("demos: " + path + "'s " + what + " space " + theirs->describe() +
+                                  " differs from " + env_id + "'s " + ours->describe() +
+                                  " (other env arguments?)");
 }
 
 }  // namespace surgym::agents::demos

@@ -96,5 +96,9 @@ class DemoWriter {
 void write_demos(const std::filesystem::path& path, const DemoSet& set);
 // Reads a file written by write_demos (or any file of this layout).
 DemoSet read_demos(const std::filesystem::path& path);
+// Throws std::invalid_argument, one line naming `path`, unless `set` holds demonstrations of
+// env `env_id` with these observation and action spaces (a learner's check of its input).
+void check_demos_fit(const DemoSet& set, const std::string& path, const std::string& env_id,
+                     const envs::Space& observation_space, const envs::Space& action_space);
 
 }  // namespace surgym::agents::demos

@@ -3,16 +3,15 @@
 #include "agents/a3c/a3c_learner.h"
 #include "agents/bc/bc_learner.h"
 #include "agents/ddpg/ddpg.h"
+#include "agents/gail/gail_learner.h"
 #include "agents/ppo/ppo_learner.h"
 
 namespace surgym::agents {
 
 const std::vector<LearnerType>& learners() {
   static const std::vector<LearnerType> list = {
-      ppo::learner_type(),
-      ddpg::learner_type(),
-      bc::learner_type(),
-      a3c::learner_type(),
+      ppo::learner_type(), ddpg::learner_type(), bc::learner_type(),
+      a3c::learner_type(), gail::learner_type(),
   };
   return list;
 }

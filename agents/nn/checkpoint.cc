@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "common/files.h"
+#include "common/hash.h"
 
 namespace surgym::agents::nn {
 namespace {
@@ -15,14 +16,7 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "checkpoints assume little-endian");
 constexpr char kMagic[8] = {'S', 'U', 'R', 'G', 'Y', 'M', 'C', 'K'};
 
-std::uint64_t fnv1a(std::span<const std::byte> bytes) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (std::byte b : bytes) {
-    h ^= static_cast<std::uint64_t>(b);
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
+using common::fnv1a;
 
 template <typename T>
 void append(std::vector<std::byte>& out, const T& value) {

@@ -22,9 +22,11 @@ const common::ConfigSchema<NetworkParams>& NetworkParams::schema() {
   return schema;
 }
 
-std::vector<int> NetworkParams::hidden_sizes() const {
+std::vector<int> NetworkParams::hidden_sizes() const { return parse_layer_sizes(hidden, "hidden"); }
+
+std::vector<int> parse_layer_sizes(const std::string& text, const std::string& key) {
   std::vector<int> sizes;
-  std::stringstream in(hidden);
+  std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) {
     if (item.empty()) continue;
@@ -36,8 +38,8 @@ std::vector<int> NetworkParams::hidden_sizes() const {
       used = 0;
     }
     if (used != item.size() || value < 1 || value > 4096)
-      throw common::ConfigError("train: bad value '" + hidden +
-                                "' for 'hidden': expected layer sizes in [1, 4096] separated by "
+      throw common::ConfigError("train: bad value '" + text + "' for '" + key +
+                                "': expected layer sizes in [1, 4096] separated by "
                                 "commas");
     sizes.push_back(value);
   }

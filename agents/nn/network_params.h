@@ -30,4 +30,8 @@ struct NetworkParams {
   std::vector<int> hidden_sizes() const;
 };
 
+// "64,64" -> {64, 64}; throws common::ConfigError naming `key` for anything but layer sizes in
+// [1, 4096] separated by commas.
+std::vector<int> parse_layer_sizes(const std::string& text, const std::string& key);
+
 }  // namespace surgym::agents::nn

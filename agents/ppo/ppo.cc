@@ -130,6 +130,9 @@ Ppo::Ppo(const Config& params, const envs::EnvSpec& spec, std::uint64_t seed)
   logp_.resize(N);
   starts_.resize(N);
   dones_.resize(N);
+  env_rewards_.resize(N);
+  bootstrap_.assign(N, 0.0f);
+  bootstrapped_.assign(N, 0);
   values_.setZero(K_, N);
   rewards_.setZero(K_, N);
   advantages_.setZero(K_, N);
@@ -194,6 +197,11 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     net_->update_normalizer(envs.observations().data(), envs.obs_stride(), E_);
     std::byte* stored = obs_.data() + base * obs_bytes_;
     net_->store(envs.observations().data(), envs.obs_stride(), E_, stored);
+    if (raw_obs_size_ > 0)
+      for (int i = 0; i < E_; ++i) {
+        const auto* raw = reinterpret_cast<const float*>(envs.observation(i).data());
+        std::copy(raw, raw + raw_obs_size_, raw_obs_.begin() + (base + i) * raw_obs_size_);
+      }
     net_->decode(stored, E_, x_);
     std::copy(next_starts_.begin(), next_starts_.end(), starts_.begin() + base);
     if (net_->recurrent()) {
@@ -225,7 +233,8 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     bool truncation = false;
     for (int i = 0; i < E_; ++i) {
       const std::size_t n = base + i;
-      rewards_(0, n) = static_cast<float>(envs.rewards()[i]);
+      rewards_(0, n) = env_rewards_[n] = static_cast<float>(envs.rewards()[i]);
+      bootstrapped_[n] = 0;
       if (K_ == 2) rewards_(1, n) = static_cast<float>(envs.costs()[i]);
       dones_[n] = envs.has_final(i) ? 1.0f : 0.0f;
       truncation |= envs.truncated()[i] && !envs.terminated()[i];
@@ -237,11 +246,14 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
     if (truncation) {
       evaluate_values(envs, true, bootstrap_values_);
       for (int i = 0; i < E_; ++i)
-        if (envs.truncated()[i] && !envs.terminated()[i])
-          for (int k = 0; k < K_; ++k)
-            rewards_(k, base + i) +=
-                static_cast<float>(k == 0 ? params_.gamma : params_.cost_gamma) *
-                bootstrap_values_(k, i);
+        if (envs.truncated()[i] && !envs.terminated()[i]) {
+          bootstrapped_[base + i] = 1;
+          bootstrap_[base + i] = static_cast<float>(params_.gamma) * bootstrap_values_(0, i);
+          rewards_(0, base + i) += bootstrap_[base + i];
+          if (K_ == 2)
+            rewards_(1, base + i) +=
+                static_cast<float>(params_.cost_gamma) * bootstrap_values_(1, i);
+        }
     }
     for (int i = 0; i < E_; ++i) {
       next_starts_[i] = envs.has_final(i) ? 1.0f : 0.0f;
@@ -262,6 +274,21 @@ const std::vector<Episode>& Ppo::collect(envs::VectorEnv& envs) {
   evaluate_values(envs, false, next_values_);
   multiplier_.observe(finished_);
   return finished_;
+}
+
+void Ppo::keep_raw_observations(int obs_size) {
+  raw_obs_size_ = obs_size;
+  raw_obs_.assign(env_rewards_.size() * static_cast<std::size_t>(obs_size), 0.0f);
+}
+
+Ppo::Rollout Ppo::rollout() const { return {raw_obs_, raw_obs_size_, actions_, A_, env_rewards_}; }
+
+void Ppo::replace_rewards(std::span<const float> rewards) {
+  if (rewards.size() != env_rewards_.size())
+    throw std::invalid_argument("Ppo::replace_rewards: " + std::to_string(rewards.size()) +
+                                " rewards for a rollout of " + std::to_string(env_rewards_.size()));
+  for (std::size_t n = 0; n < rewards.size(); ++n)
+    rewards_(0, n) = bootstrapped_[n] ? rewards[n] + bootstrap_[n] : rewards[n];
 }
 
 void generalized_advantages(const nn::Matrix& rewards, const nn::Matrix& values,

@@ -139,6 +139,23 @@ class Ppo {
   // One PPO update on the last rollout.
   UpdateStats update();
 
+  // What an imitation learner (GAIL) reads of the last rollout and writes back, sample (t, i)
+  // at t * E + i: the env's raw flat observations (only after keep_raw_observations(), before
+  // start()), the sampled actions as the env took them (indices for discrete heads; Box
+  // samples unclipped) and the env's rewards.
+  struct Rollout {
+    std::span<const float> raw_obs;  // samples x obs_size
+    int obs_size = 0;
+    std::span<const float> actions;  // samples x action_size
+    int action_size = 0;
+    std::span<const float> env_rewards;
+  };
+  void keep_raw_observations(int obs_size);
+  Rollout rollout() const;
+  // Replaces the last rollout's rewards (before update()); a truncated episode's bootstrap from
+  // its final observation's value is kept on top.
+  void replace_rewards(std::span<const float> rewards);
+
   // Everything needed to continue the run bitwise (network, optimiser, normaliser, RNG,
   // multiplier, env journal); `header` gets the algorithm's fields added.
   nn::Checkpoint checkpoint(const envs::VectorEnv& envs, nlohmann::json header) const;
@@ -173,6 +190,10 @@ class Ppo {
   // Rollout buffers, sample (t, i) at t * E + i.
   std::vector<std::byte> obs_;
   std::vector<float> actions_, logp_, starts_, dones_;
+  std::vector<float> env_rewards_, bootstrap_;  // N: the env's reward; gamma V(final) or 0
+  std::vector<std::uint8_t> bootstrapped_;      // N: 1 where a time limit cut the episode
+  std::vector<float> raw_obs_;                  // N x raw_obs_size_ (keep_raw_observations)
+  int raw_obs_size_ = 0;
   Matrix values_, rewards_, advantages_, returns_;  // K x N
   Matrix h_prev_, c_prev_;                          // lstm x N: state before each step
   Matrix next_values_;  // K x E, values of the observations after the rollout

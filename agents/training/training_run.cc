@@ -374,15 +374,17 @@ RunResult train(const RunOptions& o, const envs::Registry& registry) {
   if (result.finished) {
     double mean_ret = 0;
     for (double r : recent_returns) mean_ret += r / double(recent_returns.size());
-    common::write_json_atomically(
-        summary_path, {{"global_step", result.global_step},
-                       {"updates", result.updates},
-                       {"wall_s", result.wall_s},
-                       {"rollout_s", result.rollout_s},
-                       {"update_s", result.update_s},
-                       {"update_share", result.update_share()},
-                       {"recent_episodic_return",
-                        recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}});
+    nlohmann::json summary = {
+        {"global_step", result.global_step},
+        {"updates", result.updates},
+        {"wall_s", result.wall_s},
+        {"rollout_s", result.rollout_s},
+        {"update_s", result.update_s},
+        {"update_share", result.update_share()},
+        {"recent_episodic_return",
+         recent_returns.empty() ? nlohmann::json() : nlohmann::json(mean_ret)}};
+    summary.update(algo.summary());
+    common::write_json_atomically(summary_path, summary);
   }
   return result;
 }

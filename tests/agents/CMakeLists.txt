@@ -16,5 +16,7 @@ surgym_test(agents_core_test SOURCES core/rollout_test.cc core/evaluation_test.c
 surgym_test(ddpg_test SOURCES ddpg/ddpg_test.cc LIBS surgym_ddpg surgym_training)
 surgym_test(demo_file_test SOURCES demos/demo_file_test.cc LIBS surgym_demos PkgConfig::HDF5)
 surgym_test(bc_learner_test SOURCES bc/bc_learner_test.cc LIBS surgym_bc_learner surgym_training)
+surgym_test(gail_test SOURCES gail/discriminator_test.cc gail/gail_learner_test.cc
+            LIBS surgym_gail surgym_training)
 # Label tsan: the tests the ThreadSanitizer preset (tsan) runs.
 surgym_test(a3c_test SOURCES a3c/a3c_test.cc LIBS surgym_a3c LABELS tsan)

@@ -478,3 +478,26 @@ cli_success(describe_demos_tissue
             "TissueRetract-v0, policy expert, 2 episodes.*action space       MultiDiscrete\\(\\[3,3,3,2\\]\\)"
             describe-demos ${TMP}/tissue_demos.h5)
 set_tests_properties(cli.describe_demos_tissue PROPERTIES FIXTURES_REQUIRED cli_tissue_demos)
+# GAIL from those demonstrations: a short run, its golden curve, and the files it refuses.
+cli_success(train_gail "trained 2048 steps .*wrote .*final.ckpt"
+            train --env TissueRetract-v0 --algo gail --demos ${TMP}/tissue_demos.h5
+            --total-steps 2048 --num-envs 2 --num-steps 512 --minibatch-size 256
+            --out ${TMP}/cli_train_gail)
+cli_error(train_gail_other_env
+          "holds demonstrations of TissueRetract-v0, this run's env is TissueRetractSafe-v0"
+          train --env TissueRetractSafe-v0 --algo gail --demos ${TMP}/tissue_demos.h5
+          --out ${TMP}/train_bad)
+cli_error(train_gail_images "gail: the discriminator reads flat float32 Box observations, not Box\\(0.0, 255.0"
+          train --env ColonNav-v0 --algo gail --demos ${TMP}/tissue_demos.h5 --out ${TMP}/train_bad)
+set_tests_properties(cli.train_gail cli.error.train_gail_other_env cli.error.train_gail_images
+                     PROPERTIES FIXTURES_REQUIRED cli_tissue_demos)
+cli_error(train_gail_no_demos "gail needs demos=FILE.h5" train --env TissueRetract-v0
+          --algo gail --out ${TMP}/train_bad)
+add_test(NAME cli.regress_gail_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/regress_gail)
+set_tests_properties(cli.regress_gail_clean PROPERTIES FIXTURES_SETUP clean_regress_gail)
+cli_success(regress_gail "tissue-gail-s1: same curve as" regress
+            ${PROJECT_SOURCE_DIR}/tests/regression/gail.toml
+            --goldens ${PROJECT_SOURCE_DIR}/tests/regression/goldens --out ${TMP}/regress_gail)
+# The golden is the release build's bits (an ASan build's floating point may differ).
+set_tests_properties(cli.regress_gail PROPERTIES LABELS release-only
+                     FIXTURES_REQUIRED "clean_regress_gail;cli_tissue_demos")
