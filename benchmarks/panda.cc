@@ -110,7 +110,7 @@ nlohmann::json run_panda(const BenchOptions& options) {
     ratios.push_back((physics_s - p0) / env_time);
     env_total += env_time;
   }
-  const double n = static_cast<double>(rounds) * steps;
+  const double n = static_cast<double>(rounds) * static_cast<double>(steps);
   const double env_ms = 1e3 * env_total / n, physics_ms = 1e3 * physics_s / n;
   const double ratio = median(ratios), steps_per_s = n / env_total;
   std::printf("%-22s %10s %10s %12s %10s %8s\n", "env", "steps/s", "raw st/s", "physics ms",
