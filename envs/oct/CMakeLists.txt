@@ -1,0 +1,6 @@
+# The OCT family (thesis Ch 7). surgym_oct_core: the endoscope and probe kinematics and the dense
+# QP solver of the hierarchical controller; pure math on Eigen, no MuJoCo.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+add_library(surgym_oct_core STATIC endoscope_kinematics.cc qp_solver.cc qp_bench.cc)
+surgym_target(surgym_oct_core)
+target_link_libraries(surgym_oct_core PUBLIC Eigen3::Eigen surgym_common)
