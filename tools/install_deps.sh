@@ -15,6 +15,7 @@ packages=(
   libhdf5-dev              # demonstration files (HDF5)
   openmpi-bin              # mpirun for distributed sweeps (surgym reads the rank from its environment)
   libgtest-dev             # tests
+  coinor-libipopt-dev      # the OCT QP solver's test oracle (tests/envs/oct), linked by nothing else
   pybind11-dev python3-dev python3-numpy   # the Python module (python/)
   python3-pytest           # the Python API's tests
   clang-format             # style check in CI

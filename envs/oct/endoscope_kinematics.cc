@@ -262,6 +262,14 @@ Matrix3d EndoscopeKinematics::probe_jacobian(const ProbeJoints& q_r) const {
   return j;
 }
 
+Eigen::Matrix<double, 6, kDofs> EndoscopeKinematics::task_jacobian(const EndoscopeJoints& q_e,
+                                                                   const ProbeJoints& q_r) const {
+  Eigen::Matrix<double, 6, kDofs> j = Eigen::Matrix<double, 6, kDofs>::Zero();
+  j.topLeftCorner<3, kEndoscopeDofs>() = endoscope_jacobian(q_e);
+  j.bottomRightCorner<3, kProbeDofs>() = probe_jacobian(q_r);
+  return j;
+}
+
 Eigen::Matrix<double, 3, kDofs> EndoscopeKinematics::probe_world_jacobian(
     const EndoscopeJoints& q_e, const ProbeJoints& q_r) const {
   // p_B = p_E(q_E) + R_E(q_E) p_R(q_R): the probe tip is a point fixed in E while q_R stays.

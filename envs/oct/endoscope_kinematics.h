@@ -122,6 +122,10 @@ class EndoscopeKinematics {
   // J_R (eq 7.2): d(R's origin in E) / d q_R. E and C share their axes, so this is also the
   // Jacobian in the camera frame.
   Eigen::Matrix3d probe_jacobian(const ProbeJoints& q_r) const;
+  // The thesis's stacked task Jacobian (eq 7.5), 6 x 7 over [q_E, q_R]: diag(J_E, J_R), rows
+  // [endoscope tip velocity in B; probe tip velocity in E].
+  Eigen::Matrix<double, 6, kDofs> task_jacobian(const EndoscopeJoints& q_e,
+                                                const ProbeJoints& q_r) const;
   // d(R's origin in B) / d [q_E, q_R]: both bodies' motion in the base frame, e.g. for a
   // probe-to-wall distance constraint of the QP (the thesis's tasks use the block-diagonal
   // J = diag(J_E, J_R) of eq 7.5 instead).

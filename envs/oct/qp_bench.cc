@@ -35,9 +35,7 @@ Problem make_problem(const EndoscopeKinematics& kin, common::Rng& rng) {
   for (int i = 0; i < kEndoscopeDofs; ++i) q_e[i] = uniform(rng, kin.lower()[i], kin.upper()[i]);
   for (int i = 0; i < kProbeDofs; ++i)
     q_r[i] = uniform(rng, kin.lower()[kEndoscopeDofs + i], kin.upper()[kEndoscopeDofs + i]);
-  Eigen::Matrix<double, 6, kDofs> j = Eigen::Matrix<double, 6, kDofs>::Zero();
-  j.topLeftCorner<3, kEndoscopeDofs>() = kin.endoscope_jacobian(q_e);
-  j.bottomRightCorner<3, kProbeDofs>() = kin.probe_jacobian(q_r);
+  const Eigen::Matrix<double, 6, kDofs> j = kin.task_jacobian(q_e, q_r);
   Eigen::Matrix<double, 6, 1> target;
   for (int i = 0; i < 6; ++i) target[i] = uniform(rng, -0.005, 0.005);  // m/s
   Problem p;

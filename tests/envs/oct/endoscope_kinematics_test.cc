@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -209,6 +210,21 @@ TEST(EndoscopeKinematics, ProbeJacobiansMatchFiniteDifferences) {
           << "probe joint " << ir << " at " << qr.transpose();
     }
   }
+}
+
+TEST(EndoscopeKinematics, TaskJacobianIsBlockDiagonal) {
+  const EndoscopeKinematics k;
+  const EndoscopeJoints qe(0.4, -0.2, 0.3, 0.05);
+  const ProbeJoints qr(0.8, 1.0, 0.01);
+  const auto j = k.task_jacobian(qe, qr);
+  const Eigen::Matrix<double, 3, kEndoscopeDofs> je = j.topLeftCorner<3, kEndoscopeDofs>();
+  const Matrix3d jr = j.bottomRightCorner<3, kProbeDofs>();
+  EXPECT_EQ(je, k.endoscope_jacobian(qe));
+  EXPECT_EQ(jr, k.probe_jacobian(qr));
+  const double off_diagonal =
+      std::max(j.topRightCorner<3, kProbeDofs>().cwiseAbs().maxCoeff(),
+               j.bottomLeftCorner<3, kEndoscopeDofs>().cwiseAbs().maxCoeff());
+  EXPECT_EQ(off_diagonal, 0);
 }
 
 TEST(EndoscopeKinematics, DefaultBendLimitKeepsTheTipWithinFiveCentimetres) {
