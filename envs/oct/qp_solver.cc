@@ -1,5 +1,6 @@
 #include "envs/oct/qp_solver.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -171,6 +172,7 @@ QpResult QpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& h,
                          const Eigen::Ref<const Eigen::VectorXd>& b,
                          const Eigen::Ref<const Eigen::VectorXd>& lower,
                          const Eigen::Ref<const Eigen::VectorXd>& upper) {
+  q_ = 0;  // a solve that throws leaves no active set behind
   const Eigen::Index n = c.size(), m = b.size();
   if (n < 1 || n > max_n_)
     throw std::invalid_argument("qp: " + std::to_string(n) + " variables, the solver takes 1 to " +
@@ -233,7 +235,6 @@ QpResult QpSolver::solve(const Eigen::Ref<const Eigen::MatrixXd>& h,
   // The unconstrained minimum x = -H^-1 c = -J J' c.
   for (int i = 0; i < n_; ++i) step_[i] = dot(n_, j_.col(i), c);
   for (int i = 0; i < n_; ++i) x_[i] = -dot(n_, j_.row(i), step_);
-  q_ = 0;
   is_active_.head(m_ + 2 * n_).setConstant(false);
 
   const int limit = options_.max_iterations > 0 ? options_.max_iterations : 10 * (n_ + m_ + 2 * n_);

@@ -7,9 +7,9 @@
 // It starts from the unconstrained minimum -H^-1 c and adds the most violated constraint at a
 // time, dropping others when their multipliers would turn negative, so every iterate is optimal
 // for the constraints active so far and the objective only grows; it stops at the optimum, or
-// proves the problem infeasible when a violated constraint depends linearly on active ones whose
-// multipliers all block nothing. Exact at the optimum up to rounding (no tolerance on the
-// objective), and all storage is sized at construction: solve() does not allocate. The
+// proves the problem infeasible when a violated constraint depends linearly on the active ones
+// and no active multiplier limits the dual step. Exact at the optimum up to rounding (no tolerance
+// on the objective), and all storage is sized at construction: solve() does not allocate. The
 // hierarchical QP of the OCT controller (thesis eq 7.7-7.9) is its user; its H = sum gamma J'J
 // can be singular, so the caller adds a small ridge (this solver rejects H that is not positive
 // definite rather than regularising it silently).

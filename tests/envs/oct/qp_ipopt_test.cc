@@ -92,11 +92,12 @@ bool ipopt_solve(RandomQp& p, Eigen::VectorXd& x) {
   return status == Solve_Succeeded || status == Solved_To_Acceptable_Level;
 }
 
+// 60 problems: Ipopt sets up its options per problem, which costs about 0.2 s each under ASan.
 TEST(QpSolverIpopt, SameOptimumOnRandomProblems) {
   common::Rng rng(21);
   QpSolver solver(12, 30);
   double worst = 0;
-  for (int trial = 0; trial < 150; ++trial) {
+  for (int trial = 0; trial < 60; ++trial) {
     const int n = 2 + static_cast<int>(rng.uniform() * 11);
     const int m = 1 + static_cast<int>(rng.uniform() * 30);
     RandomQp p = random_qp(rng, n, m);
