@@ -38,7 +38,9 @@ bool visible(const mjModel* m, int g) {
   return mat < 0 ? m->geom_rgba[4 * g + 3] != 0 : m->mat_rgba[4 * mat + 3] != 0;
 }
 
-// Moller-Trumbore, two-sided as MuJoCo's; the distance along `dir`, or -1.
+// Moller-Trumbore, two-sided as MuJoCo's; the distance along `dir`, or -1. Edges and vertices
+// count with a little slack: a ray through a vertex shared by several triangles must not slip
+// between them by rounding.
 double ray_triangle(const Vec3& origin, const Vec3& dir, const Vec3& v0, const Vec3& e1,
                     const Vec3& e2) {
   const Vec3 p = common::cross(dir, e2);
@@ -47,10 +49,11 @@ double ray_triangle(const Vec3& origin, const Vec3& dir, const Vec3& v0, const V
   const double inv = 1 / det;
   const Vec3 s = common::sub(origin, v0);
   const double u = common::dot(s, p) * inv;
-  if (u < 0 || u > 1) return -1;
+  constexpr double kSlack = 1e-10;
+  if (u < -kSlack || u > 1 + kSlack) return -1;
   const Vec3 q = common::cross(s, e1);
   const double v = common::dot(dir, q) * inv;
-  if (v < 0 || u + v > 1) return -1;
+  if (v < -kSlack || u + v > 1 + kSlack) return -1;
   const double t = common::dot(e2, q) * inv;
   return t > 0 ? t : -1;
 }
@@ -200,14 +203,19 @@ void OctScanner::scan(const mjData* data, const ProbePose& pose, std::span<std::
 
   // In-plane incidence: with the wall at r(phi), tan(incidence) = r'(phi) / r, from central
   // differences over the neighbouring A-lines (one-sided where a neighbour misses or jumps to
-  // another surface).
+  // another surface). Tissue pressed against the sheath takes its shape: r is clamped to it.
   const double dphi = 2 * std::numbers::pi / na;
+  const double outer = config_.sheath_outer_radius;
+  const auto surface = [&](int i) {
+    const double r = wall_distance[(i + na) % na];
+    return r == kNoHit ? kNoHit : std::max(r, outer);
+  };
   for (int k = 0; k < na; ++k) {
     stretch_[k] = 1;
-    const double r = wall_distance[k];
+    const double r = surface(k);
     if (!config_.oblique_incidence || r == kNoHit) continue;
-    const double rm = wall_distance[(k + na - 1) % na];
-    const double rp = wall_distance[(k + 1) % na];
+    const double rm = surface(k - 1);
+    const double rp = surface(k + 1);
     const double jump = 8 * r * dphi;  // slopes up to ~83 degrees count as the same surface
     const bool has_m = rm != kNoHit && std::abs(rm - r) < jump;
     const bool has_p = rp != kNoHit && std::abs(rp - r) < jump;

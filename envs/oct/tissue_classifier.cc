@@ -71,6 +71,8 @@ TissueClassifier::TissueClassifier(const OctScannerConfig& scan, const Classifie
   if (c.min_tissue_alines < 1) bad("min_tissue_alines", c.min_tissue_alines, "must be >= 1");
   if (c.nearest_alines < 1 || c.nearest_alines > na_)
     bad("nearest_alines", c.nearest_alines, "must be 1..alines");
+  if (!(c.max_incidence > 0 && c.max_incidence < std::numbers::pi / 2))
+    bad("max_incidence", c.max_incidence, "must be in (0, pi / 2)");
   if (!(c.contact_tolerance >= 0)) bad("contact_tolerance", c.contact_tolerance, "must be >= 0");
   // The first sample whose centre lies outside the sheath.
   first_outside_sheath_ =
@@ -119,6 +121,27 @@ void TissueClassifier::find_surfaces(std::span<const std::uint8_t> image) {
     const std::uint8_t* in = image.data() + static_cast<std::size_t>((k + half + 1) % na_) * nd_;
     for (int j = 0; j < nd_; ++j) column_sum_[j] += in[j] - out[j];
   }
+  // Incidence from the surface's slope over +-2 A-lines (one sample of depth is ~20 um, one
+  // A-line ~50 um of arc at 2 mm: the wider base keeps the quantisation small).
+  const double dphi = 2 * std::numbers::pi / na_;
+  for (int k = 0; k < na_; ++k) {
+    ALineLayers& a = layers_[k];
+    if (a.surface < 0) continue;
+    const int sm = layers_[(k + na_ - 2) % na_].surface, sp = layers_[(k + 2) % na_].surface;
+    const double r = edge_radius(a.surface);
+    const double jump = 16 * r * dphi;  // another surface, not the same one sloping
+    const bool has_m = sm >= 0 && std::abs(edge_radius(sm) - r) < jump;
+    const bool has_p = sp >= 0 && std::abs(edge_radius(sp) - r) < jump;
+    double slope = 0;
+    if (has_m && has_p) {
+      slope = (edge_radius(sp) - edge_radius(sm)) / (4 * dphi);
+    } else if (has_p) {
+      slope = (edge_radius(sp) - r) / (2 * dphi);
+    } else if (has_m) {
+      slope = (r - edge_radius(sm)) / (2 * dphi);
+    }
+    a.incidence = std::atan(std::abs(slope) / r);
+  }
 }
 
 void TissueClassifier::find_layers(std::span<const std::uint8_t> image) {
@@ -134,7 +157,7 @@ void TissueClassifier::find_layers(std::span<const std::uint8_t> image) {
   const int reach = hi_m + hi_s + span + dhalf;
   for (int k = 0; k < na_; ++k) {
     ALineLayers& a = layers_[k];
-    if (a.surface < 0 || a.surface + reach >= nd_) continue;
+    if (a.surface < 0 || a.surface + reach >= nd_ || a.incidence > c.max_incidence) continue;
     a.assessable = true;
     // The flattened profile: neighbours aligned on their own surfaces (z = depth under it).
     const int depth = nd_ - a.surface;
@@ -202,7 +225,8 @@ ContactMeasure TissueClassifier::contact() const {
   for (int k = 0; k < na_; ++k) {
     const int s = layers_[k].surface;
     if (s < 0) continue;
-    const double d = std::max(0.0, edge_radius(s) - outer);
+    // Tissue in the first sample past the sheath touches it.
+    const double d = s <= first_outside_sheath_ ? 0 : std::max(0.0, edge_radius(s) - outer);
     if (d <= config_.contact_tolerance) ++m.contact_alines;
     nearest_.push_back({d, k});
   }

@@ -35,10 +35,13 @@ struct ClassifierConfig {
   double rise_level = 15;
   double fall_level = 25;
   // A B-scan is healthy when the submucosa band shows on >= healthy_share of its assessable
-  // A-lines (those with a surface and the image reaching max_mucosa + max_submucosa under it),
-  // unhealthy below; unknown with fewer than min_tissue_alines assessable A-lines.
-  double healthy_share = 0.6;
+  // A-lines, unhealthy below; unknown with fewer than min_tissue_alines assessable A-lines. An
+  // A-line is assessable when it has a surface, meets it within max_incidence (rad) of its
+  // normal (an oblique A-line crosses the layers on a path 1 / cos longer, and loses the deeper
+  // ones to attenuation) and the image reaches max_mucosa + max_submucosa under it.
+  double healthy_share = 0.4;
   int min_tissue_alines = 16;
+  double max_incidence = 0.6;
   // Contact: an A-line is in contact when its surface lies within contact_tolerance of the
   // sheath's outer surface; the distance is the median of the nearest_alines nearest surfaces.
   double contact_tolerance = 0.05e-3;
@@ -48,9 +51,10 @@ struct ClassifierConfig {
 // One A-line's segmentation: depth sample indices (the first sample of each layer), -1 if not
 // found.
 struct ALineLayers {
-  int surface = -1;     // mucosa's top: the tissue surface
-  int submucosa = -1;   // mucosa/submucosa boundary
-  int muscularis = -1;  // submucosa/muscularis boundary
+  int surface = -1;      // mucosa's top: the tissue surface
+  double incidence = 0;  // rad from the surface normal (in the B-scan plane), from neighbours
+  int submucosa = -1;    // mucosa/submucosa boundary
+  int muscularis = -1;   // submucosa/muscularis boundary
   bool assessable = false;
   bool band() const { return submucosa >= 0 && muscularis >= 0; }
 };

@@ -176,10 +176,12 @@ TEST(OctScanner, CulledRaysMatchMjRay) {
   common::Rng rng(5);
   int hits = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    const ProbePose pose{
+    ProbePose pose{
         {rng.uniform(-0.003, 0.003), rng.uniform(-0.003, 0.003), rng.uniform(0.002, 0.026)},
         {rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1},
         {rng.uniform(-1, 1), 1, 0}};
+    // First, on a ring boundary: A-line 0 runs into a vertex six triangles share.
+    if (trial == 0) pose = {{0.002, 0, 0.008}, {0, 0, 1}, {1, 0, 0}};
     a.scan(scene.data.get(), pose, ba);
     b.scan(scene.data.get(), pose, bb);
     for (int k = 0; k < fast.alines; ++k) {
