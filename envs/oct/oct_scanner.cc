@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/format.h"
+
 namespace surgym::envs::oct {
 namespace {
 
@@ -18,7 +20,8 @@ constexpr double kLogAddStep = 0.25;          // dB per entry of the log-add tab
 constexpr double kRoundTripDb = 8.685889638;  // 2 * 10 / ln 10: exp(-2 mu z) in dB per mu z
 
 [[noreturn]] void bad(const std::string& key, double value, const std::string& why) {
-  throw std::invalid_argument("oct scanner: " + key + " = " + std::to_string(value) + " " + why);
+  throw std::invalid_argument("oct scanner: " + key + " = " + common::format_number(value) + " " +
+                              why);
 }
 
 Vec3 mat_vec(const mjtNum* m, const Vec3& v) {  // MuJoCo's row-major 3x3 times v

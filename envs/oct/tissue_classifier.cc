@@ -6,12 +6,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/format.h"
+
 namespace surgym::envs::oct {
 namespace {
 
 [[noreturn]] void bad(const std::string& key, double value, const std::string& why) {
-  throw std::invalid_argument("tissue classifier: " + key + " = " + std::to_string(value) + " " +
-                              why);
+  throw std::invalid_argument("tissue classifier: " + key + " = " + common::format_number(value) +
+                              " " + why);
 }
 
 // The extremum's position refined by a parabola through it and its neighbours, then moved half

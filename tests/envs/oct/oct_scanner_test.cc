@@ -238,10 +238,42 @@ TEST(CartesianView, PutsTheProbeInTheMiddleAndAnglesCounterClockwise) {
   EXPECT_THROW(view.render(polar, out), std::invalid_argument);
 }
 
-// A B-scan against the wall of a committed colon preset (96 ring meshes, C1): MuJoCo's mj_ray
-// tests every ring's every triangle; the culled casting the few near the probe. The bound here
-// is loose (CI load, sanitizers); docs/envs/oct_imaging.md reports measured times.
-TEST(OctScanner, ScanOfAColonPresetIsFast) {
+// Times one 256 x 256 B-scan both ways (mean of `repeats`, after a warm-up), checks that they
+// see the same wall, and prints the times.
+void time_both_ways(const char* what, const mjModel* model, const mjData* data,
+                    const ProbePose& pose, int exclude_body) {
+  OctScannerConfig fast;
+  fast.exclude_body = exclude_body;
+  OctScannerConfig slow = fast;
+  slow.ray_method = RayMethod::kMjRay;
+  const TissueMap tissue(model);
+  OctScanner a(model, fast, tissue), b(model, slow, tissue);
+  BScan ba = a.make_bscan(), bb = b.make_bscan();
+  using Clock = std::chrono::steady_clock;
+  const auto time_ms = [&](OctScanner& scanner, BScan& out, int repeats) {
+    scanner.scan(data, pose, out);
+    const auto start = Clock::now();
+    for (int i = 0; i < repeats; ++i) scanner.scan(data, pose, out);
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count() / repeats;
+  };
+  const double fast_ms = time_ms(a, ba, 100);
+  const double slow_ms = time_ms(b, bb, 3);
+  std::printf("%s: culled %.3f ms, mj_ray %.3f ms per B-scan\n", what, fast_ms, slow_ms);
+  int hits = 0;
+  for (int k = 0; k < fast.alines; ++k) {
+    ASSERT_NEAR(ba.wall_distance[k], bb.wall_distance[k], 1e-9) << what << " " << k;
+    hits += ba.wall_geom[k] >= 0;
+  }
+  EXPECT_GT(hits, 40) << what;
+  EXPECT_LT(fast_ms, slow_ms) << what;
+  EXPECT_LT(fast_ms, 20.0) << what;  // loose: CI load, sanitizers
+}
+
+// B-scans against realistic walls: a committed colon preset (C1: 96 ring meshes of 288
+// triangles) and a finer tube (60 rings of 1536). mj_ray tests every triangle of every ring
+// whose bounding sphere the ray meets; the culled casting the few near the probe.
+// docs/envs/oct_imaging.md reports the printed times.
+TEST(OctScanner, ScanIsFastOnRealisticWalls) {
   const ModelPtr model = load_model_file(std::string(SURGYM_MODELS_DIR) + "/colon/C1/colon.xml");
   const DataPtr data = make_data(model.get());
   mj_forward(model.get(), data.get());
@@ -257,33 +289,12 @@ TEST(OctScanner, ScanOfAColonPresetIsFast) {
   const double wall =
       mj_ray(model.get(), data.get(), centre.data(), across.data(), group0, 1, capsule, &geom);
   ASSERT_GT(wall, 0.01);
-  const ProbePose pose{common::add_scaled(centre, across, wall - 3e-3), along, across};
+  time_both_ways("colon preset C1", model.get(), data.get(),
+                 {common::add_scaled(centre, across, wall - 3e-3), along, across}, capsule);
 
-  OctScannerConfig fast;
-  fast.exclude_body = capsule;
-  OctScannerConfig slow = fast;
-  slow.ray_method = RayMethod::kMjRay;
-  const TissueMap tissue(model.get());
-  OctScanner a(model.get(), fast, tissue), b(model.get(), slow, tissue);
-  BScan ba = a.make_bscan(), bb = b.make_bscan();
-  using Clock = std::chrono::steady_clock;
-  const auto time_ms = [&](OctScanner& scanner, BScan& out, int repeats) {
-    scanner.scan(data.get(), pose, out);  // warm-up
-    const auto start = Clock::now();
-    for (int i = 0; i < repeats; ++i) scanner.scan(data.get(), pose, out);
-    return std::chrono::duration<double, std::milli>(Clock::now() - start).count() / repeats;
-  };
-  const double fast_ms = time_ms(a, ba, 100);
-  const double slow_ms = time_ms(b, bb, 3);
-  std::printf("C1 wall, 256 x 256 B-scan: culled %.3f ms, mj_ray %.3f ms\n", fast_ms, slow_ms);
-  int hits = 0;
-  for (int k = 0; k < fast.alines; ++k) {
-    ASSERT_NEAR(ba.wall_distance[k], bb.wall_distance[k], 1e-9) << k;
-    hits += ba.wall_geom[k] >= 0;
-  }
-  EXPECT_GT(hits, 40);
-  EXPECT_LT(fast_ms, slow_ms);
-  EXPECT_LT(fast_ms, 20.0);
+  Scene tube(testing::tube_scene(60, 0.025, 0.015, 96, 8));
+  time_both_ways("tube of 60 x 1536 triangles", tube.model.get(), tube.data.get(),
+                 {{0.0205, 0, 0.4425}, {0, 0, 1}, {1, 0, 0}}, -1);
 }
 
 }  // namespace
