@@ -1,16 +1,20 @@
 include(GoogleTest)
 
-# One test binary per source folder; each links what it tests.
+# One test binary per source folder; each links what it tests. PREFIX names its CTest entries
+# PREFIX<Suite>.<Test> (e.g. "oct." so that `ctest -R oct` selects a family's tests).
 function(surgym_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "PREFIX" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   surgym_target(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
-  if(T_LABELS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  set(discover DISCOVERY_TIMEOUT 60)
+  if(T_PREFIX)
+    list(APPEND discover TEST_PREFIX "${T_PREFIX}")
   endif()
+  if(T_LABELS)
+    list(APPEND discover PROPERTIES LABELS "${T_LABELS}")
+  endif()
+  gtest_discover_tests(${name} ${discover})
 endfunction()
 
 # A test that passes when COMMAND exits 0 and its output matches PATTERN (the exit code is what

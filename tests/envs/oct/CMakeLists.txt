@@ -1,17 +1,16 @@
-# --- The OCT family's kinematics and QP solver ------------------------------------------------
-# Named oct.<Suite>.<Test> so that `ctest -R oct` selects the family's tests.
-function(oct_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${T_SOURCES})
-  surgym_target(${name})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} TEST_PREFIX "oct." DISCOVERY_TIMEOUT 60)
-endfunction()
-
-oct_test(oct_kinematics_test SOURCES endoscope_kinematics_test.cc LIBS surgym_oct_core)
-
+# The OCT family's tests, named oct.<Suite>.<Test> so that `ctest -R oct` selects them.
+surgym_test(oct_kinematics_test SOURCES endoscope_kinematics_test.cc LIBS surgym_oct_core
+            PREFIX "oct.")
 # Debian's Ipopt is the QP test's oracle only: nothing else links it.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-oct_test(oct_qp_test SOURCES qp_solver_test.cc qp_ipopt_test.cc LIBS surgym_oct_core PkgConfig::IPOPT)
-# Its own binary: it replaces the global operator new to count allocations.
-oct_test(oct_alloc_test SOURCES no_allocation_test.cc LIBS surgym_oct_core)
+surgym_test(oct_qp_test SOURCES qp_solver_test.cc qp_ipopt_test.cc
+            LIBS surgym_oct_core PkgConfig::IPOPT PREFIX "oct.")
+# Own binaries: they replace the global operator new to count allocations.
+surgym_test(oct_alloc_test SOURCES no_allocation_test.cc LIBS surgym_oct_core PREFIX "oct.")
+surgym_test(oct_no_allocation_test SOURCES oct_no_allocation_test.cc LIBS surgym_oct_scan
+            PREFIX "oct.")
+
+# The scanner's B-scans and the tissue classifier; the speed test scans a committed colon preset.
+surgym_test(oct_scan_test SOURCES oct_scanner_test.cc tissue_classifier_test.cc
+            LIBS surgym_oct_scan ${OpenCV_LIBS} PREFIX "oct.")
+target_compile_definitions(oct_scan_test PRIVATE SURGYM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
