@@ -5,7 +5,8 @@ add_library(surgym_colon_model STATIC centerline.cc colon_spec.cc colon_generato
 surgym_target(surgym_colon_model)
 target_link_libraries(surgym_colon_model
   PUBLIC surgym_common surgym_envs_core
-  PRIVATE nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  PUBLIC ${OpenCV_LIBS}
+  PRIVATE nlohmann_json::nlohmann_json)
 # Where the committed presets live (models/colon/specs/Ck.json -> models/colon/Ck/).
 target_compile_definitions(surgym_colon_model PUBLIC
   SURGYM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -513,6 +513,8 @@ cv::Mat vessel_layer(common::Rng& rng, int count, double width_low, double width
   return out;
 }
 
+}  // namespace
+
 cv::Mat mucosa_texture(std::uint64_t seed) {
   common::Rng rng(seed);
   const int n = kTextureSize;
@@ -552,6 +554,8 @@ cv::Mat mucosa_texture(std::uint64_t seed) {
   }
   return out;
 }
+
+namespace {
 
 // The outside's shading ramp: u = 0 in shadow, u = 1 facing the light.
 cv::Mat serosa_ramp() {

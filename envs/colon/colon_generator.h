@@ -43,6 +43,8 @@
 // - Options: timestep 5 ms, no gravity; no headlight; near clip 1 mm.
 #pragma once
 
+#include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "envs/colon/colon_spec.h"
@@ -68,5 +70,10 @@ struct GeneratedColon {
 // byte-identical files. Throws std::invalid_argument for a bad spec, std::runtime_error for a
 // file that cannot be written.
 GeneratedColon generate_colon(const ColonSpec& spec, const std::string& out_dir);
+
+// The procedural mucosa texture written as mucosa.png (512 x 512, BGR, seamless both ways): a
+// pink-red base with colour blotches, grain and branching vessels. The same seed gives the same
+// pixels. Public so that other scenes (envs/oct) dress their walls alike.
+cv::Mat mucosa_texture(std::uint64_t seed);
 
 }  // namespace surgym::envs::colon
