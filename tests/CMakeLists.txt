@@ -27,6 +27,7 @@ add_subdirectory(envs/core)
 add_subdirectory(envs/render)
 add_subdirectory(envs/colon)
 add_subdirectory(envs/tissue)
+add_subdirectory(envs/oct)
 add_subdirectory(tools)
 surgym_test(fixture_env_test SOURCES envs/fixture/fixture_env_test.cc LIBS surgym_fixture)
 surgym_test(panda_env_test SOURCES envs/panda/panda_env_test.cc envs/panda/panda_policy_test.cc

@@ -43,7 +43,15 @@ Detector::Detector(int width, int height, DetectorParams params)
                                 " outside (0, 255] or max_gain " + std::to_string(params.max_gain) +
                                 " below 1");
   const std::size_t n = static_cast<std::size_t>(width) * height;
+  if (!(p.crop > 0.1 && p.crop <= 1.5))
+    throw std::invalid_argument("Detector: polyp crop " + std::to_string(p.crop) +
+                                " outside (0.1, 1.5]");
   scaled_.resize(3 * n);
+  inside_.resize(n);
+  const double r = 0.5 * p.crop * width;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      inside_[y * width + x] = std::hypot(x + 0.5 - 0.5 * width, y + 0.5 - 0.5 * height) <= r;
   paleness_.resize(n);
   label_.resize(n);
   queue_.resize(n);
@@ -92,11 +100,17 @@ ImageTarget Detector::find_polyp(const std::uint8_t* rgb, double bright) {
   int counted = 0;
   for (int i = 0; i < n; ++i) {
     const std::uint8_t* px = rgb + 3 * i;
-    if ((px[0] + px[1] + px[2]) / 3.0 < lit) {
+    if (!inside_[i] || (px[0] + px[1] + px[2]) / 3.0 < lit) {
       paleness_[i] = -1;
       continue;
     }
     const float q = static_cast<float>((px[1] + px[2]) / (2.0 * px[0] + 1.0));
+    // A clipped red channel makes q too high: such pixels take no part in the median, and a
+    // blob may grow into them but not start in them.
+    if (px[0] >= p.clipped_level) {
+      paleness_[i] = -2 - q;
+      continue;
+    }
     paleness_[i] = q;
     ++histogram[std::min(kBins - 1, static_cast<int>(q / kMaxPaleness * kBins))];
     ++counted;
@@ -105,7 +119,11 @@ ImageTarget Detector::find_polyp(const std::uint8_t* rgb, double bright) {
   const double median = (quantile(histogram, counted, 0.5) + 0.5) * kMaxPaleness / kBins;
   const float low = static_cast<float>(p.min_paleness * median);
   const float high = static_cast<float>(p.max_paleness * median);
-  for (int i = 0; i < n; ++i) label_[i] = paleness_[i] >= low && paleness_[i] <= high ? -1 : 0;
+  // -1: a candidate, -2: a clipped pixel pale enough to be one, 0: neither.
+  for (int i = 0; i < n; ++i) {
+    const float q = paleness_[i];
+    label_[i] = q >= low && q <= high ? -1 : (q <= -2 && -2 - q >= low ? -2 : 0);
+  }
 
   // 4-connected blobs by flood fill; each blob's moments as it is filled.
   const double min_pixels = p.min_area * n, max_pixels = p.max_area * n;
@@ -132,7 +150,7 @@ ImageTarget Detector::find_polyp(const std::uint8_t* rgb, double bright) {
       const int neighbours[4] = {cx > 0 ? i - 1 : -1, cx + 1 < width_ ? i + 1 : -1,
                                  cy > 0 ? i - width_ : -1, cy + 1 < height_ ? i + width_ : -1};
       for (const int j : neighbours) {
-        if (j < 0 || label_[j] != -1) continue;
+        if (j < 0 || label_[j] >= 0) continue;
         label_[j] = id;
         queue_[tail++] = j;
       }

@@ -8,8 +8,11 @@
 // - Polyp: the largest pale blob. Per pixel, paleness q = (G + B) / (2 R): the pink-red mucosa
 //   has little green and blue, the pale polyp much more. q is compared with the median q of the
 //   image's lit pixels (mostly mucosa), which removes the tip light's colour and level to first
-//   order; pixels darker than a fraction of the image's bright level are ignored (their q is
-//   noise). Candidates have q / median within [min_paleness, max_paleness] (the bluish probe is
+//   order. Ignored: pixels outside the inscribed circle (the corners show the wall beside the
+//   tip, too close to the light) and pixels darker than a fraction of the image's bright level
+//   (their q is noise). Pixels whose red channel is clipped (their q is too high) take no part in
+//   the median and may extend a blob but not start one (a pale surface near the light clips
+//   first). Candidates have q / median within [min_paleness, max_paleness] (the bluish probe is
 //   far paler still); 4-connected blobs are kept if their area is in range and their shape is a
 //   filled ellipse (moment-ellipse axis ratio and fill), and the largest one wins.
 //
@@ -33,7 +36,9 @@ struct PolypDetectorParams {
   // min_level, in gray levels) take no part.
   double lit_fraction = 0.2;
   double min_level = 12;
-  double min_area = 2.5e-4;  // of the image: 4 pixels at 128 x 128
+  double clipped_level = 250;  // a channel this bright is clipped
+  double crop = 1.0;           // the circle searched, diameter / image width
+  double min_area = 2.5e-4;    // of the image: 4 pixels at 128 x 128
   double max_area = 0.25;
   double min_axis_ratio = 0.25;  // minor / major axis of the blob's moment ellipse
   double min_fill = 0.55;        // blob area / its moment ellipse's area
@@ -75,8 +80,9 @@ class Detector {
   DetectorParams params_;
   colon::LumenDetector lumen_;
   std::vector<std::uint8_t> scaled_;  // the frame after the gain
-  std::vector<float> paleness_;       // q per pixel; < 0 where unlit
-  std::vector<std::int32_t> label_;   // blob id per candidate pixel, 0 = none, -1 = unvisited
+  std::vector<std::uint8_t> inside_;  // 1 inside the crop circle
+  std::vector<float> paleness_;       // q per pixel; -1 where ignored, -2 - q where red is clipped
+  std::vector<std::int32_t> label_;   // blob id per pixel; 0 = none, < 0 = unvisited candidate
   std::vector<std::int32_t> queue_;   // the flood fill's pixels
   cv::Mat polyp_mask_;
 };

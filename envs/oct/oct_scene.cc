@@ -39,8 +39,8 @@ constexpr double kPolypSink = 0.25;
 // wall a lumen radius away bright and the lumen 15 cm ahead dark (as the colon's capsule).
 constexpr double kCameraFovy = 100;
 constexpr double kOverviewFovy = 70;
-constexpr double kNominalDiffuse = 2.0;
-constexpr double kNominalSpecular = 0.3;
+constexpr double kNominalDiffuse = 1.4;
+constexpr double kNominalSpecular = 0.2;
 // Start pose: how much backbone lies behind the tip (m).
 constexpr double kEndoscopeShaft = 0.1;
 constexpr double kProbeShaft = 0.05;
@@ -477,7 +477,8 @@ void OctScene::set_lighting(const LightingSpec& l) {
         static_cast<float>(kNominalDiffuse * l.intensity * colour[c]);
     m->light_specular[3 * light_ + c] =
         static_cast<float>(kNominalSpecular * l.intensity * colour[c]);
-    m->vis.headlight.ambient[c] = static_cast<float>(l.ambient);
+    // Light scattered about the lumen: the lamp's own colour.
+    m->vis.headlight.ambient[c] = static_cast<float>(l.ambient * colour[c]);
   }
   lighting_ = l;
 }

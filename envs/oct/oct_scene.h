@@ -79,7 +79,9 @@ struct PolypSpec {
 struct LightingSpec {
   double intensity = 1;              // multiplies the nominal diffuse level
   double colour_temperature = 5000;  // K: the light's colour (Planck's law, see light_colour)
-  double ambient = 0.02;             // unattenuated ambient level (0 - 1) everywhere
+  // Unattenuated ambient level (0 - 1) everywhere, in the lamp's colour (its light scattered
+  // about the lumen).
+  double ambient = 0.02;
   friend bool operator==(const LightingSpec&, const LightingSpec&) = default;
 };
 

@@ -1,6 +1,7 @@
-// Writes docs/envs/oct_scene.png: the endoscope camera at the start pose with the detections
-// drawn (detected at 128 px, drawn on a 256 px render), the same view under the warmest, dimmest
-// lighting of the range, and the overview camera.
+// Writes docs/envs/oct_scene.png: the endoscope camera at the start pose with the probe out and
+// the detections drawn (detected at 128 px, drawn on a 150 px render) under the nominal
+// lighting, the dimmest and warmest, and the brightest and coolest of the range; then the
+// overview camera.
 //   oct_scene_png OUT.png
 #include <cmath>
 #include <cstdio>
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    constexpr int kSize = 256;
+    constexpr int kSize = 150;
     OctScene scene;
     PolypSpec polyp;
     polyp.s = kStartTipS + 0.045;
@@ -96,12 +97,14 @@ int main(int argc, char** argv) {
     const cv::Mat nominal = camera_view(scene, renderer, detector, kSize);
     scene.set_lighting({0.5, 3000, 0});
     const cv::Mat dim = camera_view(scene, renderer, detector, kSize);
+    scene.set_lighting({1.6, 6500, 0.06});
+    const cv::Mat bright = camera_view(scene, renderer, detector, kSize);
     scene.set_lighting({});
     show_all_groups(renderer.options());
     cv::Mat overview(kSize, kSize, CV_8UC3);
     renderer.render(scene.data(), scene.overview_camera_id(), kSize, kSize, overview.data);
     cv::Mat panel;
-    cv::hconcat(std::vector<cv::Mat>{nominal, dim, overview}, panel);
+    cv::hconcat(std::vector<cv::Mat>{nominal, dim, bright, overview}, panel);
     cv::cvtColor(panel, panel, cv::COLOR_RGB2BGR);
     if (!cv::imwrite(argv[1], panel, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
       std::fprintf(stderr, "%s: cannot write\n", argv[1]);
