@@ -29,9 +29,10 @@ constexpr double kPi = std::numbers::pi;
 // mj_ray (no BVH in MuJoCo 2.2.2: it tests every triangle of a geom whose bounding box the ray
 // meets) stays cheap, and the rows are fine enough for MuJoCo's per-vertex lighting near the tip.
 constexpr double kRingLength = 0.012;
-constexpr int kQuarters = 4;
-constexpr int kColumns = 12;
+constexpr int kQuarters = 12;
+constexpr int kColumns = 4;
 constexpr double kRowSpacing = 0.002;
+constexpr double kSeamOverlap = 2e-5;  // m: 20 times the MJCF's 1-micrometre precision
 // The polyp's ellipsoid is sunk this fraction of its half-height into the wall, so that its rim
 // stays under the concave, folded wall all round.
 constexpr double kPolypSink = 0.25;
@@ -144,10 +145,17 @@ void write_piece(std::ostringstream& x, const SectionSpec& spec, const Wall& wal
                  double s0, double s1) {
   const int rows = std::max(1, static_cast<int>(std::ceil((s1 - s0) / kRowSpacing - 1e-9)));
   std::string vertex, normal, texcoord, face;
+  // Neighbouring pieces overlap by kSeamOverlap: a ray along a shared edge would miss both.
+  const double du = kSeamOverlap / (2 * kPi * spec.radius);
   for (int j = 0; j <= rows; ++j) {
-    const double s = s0 + (s1 - s0) * j / rows;
+    const double s = s0 + (s1 - s0) * j / rows +
+                     (j == 0      ? -kSeamOverlap
+                      : j == rows ? kSeamOverlap
+                                  : 0);
     for (int i = 0; i <= kColumns; ++i) {
-      const double u = (q + static_cast<double>(i) / kColumns) / kQuarters;
+      const double u = (q + static_cast<double>(i) / kColumns) / kQuarters + (i == 0          ? -du
+                                                                              : i == kColumns ? du
+                                                                                              : 0);
       const double angle = 2 * kPi * u;
       const Vec3 p = wall.point(s, angle), n = wall.normal(s, angle);
       vertex += nums({p[0], p[1], p[2]}) + ' ';
@@ -179,18 +187,28 @@ std::string segment_name(const char* chain, int k) {
   return name;
 }
 
-// Compiles once per distinct MJCF (the key), with the mucosa texture's pixels written into the
-// model (MJCF 2.2.2 reads textures from files only; a builtin placeholder of the right size is
+// Every field, exactly: the cache's key (writing the MJCF takes ~20 ms, a copy ~2 ms).
+std::string spec_key(const SectionSpec& s) {
+  std::string key;
+  for (const double v : {s.length, s.radius, s.bend_radius, s.bend_angle, s.fold_spacing,
+                         s.fold_depth, s.fold_width, s.endoscope_radius, s.probe_radius})
+    key += num(v, 17) + ' ';
+  return key + std::to_string(s.texture_seed) + ' ' + std::to_string(s.endoscope_frames) + ' ' +
+         std::to_string(s.probe_frames);
+}
+
+// Compiles once per distinct spec, with the mucosa texture's pixels written into the model
+// (MJCF 2.2.2 reads textures from files only; a builtin placeholder of the right size is
 // replaced after compilation).
 std::shared_ptr<const mjModel> compiled_scene(const SectionSpec& spec) {
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const mjModel>> cache;
-  const std::string xml = oct_scene_xml(spec);
+  const std::string key = spec_key(spec);
   {
     const std::lock_guard lock(mutex);
-    if (auto it = cache.find(xml); it != cache.end()) return it->second;
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
   }
-  ModelPtr m = load_model_string(xml, "oct_scene.xml");
+  ModelPtr m = load_model_string(oct_scene_xml(spec), "oct_scene.xml");
   const int tex = require_id(m.get(), mjOBJ_TEXTURE, "mucosa");
   const cv::Mat bgr = colon::mucosa_texture(spec.texture_seed);
   if (m->tex_width[tex] != bgr.cols || m->tex_height[tex] != bgr.rows)
@@ -203,7 +221,7 @@ std::shared_ptr<const mjModel> compiled_scene(const SectionSpec& spec) {
     }
   std::shared_ptr<const mjModel> shared(m.release(), ModelDeleter());
   const std::lock_guard lock(mutex);
-  return cache.emplace(xml, shared).first->second;
+  return cache.emplace(key, shared).first->second;
 }
 
 void require_finite(double v, const char* field) {
@@ -311,6 +329,9 @@ std::string oct_scene_xml(const SectionSpec& spec) {
     << "  <compiler angle=\"radian\"/>\n"
     << "  <!-- kinematic: no degrees of freedom; 50 Hz as the thesis's control loop -->\n"
     << "  <option timestep=\"0.02\" gravity=\"0 0 0\"/>\n"
+    << "  <!-- no degrees of freedom, no contacts: small buffers (the defaults, 10 MB of stack and "
+       "an njmax x njmax matrix, took 12 ms to allocate per scene) -->\n"
+    << "  <size nstack=\"100000\" njmax=\"100\" nconmax=\"20\"/>\n"
     << "  <visual>\n"
     << "    <!-- the headlight gives the ambient term only (OctScene::set_lighting) -->\n"
     << "    <headlight active=\"1\" ambient=\"0.02 0.02 0.02\" diffuse=\"0 0 0\" "
@@ -585,6 +606,40 @@ double OctScene::tissue_ray(const std::array<double, 3>& point,
       mj_ray(model_.get(), data_.get(), point.data(), direction.data(), groups, 1, -1, &hit);
   if (geom) *geom = hit;
   return distance;
+}
+
+int OctScene::tissue_geoms_near(const std::array<double, 3>& point, double radius,
+                                std::span<int> out) const {
+  int count = 0;
+  for (int g = 0; g < model_->ngeom; ++g) {
+    if (!is_tissue_geom(g)) continue;
+    const mjtNum* c = data_->geom_xpos + 3 * g;
+    const double reach = radius + model_->geom_rbound[g];
+    const double dx = c[0] - point[0], dy = c[1] - point[1], dz = c[2] - point[2];
+    if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
+    if (static_cast<std::size_t>(count) < out.size()) out[count] = g;
+    ++count;
+  }
+  return count;
+}
+
+double OctScene::tissue_ray_among(std::span<const int> geoms, const std::array<double, 3>& point,
+                                  const std::array<double, 3>& direction, int* geom) const {
+  double nearest = -1;
+  int hit = -1;
+  for (const int g : geoms) {
+    const double d = model_->geom_type[g] == mjGEOM_MESH
+                         ? mj_rayMesh(model_.get(), data_.get(), g, point.data(), direction.data())
+                         : mju_rayGeom(data_->geom_xpos + 3 * g, data_->geom_xmat + 9 * g,
+                                       model_->geom_size + 3 * g, point.data(), direction.data(),
+                                       model_->geom_type[g]);
+    if (d >= 0 && (nearest < 0 || d < nearest)) {
+      nearest = d;
+      hit = g;
+    }
+  }
+  if (geom) *geom = hit;
+  return nearest;
 }
 
 double OctScene::probe_tip_clearance() const {

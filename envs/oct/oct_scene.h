@@ -184,6 +184,15 @@ class OctScene {
   // `geom` receives the geom hit (-1 if none). A thin wrapper around mj_ray.
   double tissue_ray(const std::array<double, 3>& point, const std::array<double, 3>& direction,
                     int* geom = nullptr) const;
+  // The tissue geoms whose bounding spheres come within `radius` of `point` (after forward()):
+  // their ids go into `out` (as many as fit); returns how many there are. mj_ray tests every
+  // geom (~2.7 us a ray here); an OCT probe's short A-lines need only these few.
+  int tissue_geoms_near(const std::array<double, 3>& point, double radius,
+                        std::span<int> out) const;
+  // tissue_ray against `geoms` only (from tissue_geoms_near): the same hit for a ray that
+  // stays within that radius of its point.
+  double tissue_ray_among(std::span<const int> geoms, const std::array<double, 3>& point,
+                          const std::array<double, 3>& direction, int* geom = nullptr) const;
   // The probe tip's clearance to the tissue: the shortest of 26 rays (the cube's faces, edges
   // and corners) from the probe tip, minus the probe's radius; -1 if no ray hits within 1 m.
   // Within 1 - cos(~27 deg) ~ 11 % of the true distance to a smooth surface.

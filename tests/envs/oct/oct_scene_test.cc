@@ -259,14 +259,70 @@ TEST(OctSceneTest, ProbeTipClearanceAndRays) {
   // The cost of mj_ray on this wall: 256 radial A-lines from the axis (printed, not checked).
   const Vec3 origin = section_frame(spec, 0.1).pos;
   const auto t0 = std::chrono::steady_clock::now();
-  double sum = 0;
+  int misses = 0;
   for (int k = 0; k < 256; ++k)
-    sum += scene.tissue_ray(origin, radial(spec, 0.1, 2 * kPi * k / 256));
+    misses += scene.tissue_ray(origin, radial(spec, 0.1, 2 * kPi * k / 256)) < 0;
   const double us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("256 mj_ray casts on %d geoms: %.0f us (mean hit %.4f m)\n", scene.model()->ngeom, us,
-              sum / 256);
-  EXPECT_GT(sum / 256, 0.02);
+  std::printf("256 mj_ray casts on %d geoms: %.0f us\n", scene.model()->ngeom, us);
+  EXPECT_EQ(misses, 0);
+}
+
+TEST(OctSceneTest, RaysFindNoCracksBetweenOrInsideThePieces) {
+  // Rays along the pieces' seams and their vertices' columns: every 0.5 mm along the section
+  // (rings and rows start there), at every 1/96 turn (a multiple of the pieces' columns).
+  OctScene scene;
+  const SectionSpec& spec = scene.spec();
+  int misses = 0, rays = 0;
+  for (double s = 0.005; s < spec.length - 0.005; s += 0.0005)
+    for (int k = 0; k < 96; ++k, ++rays) {
+      const double angle = 2 * kPi * k / 96;
+      misses += scene.tissue_ray(section_frame(spec, s).pos, radial(spec, s, angle)) < 0;
+    }
+  EXPECT_EQ(misses, 0) << "of " << rays;
+}
+
+TEST(OctSceneTest, RaysAmongTheNearbyGeomsHitWhatAllGeomsDo) {
+  OctScene scene;
+  const SectionSpec& spec = scene.spec();
+  PolypSpec polyp;
+  polyp.s = 0.1;
+  polyp.angle = 1;
+  polyp.diameter = 0.012;
+  polyp.height = 0.006;
+  scene.set_polyp(polyp);
+  common::Rng rng(5);
+  std::vector<int> near(64);
+  double all_us = 0, among_us = 0;
+  int compared = 0, polyp_hits = 0;
+  for (int k = 0; k < 400; ++k) {
+    // A probe-like point 1-4 mm off the wall near the polyp, and 256 directions around it.
+    const double s = rng.uniform(0.085, 0.115), angle = rng.uniform(0.6, 1.4);
+    const Vec3 from =
+        common::add(wall_point(spec, s, angle),
+                    common::scale(wall_normal(spec, s, angle), rng.uniform(0.001, 0.004)));
+    const int count = scene.tissue_geoms_near(from, 0.006, near);
+    ASSERT_LE(count, static_cast<int>(near.size()));
+    const std::span<const int> among(near.data(), count);
+    const Vec3 dir = common::normalized({rng.normal(), rng.normal(), rng.normal()});
+    int g_all = -1, g_among = -1;
+    auto t0 = std::chrono::steady_clock::now();
+    const double d_all = scene.tissue_ray(from, dir, &g_all);
+    auto t1 = std::chrono::steady_clock::now();
+    const double d_among = scene.tissue_ray_among(among, from, dir, &g_among);
+    auto t2 = std::chrono::steady_clock::now();
+    all_us += std::chrono::duration<double, std::micro>(t1 - t0).count();
+    among_us += std::chrono::duration<double, std::micro>(t2 - t1).count();
+    if (d_all < 0 || d_all > 0.006) continue;
+    ++compared;
+    polyp_hits += g_all == scene.polyp_geom();
+    EXPECT_NEAR(d_among, d_all, 1e-12);
+    EXPECT_EQ(g_among, g_all);
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(polyp_hits, 10);
+  std::printf("a ray among the nearby geoms: %.2f us, among all: %.2f us\n", among_us / 400,
+              all_us / 400);
 }
 
 TEST(OctSceneTest, LightingIsWrittenIntoTheModel) {
