@@ -24,13 +24,13 @@ using common::sub;
 using Vec3 = common::Vec3;
 constexpr double kPi = std::numbers::pi;
 
-// Wall pieces: rings about kRingLength long, each cut into kQuarters pieces around, with
-// kColumns columns each and rows at most kRowSpacing apart: ~150 triangles per geom, so that
-// mj_ray (no BVH in MuJoCo 2.2.2: it tests every triangle of a geom whose bounding box the ray
-// meets) stays cheap, and the rows are fine enough for MuJoCo's per-vertex lighting near the tip.
+// Wall pieces: rings about kRingLength long, each cut into kPiecesAround pieces around, with
+// kColumns columns each and rows at most kRowSpacing apart: 72 triangles per geom. MuJoCo
+// 2.2.2's mj_ray has no BVH, so small pieces keep ray casts cheap (8 x 6 measured faster than
+// 4 x 12 and 12 x 4), and the rows are fine enough for its per-vertex lighting near the tip.
 constexpr double kRingLength = 0.012;
-constexpr int kQuarters = 12;
-constexpr int kColumns = 4;
+constexpr int kPiecesAround = 8;
+constexpr int kColumns = 6;
 constexpr double kRowSpacing = 0.002;
 constexpr double kSeamOverlap = 2e-5;  // m: 20 times the MJCF's 1-micrometre precision
 // The polyp's ellipsoid is sunk this fraction of its half-height into the wall, so that its rim
@@ -140,7 +140,7 @@ class Wall {
   std::vector<Fold> folds_;
 };
 
-// Ring k's quarter q as an inline mesh (world coordinates, faces towards the lumen).
+// Ring k's piece q (around) as an inline mesh (world coordinates, faces towards the lumen).
 void write_piece(std::ostringstream& x, const SectionSpec& spec, const Wall& wall, int k, int q,
                  double s0, double s1) {
   const int rows = std::max(1, static_cast<int>(std::ceil((s1 - s0) / kRowSpacing - 1e-9)));
@@ -153,9 +153,10 @@ void write_piece(std::ostringstream& x, const SectionSpec& spec, const Wall& wal
                       : j == rows ? kSeamOverlap
                                   : 0);
     for (int i = 0; i <= kColumns; ++i) {
-      const double u = (q + static_cast<double>(i) / kColumns) / kQuarters + (i == 0          ? -du
-                                                                              : i == kColumns ? du
-                                                                                              : 0);
+      const double u =
+          (q + static_cast<double>(i) / kColumns) / kPiecesAround + (i == 0          ? -du
+                                                                     : i == kColumns ? du
+                                                                                     : 0);
       const double angle = 2 * kPi * u;
       const Vec3 p = wall.point(s, angle), n = wall.normal(s, angle);
       vertex += nums({p[0], p[1], p[2]}) + ' ';
@@ -368,7 +369,7 @@ std::string oct_scene_xml(const SectionSpec& spec) {
        "shininess=\"0.5\"/>\n";
   const double h = spec.length / rings;
   for (int k = 0; k < rings; ++k)
-    for (int q = 0; q < kQuarters; ++q) write_piece(x, spec, wall, k, q, k * h, (k + 1) * h);
+    for (int q = 0; q < kPiecesAround; ++q) write_piece(x, spec, wall, k, q, k * h, (k + 1) * h);
   x << "  </asset>\n  <worldbody>\n";
 
   // Overview: near the entry, off the axis towards the top-left, looking down the lumen.
@@ -382,7 +383,7 @@ std::string oct_scene_xml(const SectionSpec& spec) {
     << num(kOverviewFovy) << "\"/>\n";
   char name[32];
   for (int k = 0; k < rings; ++k)
-    for (int q = 0; q < kQuarters; ++q) {
+    for (int q = 0; q < kPiecesAround; ++q) {
       std::snprintf(name, sizeof name, "wall_%03d_%d", k, q);
       x << "    <geom name=\"" << name << "\" class=\"wall\" mesh=\"" << name << "\"/>\n";
     }

@@ -131,10 +131,10 @@ std::array<double, 3> wall_normal(const SectionSpec& spec, double s, double angl
 std::optional<std::array<double, 2>> project(const Pose& camera, double fovy_deg,
                                              const std::array<double, 3>& point);
 
-// The scene's MJCF. Names: geoms wall_KKK_Q (ring KKK along the centerline, quarter Q around),
-// polyp, endoscope_NN, probe_NN; mocap bodies endoscope_NN / probe_NN (segment NN from frame NN
-// to NN + 1) and endoscope_tip / probe_tip (the last frame), with sites of the same names;
-// camera endoscope_cam and light tip_light in endoscope_tip; camera overview (world-fixed,
+// The scene's MJCF. Names: geoms wall_KKK_Q (ring KKK along the centerline, piece Q of 8 around
+// from angle 0), polyp, endoscope_NN, probe_NN; mocap bodies endoscope_NN / probe_NN (segment NN
+// from frame NN to NN + 1) and endoscope_tip / probe_tip (the last frame), with sites of the same
+// names; camera endoscope_cam and light tip_light in endoscope_tip; camera overview (world-fixed,
 // behind and above the start pose); texture and material mucosa, materials polyp, endoscope,
 // probe.
 std::string oct_scene_xml(const SectionSpec& spec);

@@ -12,6 +12,7 @@
 #include "common/rng.h"
 #include "common/vec3.h"
 #include "envs/oct/oct_scene.h"
+#include "envs/render/lens_effects.h"
 #include "envs/render/renderer.h"
 #include "tests/error_of.h"
 
@@ -201,6 +202,47 @@ TEST_F(RenderedDetectionTest, TheLumenMovesOppositeToTheCameraTurn) {
       "detection at %d px: %.0f us per frame\n", kSize,
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() /
           100);
+}
+
+TEST_F(RenderedDetectionTest, ThroughTheLensEffectsToo) {
+  // Barrel distortion and vignetting (the colon family's defaults), at the lighting extremes.
+  const render::LensEffects lens(kSize, kSize, render::LensParams{});
+  std::vector<std::uint8_t> raw(kSize * kSize * 3);
+  common::Rng rng(11);
+  for (const LightingSpec& l : {LightingSpec{0.5, 3000, 0}, LightingSpec{1.6, 6500, 0.06}})
+    for (int k = 0; k < 3; ++k) {
+      scene_.set_polyp(random_polyp(scene_.spec(), rng));
+      scene_.set_lighting(l);
+      renderer_.render(scene_.data(), scene_.camera_id(), kSize, kSize, raw.data());
+      lens.apply(raw.data(), rgb_.data());
+      const Detections d = detector_.detect(rgb_.data());
+      EXPECT_TRUE(d.lumen.found) << k;
+      ASSERT_TRUE(d.polyp.found) << k << " intensity " << l.intensity;
+      EXPECT_GT(d.polyp.x, 0.5);
+      EXPECT_LT(d.polyp.y, 0.5);
+    }
+}
+
+TEST(CurvedSectionDetectionTest, TheLumenLiesTowardsTheBend) {
+  // Curving towards the top of the start image: the lumen ahead appears above the centre.
+  SectionSpec spec;
+  spec.bend_radius = 0.2;
+  spec.bend_angle = kPi / 2;
+  OctScene scene(spec);
+  PolypSpec away;
+  away.s = 0.012;  // behind the camera
+  scene.set_polyp(away);
+  render::RenderSettings settings;
+  settings.max_width = settings.max_height = kSize;
+  render::Renderer renderer(scene.model(), settings);
+  std::vector<std::uint8_t> rgb(kSize * kSize * 3);
+  renderer.render(scene.data(), scene.camera_id(), kSize, kSize, rgb.data());
+  Detector detector(kSize, kSize);
+  const Detections d = detector.detect(rgb.data());
+  ASSERT_TRUE(d.lumen.found);
+  EXPECT_LT(d.lumen.y, 0.45);
+  EXPECT_NEAR(d.lumen.x, 0.5, 0.05);
+  EXPECT_FALSE(d.polyp.found);
 }
 
 }  // namespace
