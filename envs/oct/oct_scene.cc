@@ -528,10 +528,8 @@ void OctScene::set_chain(std::span<const double> positions, std::span<const doub
     const bool capped_tip = k + 2 == n && m->geom_type[g] == mjGEOM_CAPSULE;
     const double drawn = capped_tip ? std::max(0.0, length - radius) : length;
     const double half = std::max(0.5 * drawn, 1e-6);
-    const double from = capped_tip ? length - drawn : 0;  // along the chord, from frame k
     mjtNum* pos = d->mocap_pos + 3 * segment_mocap[k];
-    for (int c = 0; c < 3; ++c)
-      pos[c] = a[c] + (length > 0 ? chord[c] / length * (from + half) : 0);
+    for (int c = 0; c < 3; ++c) pos[c] = a[c] + (length > 0 ? chord[c] / length * half : 0);
     if (length > 0)
       mju_quatZ2Vec(d->mocap_quat + 4 * segment_mocap[k], chord);
     else

@@ -251,6 +251,14 @@ TEST(OctSceneTest, ProbeTipClearanceAndRays) {
   straight_chain(n, tip, {1, 0, 0, 0}, 0.03, pos, q);
   scene.set_probe(pos, q);
   scene.forward();
+  // The last segment's cap ends at the tip frame.
+  const mjModel* m = scene.model();
+  const int last = require_id(
+      m, mjOBJ_GEOM, "probe_" + std::string(n - 2 < 10 ? "0" : "") + std::to_string(n - 2));
+  const mjtNum* centre = scene.data()->geom_xpos + 3 * last;
+  const mjtNum* axis = scene.data()->geom_xmat + 9 * last;  // column 2: the capsule's axis
+  const double reach = m->geom_size[3 * last + 1] + m->geom_size[3 * last];
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(centre[c] + reach * axis[3 * c + 2], tip[c], 1e-9);
   const double clearance = scene.probe_tip_clearance();
   // Rays overestimate the distance (none runs exactly along the normal), by < 12 %.
   EXPECT_GT(clearance, 0.97 * gap);
