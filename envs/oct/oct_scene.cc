@@ -188,7 +188,7 @@ std::string segment_name(const char* chain, int k) {
   return name;
 }
 
-// Every field, exactly: the cache's key (writing the MJCF takes ~20 ms, a copy ~2 ms).
+// Every field, exactly: the cache's key (writing the MJCF takes ~20 ms, a copy ~3 ms).
 std::string spec_key(const SectionSpec& s) {
   std::string key;
   for (const double v : {s.length, s.radius, s.bend_radius, s.bend_angle, s.fold_spacing,

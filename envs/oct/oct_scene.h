@@ -144,7 +144,7 @@ std::string oct_scene_xml(const SectionSpec& spec);
 class OctScene {
  public:
   // Compiles the scene once per distinct spec per process (later scenes copy the compiled model:
-  // about a millisecond), then sets the default polyp and lighting and the start pose.
+  // about 3 ms), then sets the default polyp and lighting and the start pose.
   explicit OctScene(const SectionSpec& spec = {});
   ~OctScene();
   OctScene(const OctScene&) = delete;
