@@ -160,14 +160,18 @@ class OctScene {
   // recompilation). Throws std::invalid_argument for a spec outside the section or the sizes.
   void set_polyp(const PolypSpec& polyp);
   const PolypSpec& polyp() const { return polyp_; }
-  // Writes the tip light's colour and level and the ambient term into this scene's model.
+  // Writes the tip light's colour and level and the ambient term into this scene's model (a few
+  // floats: lighting may also change during an episode, as in thesis Fig 7.6a).
   void set_lighting(const LightingSpec& lighting);
   const LightingSpec& lighting() const { return lighting_; }
 
   // Poses a backbone from its frames: `positions` N x 3 (m, section frame), `quats` N x 4
   // (w, x, y, z), N = spec().endoscope_frames (probe_frames), proximal first, the tip last.
-  // Segment k is drawn from frame k to k + 1; the tip body takes the last frame (the camera
-  // looks along its +z). Call forward() afterwards. Throws std::invalid_argument for a wrong N.
+  // Segment k is drawn from frame k to k + 1 (only the positions shape it: a capsule is round);
+  // the tip body takes the last frame (the camera looks along its +z). The endoscope's last
+  // segment should be at least its radius long, or the cap of the one before pokes out of its
+  // flat face. No heap allocation. Call forward() afterwards. Throws std::invalid_argument for a
+  // wrong N.
   void set_endoscope(std::span<const double> positions, std::span<const double> quats);
   void set_probe(std::span<const double> positions, std::span<const double> quats);
   // The endoscope straight along the centerline's tangent at kStartTipS, its tip there; the probe
