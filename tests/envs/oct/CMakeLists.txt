@@ -14,3 +14,8 @@ surgym_test(oct_no_allocation_test SOURCES oct_no_allocation_test.cc LIBS surgym
 surgym_test(oct_scan_test SOURCES oct_scanner_test.cc tissue_classifier_test.cc
             LIBS surgym_oct_scan ${OpenCV_LIBS} PREFIX "oct.")
 target_compile_definitions(oct_scan_test PRIVATE SURGYM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+
+# The scene and the camera detection; the detection tests render the endoscope camera (EGL)
+# across the lighting range.
+surgym_test(oct_scene_test SOURCES oct_scene_test.cc detection_test.cc LIBS surgym_oct_scene
+            PREFIX "oct.")
