@@ -22,3 +22,13 @@ target_link_libraries(surgym_oct_scene PUBLIC surgym_colon surgym_render)
 add_executable(oct_scene_png oct_scene_png.cc)
 surgym_target(oct_scene_png)
 target_link_libraries(oct_scene_png PRIVATE surgym_oct_scene)
+
+# The env OctScan-v0 and the hierarchical QP controller.
+add_library(surgym_oct STATIC oct_env.cc hqp_controller.cc)
+surgym_target(surgym_oct)
+target_link_libraries(surgym_oct PUBLIC surgym_oct_core surgym_oct_scan surgym_oct_scene)
+
+# The family's registration (envs/suite/family.h) and its scripted controller.
+add_library(surgym_oct_family STATIC register.cc policies.cc)
+surgym_target(surgym_oct_family)
+target_link_libraries(surgym_oct_family PUBLIC surgym_oct surgym_agents_core)

@@ -90,14 +90,16 @@ OctScanner::OctScanner(const mjModel* model, const OctScannerConfig& config,
     bad("display_max_db", c.display_max_db, "must be > display_min_db");
   if (!(c.speckle_strength >= 0 && c.speckle_strength <= 1))
     bad("speckle_strength", c.speckle_strength, "must be in [0, 1]");
-  if (c.geom_group < 0 || c.geom_group >= mjNGROUP) bad("geom_group", c.geom_group, "must be 0..5");
+  if (c.geom_groups <= 0 || c.geom_groups >= (1 << mjNGROUP))
+    bad("geom_groups", c.geom_groups, "must be a non-empty mask of groups 0..5");
   if (c.exclude_body < -1 || c.exclude_body >= model->nbody)
     bad("exclude_body", c.exclude_body, "is not a body id (or -1)");
   if (!(c.max_stretch >= 1)) bad("max_stretch", c.max_stretch, "must be >= 1");
 
-  group_mask_[c.geom_group] = 1;
+  for (int g = 0; g < mjNGROUP; ++g) group_mask_[g] = (c.geom_groups >> g) & 1;
   for (int g = 0; g < model->ngeom; ++g)
-    if (model->geom_group[g] == c.geom_group && model->geom_bodyid[g] != c.exclude_body &&
+    if (model->geom_group[g] >= 0 && model->geom_group[g] < mjNGROUP &&
+        group_mask_[model->geom_group[g]] && model->geom_bodyid[g] != c.exclude_body &&
         visible(model, g))
       geoms_.push_back(g);
 

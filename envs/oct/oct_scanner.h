@@ -101,8 +101,9 @@ struct OctScannerConfig {
   // s = speckle_strength in [0, 1] (0: none; the exponent models the averaging of a real
   // detector). Normalised so that the mean of the log-intensity is unchanged.
   double speckle_strength = 0.6;
-  // Scanned geoms: those of this group (0..5), except those of exclude_body (-1: none).
-  int geom_group = 0;
+  // Scanned geoms: those of the groups in this bit mask (bit g = group g, 0..5; e.g. the wall's
+  // and the polyp's), except those of exclude_body (-1: none).
+  int geom_groups = 1;
   int exclude_body = -1;
   RayMethod ray_method = RayMethod::kCulled;
   // Layers are stretched by 1 / cos(incidence) along oblique A-lines (the true path length

@@ -2,4 +2,4 @@
 add_library(surgym_suite STATIC suite.cc)
 surgym_target(surgym_suite)
 target_link_libraries(surgym_suite PUBLIC surgym_fixture_family surgym_colon_family
-  surgym_panda_family surgym_tissue_family)
+  surgym_panda_family surgym_tissue_family surgym_oct_family)

@@ -9,6 +9,7 @@
 #include "envs/core/space.h"
 #include "envs/fixture/register.h"
 #include "envs/panda/register.h"
+#include "envs/oct/register.h"
 #include "envs/tissue/register.h"
 
 namespace surgym::envs::suite {
@@ -65,6 +66,7 @@ const std::vector<Family>& families() {
       colon::family(),
       panda::family(),
       tissue::family(),
+      oct::family(),
   };
   return list;
 }

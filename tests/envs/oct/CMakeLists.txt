@@ -19,3 +19,6 @@ target_compile_definitions(oct_scan_test PRIVATE SURGYM_MODELS_DIR="${PROJECT_SO
 # across the lighting range.
 surgym_test(oct_scene_test SOURCES oct_scene_test.cc detection_test.cc LIBS surgym_oct_scene
             PREFIX "oct.")
+
+# The env and its HQP controller (renders the endoscope camera).
+surgym_test(oct_env_test SOURCES oct_env_test.cc LIBS surgym_oct_family PREFIX "oct.")
