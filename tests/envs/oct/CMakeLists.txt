@@ -20,5 +20,8 @@ target_compile_definitions(oct_scan_test PRIVATE SURGYM_MODELS_DIR="${PROJECT_SO
 surgym_test(oct_scene_test SOURCES oct_scene_test.cc detection_test.cc LIBS surgym_oct_scene
             PREFIX "oct.")
 
-# The env and its HQP controller (renders the endoscope camera).
-surgym_test(oct_env_test SOURCES oct_env_test.cc LIBS surgym_oct_family PREFIX "oct.")
+# The env and its HQP controller (renders the endoscope camera; 2,450 controller steps). Release
+# only, to keep CI's ASan pass within its time: the sanitizers still run the scene, scanner,
+# classifier, kinematics and QP tests above, which hold the family's buffers.
+surgym_test(oct_env_test SOURCES oct_env_test.cc LIBS surgym_oct_family PREFIX "oct."
+            LABELS release-only)
