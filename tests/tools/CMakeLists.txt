@@ -501,3 +501,10 @@ cli_success(regress_gail "tissue-gail-s1: same curve as" regress
 # The golden is the release build's bits (an ASan build's floating point may differ).
 set_tests_properties(cli.regress_gail PROPERTIES LABELS release-only
                      FIXTURES_REQUIRED "clean_regress_gail;cli_tissue_demos")
+
+# OctScan-v0 against the env contract (release pass only: it renders and scans every step), and
+# its controller refusing another env.
+cli_success(check_env_oct "OctScan-v0 passed all 7 checks" check-env OctScan-v0)
+set_tests_properties(cli.check_env_oct PROPERTIES LABELS release-only)
+cli_error(hqp_other_env "policy 'hqp' drives OctScan-v0, not Fixture-v0" eval Fixture-v0
+          --policy hqp --episodes 1)
