@@ -2,6 +2,8 @@
 // counted, and the counter must not move across the steps.
 #include <gtest/gtest.h>
 
+#include "tests/counting_new.h"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -14,39 +16,6 @@
 #include "envs/panda/choreograph_env.h"
 #include "envs/panda/panda_env.h"
 
-namespace {
-std::atomic<long> allocations{0};
-}
-
-// The replaced new/delete pair is malloc/free; GCC's inlining-based check cannot see that the
-// two replacements match and warns about every delete.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-// Every form of new and delete is replaced, so that all of them pair malloc with free (a
-// library calling the nothrow or array forms would otherwise mix allocators).
-namespace {
-void* counted_malloc(std::size_t size) {
-  allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size ? size : 1);
-}
-}  // namespace
-void* operator new(std::size_t size) {
-  if (void* p = counted_malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace surgym::envs {
 namespace {
@@ -67,9 +36,9 @@ TEST(NoAllocationTest, EnvStep) {
   env->reset(1, obs, info);
   const double action[2] = {0.3, -0.7};
   env->step(action, obs, info);  // warm-up
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   for (int t = 0; t < 500; ++t) env->step(action, obs, info);
-  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(surgym::testing::allocations() - before, 0);
 }
 
 TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
@@ -77,9 +46,9 @@ TEST(NoAllocationTest, VectorEnvStepWithAutoreset) {
   vec.reset(3);
   const std::vector<double> actions(8, 0.25);
   vec.step(actions);
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   for (int t = 0; t < 200; ++t) vec.step(actions);  // 10 autoresets per env
-  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(surgym::testing::allocations() - before, 0);
 }
 
 // A stack of every wrapper: ActionRepeat folds each held step's info into preallocated space.
@@ -98,9 +67,9 @@ TEST(NoAllocationTest, WrappedEnvStep) {
   env.reset(1, obs, info);
   const double action[2] = {0.3, -0.7};
   env.step(action, obs, info);  // warm-up
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   for (int t = 0; t < 300; ++t) env.step(action, obs, info);
-  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(surgym::testing::allocations() - before, 0);
 }
 
 // The colon envs render, run lens effects and detect the lumen in every step.
@@ -110,9 +79,9 @@ long allocations_in_steps(Env& env, int steps) {
   const std::vector<double> action(env.spec().action_space.size(), 1);
   env.reset(1, obs, info);
   env.step(action, obs, info);  // warm-up: GL context, renderer, buffers
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   for (int t = 0; t < steps; ++t) env.step(action, obs, info);
-  return allocations.load() - before;
+  return surgym::testing::allocations() - before;
 }
 
 template <class EnvT, class Config>
@@ -160,10 +129,10 @@ TEST(NoAllocationTest, PandaChoreographStep) {
   env.reset(2, obs, info);
   const double approach = 0, retract = 2;
   env.step(std::span(&retract, 1), obs, info);  // warm-up
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   env.step(std::span(&approach, 1), obs, info);
   for (int t = 0; t < 4; ++t) env.step(std::span(&retract, 1), obs, info);
-  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(surgym::testing::allocations() - before, 0);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // is counted, and the counter must not move across the calls.
 #include <gtest/gtest.h>
 
+#include "tests/counting_new.h"
+
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -13,34 +15,6 @@
 #include "envs/oct/qp_solver.h"
 #include "tests/envs/oct/qp_test_problems.h"
 
-namespace {
-std::atomic<long> allocations{0};
-void* counted_malloc(std::size_t size) {
-  allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size ? size : 1);
-}
-}  // namespace
-
-// The replaced new/delete pair is malloc/free; GCC's inlining-based check cannot see that the
-// two replacements match and warns about every delete.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  if (void* p = counted_malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace surgym::envs::oct {
 namespace {
@@ -51,18 +25,18 @@ TEST(NoAllocation, QpSolve) {
   for (int i = 0; i < 100; ++i)
     problems.push_back(testing::random_qp(rng, 1 + i % 16, i % 40, i % 2 == 0));
   QpSolver solver(16, 40);
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   int optimal = 0;
   for (const auto& p : problems)
     optimal += solver.solve(p.h, p.c, p.a, p.b, p.lower, p.upper).status == QpStatus::kOptimal;
-  EXPECT_EQ(allocations.load(), before);
+  EXPECT_EQ(surgym::testing::allocations(), before);
   EXPECT_EQ(optimal, 100);
 }
 
 TEST(NoAllocation, Kinematics) {
   const EndoscopeKinematics k;
   std::array<Frame, 16> frames;
-  const long before = allocations.load();
+  const long before = surgym::testing::allocations();
   double sum = 0;
   for (int i = 0; i < 50; ++i) {
     const EndoscopeJoints qe(0.02 * i - 0.5, 0.5 - 0.02 * i, 0.01 * i, 0.001 * i);
@@ -76,7 +50,7 @@ TEST(NoAllocation, Kinematics) {
     k.probe_backbone(qe, qr, frames);
     sum += frames.back().position.sum();
   }
-  EXPECT_EQ(allocations.load(), before);
+  EXPECT_EQ(surgym::testing::allocations(), before);
   EXPECT_TRUE(std::isfinite(sum));
 }
 

@@ -2,6 +2,8 @@
 // every operator new in this binary is counted.
 #include <gtest/gtest.h>
 
+#include "tests/counting_new.h"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -9,33 +11,6 @@
 #include "envs/oct/tissue_classifier.h"
 #include "tests/envs/oct/oct_scene.h"
 
-namespace {
-std::atomic<long> allocations{0};
-void* counted_malloc(std::size_t size) {
-  allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size ? size : 1);
-}
-}  // namespace
-
-// The replaced new/delete pair is malloc/free; GCC cannot see that the replacements match.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  if (void* p = counted_malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return counted_malloc(size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace surgym::envs::oct {
 namespace {
@@ -50,7 +25,7 @@ TEST(OctNoAllocation, ScanAnalyseContactAndView) {
     TissueClassifier classifier(config);
     CartesianView view(config, 128);
     std::vector<std::uint8_t> cartesian(128 * 128);
-    const long before = allocations.load();
+    const long before = surgym::testing::allocations();
     double sink = 0;
     for (int i = 0; i < 5; ++i) {
       scanner.scan(scene.data.get(), testing::origin_probe(), b);
@@ -58,7 +33,7 @@ TEST(OctNoAllocation, ScanAnalyseContactAndView) {
       sink += classifier.contact().distance;
       view.render(b.image, cartesian);
     }
-    EXPECT_EQ(allocations.load() - before, 0);
+    EXPECT_EQ(surgym::testing::allocations() - before, 0);
     EXPECT_GT(sink, 0);  // the calls did their work
   }
 }
