@@ -1,7 +1,7 @@
 add_library(surgym_benchmarks STATIC benchmarks.cc colon.cc env_overhead.cc learner.cc panda.cc
-  python.cc render.cc sweep.cc tissue.cc vector_scaling.cc verify.cc)
+  oct.cc python.cc render.cc sweep.cc tissue.cc vector_scaling.cc verify.cc)
 surgym_target(surgym_benchmarks)
-target_link_libraries(surgym_benchmarks PUBLIC surgym_suite surgym_fixture surgym_colon surgym_tissue_family surgym_ppo surgym_ddpg surgym_training
+target_link_libraries(surgym_benchmarks PUBLIC surgym_suite surgym_fixture surgym_colon surgym_tissue_family surgym_oct_family surgym_ppo surgym_ddpg surgym_training
                       surgym_verify surgym_sweep
                       nlohmann_json::nlohmann_json)
 # learner.cc runs learner_torch.py and install_torch.sh from here.

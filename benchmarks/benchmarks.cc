@@ -10,6 +10,7 @@ nlohmann::json run_render(const BenchOptions& options);
 nlohmann::json run_colon(const BenchOptions& options);
 nlohmann::json run_panda(const BenchOptions& options);
 nlohmann::json run_tissue(const BenchOptions& options);
+nlohmann::json run_oct(const BenchOptions& options);
 nlohmann::json run_learner(const BenchOptions& options);
 nlohmann::json run_verify(const BenchOptions& options);
 nlohmann::json run_sweep_overhead(const BenchOptions& options);
@@ -32,6 +33,10 @@ const std::vector<Benchmark>& all_benchmarks() {
        "TissueRetract-v0 steps/s per core vs the raw mj_step loop of the same states (ratio = "
        "raw/env time); the tumour-exposure render + mask",
        run_tissue},
+      {"oct",
+       "OctScan-v0: one B-scan, culled ray casts vs one mj_ray per A-line (ratio = mj_ray/culled "
+       "time); its analysis, one HQP solve, the env's steps/s at 128 px",
+       run_oct},
       {"learner",
        "PPO update, CNN encoder fwd+bwd and DDPG update vs PyTorch CPU, one thread each "
        "(ratio = torch/ours); HER sampling",

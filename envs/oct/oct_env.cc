@@ -164,11 +164,10 @@ void OctScanEnv::sense() {
   const Eigen::Vector3d axis = base_rotation_ * tip.rotation.col(2);
   const Eigen::Vector3d reference = base_rotation_ * tip.rotation.col(0);
   const auto centre = to_section(tip.position - kOpticsBehindTip * tip.rotation.col(2));
-  ProbePose pose;
-  pose.centre = centre;
-  pose.axis = {axis[0], axis[1], axis[2]};
-  pose.reference = {reference[0], reference[1], reference[2]};
-  scanner_->scan(scene_->data(), pose, bscan_);
+  probe_pose_.centre = centre;
+  probe_pose_.axis = {axis[0], axis[1], axis[2]};
+  probe_pose_.reference = {reference[0], reference[1], reference[2]};
+  scanner_->scan(scene_->data(), probe_pose_, bscan_);
   assessment_ = classifier_->analyse(bscan_.image);
   contact_ = classifier_->contact();
 

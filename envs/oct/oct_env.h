@@ -102,6 +102,9 @@ class OctScanEnv : public envs::Env {
   std::array<double, 2> probe_image() const { return probe_image_; }
   bool classified() const { return classification_ != Health::kUnknown; }
   const BScan& bscan() const { return bscan_; }
+  OctScanner& scanner() { return *scanner_; }
+  // The pose of the last B-scan.
+  const ProbePose& probe_pose() const { return probe_pose_; }
   OctScene& scene() { return *scene_; }
 
  protected:
@@ -135,6 +138,7 @@ class OctScanEnv : public envs::Env {
   std::vector<std::uint8_t> image_;
   Detections detections_;
   BScan bscan_;
+  ProbePose probe_pose_;
   BScanAssessment assessment_;
   ContactMeasure contact_;
   bool probe_visible_ = false, polyp_scanned_ = false, pressing_ = false;

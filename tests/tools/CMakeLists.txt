@@ -40,7 +40,7 @@ cli_success(check_env "passed all 7 checks" check-env Fixture-v0 --env-arg max_s
 cli_success(video "20 frames" video Fixture-v0 --policy random --out ${TMP}/cli_video.mp4
             --max-frames 20 --size 128 --metrics ${TMP}/cli_video.json)
 set_tests_properties(cli.video PROPERTIES FIXTURES_SETUP cli_video)
-foreach(bench env-overhead vector-scaling render colon panda tissue learner sweep)
+foreach(bench env-overhead vector-scaling render colon panda tissue oct learner sweep)
   cli_success(bench_${bench} "ratio" bench ${bench} --quick --json ${TMP}/${bench}.json)
   # A benchmark under the sanitizers times the sanitizers; the code it drives runs under them
   # in its own tests.
