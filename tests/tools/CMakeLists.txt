@@ -479,6 +479,8 @@ cli_success(describe_demos_tissue
             describe-demos ${TMP}/tissue_demos.h5)
 set_tests_properties(cli.describe_demos_tissue PROPERTIES FIXTURES_REQUIRED cli_tissue_demos)
 # GAIL from those demonstrations: a short run, its golden curve, and the files it refuses.
+add_test(NAME cli.train_gail_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/cli_train_gail)
+set_tests_properties(cli.train_gail_clean PROPERTIES FIXTURES_SETUP clean_train_gail)
 cli_success(train_gail "trained 2048 steps .*wrote .*final.ckpt"
             train --env TissueRetract-v0 --algo gail --demos ${TMP}/tissue_demos.h5
             --total-steps 2048 --num-envs 2 --num-steps 512 --minibatch-size 256
@@ -489,8 +491,9 @@ cli_error(train_gail_other_env
           --out ${TMP}/train_bad)
 cli_error(train_gail_images "gail: the discriminator reads flat float32 Box observations, not Box\\(0.0, 255.0"
           train --env ColonNav-v0 --algo gail --demos ${TMP}/tissue_demos.h5 --out ${TMP}/train_bad)
-set_tests_properties(cli.train_gail cli.error.train_gail_other_env cli.error.train_gail_images
+set_tests_properties(cli.error.train_gail_other_env cli.error.train_gail_images
                      PROPERTIES FIXTURES_REQUIRED cli_tissue_demos)
+set_tests_properties(cli.train_gail PROPERTIES FIXTURES_REQUIRED "cli_tissue_demos;clean_train_gail")
 cli_error(train_gail_no_demos "gail needs demos=FILE.h5" train --env TissueRetract-v0
           --algo gail --out ${TMP}/train_bad)
 add_test(NAME cli.regress_gail_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${TMP}/regress_gail)

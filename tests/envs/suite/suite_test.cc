@@ -75,8 +75,8 @@ TEST(Suite, FamilyPoliciesActInBoundsOrRefuseTheEnv) {
   }
   // pcontroller and oracle in both colon envs, grid in ColonNavSafe-v0, scripted in
   // PandaPickAndPlace-v0, the three subtask envs and PandaChoreograph-v0, expert in both tissue
-  // envs
-  EXPECT_EQ(acted, 12);
+  // envs, hqp in OctScan-v0
+  EXPECT_EQ(acted, 13);
   EXPECT_EQ(refused, 3);  // grid in ColonNav-v0, scripted in PandaReach-v0 and PandaPush-v0
 }
 
