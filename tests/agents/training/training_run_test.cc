@@ -128,7 +128,7 @@ TEST(Learners, EachDefinesEveryPartAndItsAlgosOnce) {
   }
   std::sort(algos.begin(), algos.end());
   EXPECT_EQ(std::adjacent_find(algos.begin(), algos.end()), algos.end());
-  EXPECT_EQ(algos, (std::vector<std::string>{"a3c", "bc", "ddpg_her", "lppo", "ppo"}));
+  EXPECT_EQ(algos, (std::vector<std::string>{"a3c", "bc", "ddpg_her", "gail", "lppo", "ppo"}));
 }
 
 TEST(TrainingRun, WritesItsFilesAndColumns) {

@@ -38,7 +38,7 @@ TEST(Suite, FamilyNamesAndPolicyNamesAreUnique) {
       EXPECT_FALSE(p.help.empty()) << p.name;
     }
   }
-  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid, scripted, expert");
+  EXPECT_EQ(policy_names(), "random, pcontroller, oracle, grid, scripted, expert, hqp");
 }
 
 // Each family policy, in each env of its family (quick-check arguments): a few steps inside
@@ -120,7 +120,7 @@ TEST(Suite, AnUnknownPolicyNameListsTheKnownOnes) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
                  "unknown policy 'teleop'; available: random, pcontroller, oracle, grid, scripted, "
-                 "expert");
+                 "expert, hqp");
   }
 }
 
