@@ -8,8 +8,8 @@
 #include "envs/colon/register.h"
 #include "envs/core/space.h"
 #include "envs/fixture/register.h"
-#include "envs/panda/register.h"
 #include "envs/oct/register.h"
+#include "envs/panda/register.h"
 #include "envs/tissue/register.h"
 
 namespace surgym::envs::suite {
@@ -62,11 +62,7 @@ const std::map<std::string, std::size_t>& family_index() {
 const std::vector<Family>& families() {
   // THE list of env families: adding one is one line here.
   static const std::vector<Family> list = {
-      fixture::family(),
-      colon::family(),
-      panda::family(),
-      tissue::family(),
-      oct::family(),
+      fixture::family(), colon::family(), panda::family(), tissue::family(), oct::family(),
   };
   return list;
 }

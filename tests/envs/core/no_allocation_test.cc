@@ -2,8 +2,6 @@
 // counted, and the counter must not move across the steps.
 #include <gtest/gtest.h>
 
-#include "tests/counting_new.h"
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -15,7 +13,7 @@
 #include "envs/fixture/fixture_env.h"
 #include "envs/panda/choreograph_env.h"
 #include "envs/panda/panda_env.h"
-
+#include "tests/counting_new.h"
 
 namespace surgym::envs {
 namespace {

@@ -2,8 +2,6 @@
 // is counted, and the counter must not move across the calls.
 #include <gtest/gtest.h>
 
-#include "tests/counting_new.h"
-
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -13,8 +11,8 @@
 
 #include "envs/oct/endoscope_kinematics.h"
 #include "envs/oct/qp_solver.h"
+#include "tests/counting_new.h"
 #include "tests/envs/oct/qp_test_problems.h"
-
 
 namespace surgym::envs::oct {
 namespace {

@@ -2,15 +2,13 @@
 // every operator new in this binary is counted.
 #include <gtest/gtest.h>
 
-#include "tests/counting_new.h"
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "envs/oct/tissue_classifier.h"
+#include "tests/counting_new.h"
 #include "tests/envs/oct/oct_scene.h"
-
 
 namespace surgym::envs::oct {
 namespace {
