@@ -12,6 +12,7 @@
 #include "agents/demos/record.h"
 #include "agents/training/policy_checkpoint.h"
 #include "agents/training/training_run.h"
+#include "tests/agents/greedy_episodes.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
 #include "tests/param_text.h"
@@ -224,29 +225,7 @@ TEST_F(BcLearnerTest, TrainingRunClonesARecordedExpertReproduciblyAndResumably) 
               testing::read_file(dir_ / "b" / "final.ckpt"));
 
   // The clone acts as the expert: greedy episodes of the checkpoint's policy reach the target.
-  const auto info = training::read_checkpoint(dir_ / "a" / "final.ckpt");
-  auto net = training::load_network(info, env->spec());
-  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
-  std::vector<double> step_info(1), action(1);
-  int reached = 0;
-  for (std::uint64_t seed = 1000; seed < 1050; ++seed) {
-    env->reset(seed, obs, step_info);
-    for (bool over = false; !over;) {
-      std::vector<std::byte> stored(net->stored_obs_bytes());
-      net->store(obs.data(), obs.size(), 1, stored.data());
-      nn::Matrix x;
-      net->decode(stored.data(), 1, x);
-      nn::ActorCritic::Workspace ws;
-      net->forward(x, 1, std::vector<float>{1}, nullptr, nullptr, ws);
-      std::vector<float> mode(1);
-      net->distribution().mode(*ws.dist_out, mode);
-      action[0] = mode[0];
-      const auto r = env->step(action, obs, step_info);
-      over = r.terminated || r.truncated;
-      reached += r.terminated;
-    }
-  }
-  EXPECT_GE(reached, 48);
+  EXPECT_GE(testing::greedy_episodes_terminated(dir_ / "a" / "final.ckpt", *env, 1000, 50), 48);
 
   // The file changed under a run that resumes: refused.
   set.episodes.pop_back();

@@ -16,6 +16,7 @@
 #include "agents/nn/checkpoint.h"
 #include "agents/training/policy_checkpoint.h"
 #include "agents/training/training_run.h"
+#include "tests/agents/greedy_episodes.h"
 #include "tests/agents/toy_env.h"
 #include "tests/error_of.h"
 #include "tests/temp_files.h"
@@ -107,30 +108,9 @@ TEST_F(GailLearnerTest, LearnsTheExpertsTaskFromTheDiscriminatorsRewardAlone) {
                            {"minibatch_size", "128"},
                            {"ent_coef", "0.01"}});
   ASSERT_TRUE(training::train(o, testing::toy_registry()).finished);
-  const auto info = training::read_checkpoint(dir_ / "imitate" / "final.ckpt");
   const auto env = testing::toy_registry().make("Target-v0", {});
-  auto net = training::load_network(info, env->spec());
-  std::vector<std::byte> obs(env->spec().observation_space.byte_size());
-  std::vector<double> step_info(1), action(1);
-  int reached = 0;
-  for (std::uint64_t seed = 1000; seed < 1100; ++seed) {
-    env->reset(seed, obs, step_info);
-    for (bool over = false; !over;) {
-      std::vector<std::byte> stored(net->stored_obs_bytes());
-      net->store(obs.data(), obs.size(), 1, stored.data());
-      nn::Matrix x;
-      net->decode(stored.data(), 1, x);
-      nn::ActorCritic::Workspace ws;
-      net->forward(x, 1, std::vector<float>{1}, nullptr, nullptr, ws);
-      std::vector<float> mode(1);
-      net->distribution().mode(*ws.dist_out, mode);
-      action[0] = mode[0];
-      const auto r = env->step(action, obs, step_info);
-      over = r.terminated || r.truncated;
-      reached += r.terminated;
-    }
-  }
-  EXPECT_GE(reached, 90);
+  EXPECT_GE(testing::greedy_episodes_terminated(dir_ / "imitate" / "final.ckpt", *env, 1000, 100),
+            90);
   // summary.json times the discriminator.
   const auto summary = nlohmann::json::parse(testing::read_file(dir_ / "imitate" / "summary.json"));
   EXPECT_GT(summary.at("gail_s").get<double>(), 0);
