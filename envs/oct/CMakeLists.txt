@@ -29,6 +29,6 @@ surgym_target(surgym_oct)
 target_link_libraries(surgym_oct PUBLIC surgym_oct_core surgym_oct_scan surgym_oct_scene)
 
 # The family's registration (envs/suite/family.h) and its scripted controller.
-add_library(surgym_oct_family STATIC register.cc policies.cc)
+add_library(surgym_oct_family STATIC register.cc policies.cc overlays.cc)
 surgym_target(surgym_oct_family)
 target_link_libraries(surgym_oct_family PUBLIC surgym_oct surgym_agents_core)

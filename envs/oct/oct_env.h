@@ -101,6 +101,11 @@ class OctScanEnv : public envs::Env {
   bool probe_visible() const { return probe_visible_; }
   std::array<double, 2> probe_image() const { return probe_image_; }
   bool classified() const { return classification_ != Health::kUnknown; }
+  Health classification() const { return classification_; }
+  // The info's subtask (the scene's phase), assessed B-scans and pullbacks so far.
+  int subtask() const { return subtask_; }
+  int scans() const { return scans_; }
+  int pullbacks() const { return pullbacks_; }
   const BScan& bscan() const { return bscan_; }
   OctScanner& scanner() { return *scanner_; }
   // The pose of the last B-scan.

@@ -1,6 +1,7 @@
 #include "envs/oct/register.h"
 
 #include "envs/oct/oct_env.h"
+#include "envs/oct/overlays.h"
 #include "envs/oct/policies.h"
 
 namespace surgym::envs::oct {
@@ -15,6 +16,7 @@ suite::Family family() {
        "polyp, scan it in pullbacks with contact control",
        make_hqp_policy},
   };
+  f.overlay = make_video_overlay;
   return f;
 }
 

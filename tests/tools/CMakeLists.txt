@@ -511,3 +511,6 @@ cli_success(check_env_oct "OctScan-v0 passed all 7 checks" check-env OctScan-v0)
 set_tests_properties(cli.check_env_oct PROPERTIES LABELS release-only)
 cli_error(hqp_other_env "policy 'hqp' drives OctScan-v0, not Fixture-v0" eval Fixture-v0
           --policy hqp --episodes 1)
+cli_success(video_oct "3 frames at 50 fps.*camera 'endoscope\\+bscan'" video OctScan-v0
+            --policy hqp --camera endoscope+bscan --max-frames 3 --size 128
+            --out ${TMP}/cli_video_oct.mp4)
