@@ -14,6 +14,7 @@
 #include "agents/training/training_run.h"
 #include "tests/agents/greedy_episodes.h"
 #include "tests/agents/toy_env.h"
+#include "tests/agents/toy_expert.h"
 #include "tests/error_of.h"
 #include "tests/param_text.h"
 #include "tests/temp_files.h"
@@ -179,17 +180,6 @@ TEST_F(BcLearnerTest, RefusesAnotherEnvsDemonstrations) {
   EXPECT_NE(error_of([&] { none.validate(); }).find("bc needs demos=FILE.h5"), std::string::npos);
 }
 
-// Towards the target of Target-v0 (Discrete(3): left, stay, right).
-class TowardsTarget : public Policy {
- public:
-  void act(const ObservationBatch& obs, std::span<double> action) override {
-    float x[2];
-    std::memcpy(x, obs.data, sizeof(x));
-    action[0] = x[1] > x[0] ? 2 : 0;
-  }
-  std::string in_control() const override { return "towards"; }
-};
-
 training::RunOptions bc_run(const fs::path& demos, const fs::path& out) {
   training::RunOptions o;
   o.env_id = "Target-v0";
@@ -203,7 +193,7 @@ training::RunOptions bc_run(const fs::path& demos, const fs::path& out) {
 TEST_F(BcLearnerTest, TrainingRunClonesARecordedExpertReproduciblyAndResumably) {
   const auto& registry = testing::toy_registry();
   const auto env = registry.make("Target-v0", {});
-  TowardsTarget expert;
+  testing::TowardsTarget expert;
   demos::DemoSet set = demos::demo_header(*env);
   demos::record_demos(*env, expert, {.episodes = 200, .seed = 0},
                       [&](int, const demos::DemoEpisode& e) { set.episodes.push_back(e); });

@@ -18,6 +18,7 @@
 #include "agents/training/training_run.h"
 #include "tests/agents/greedy_episodes.h"
 #include "tests/agents/toy_env.h"
+#include "tests/agents/toy_expert.h"
 #include "tests/error_of.h"
 #include "tests/temp_files.h"
 
@@ -26,17 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::error_of;
-
-// Towards the target of Target-v0 (Discrete(3): left, stay, right).
-class TowardsTarget : public Policy {
- public:
-  void act(const ObservationBatch& obs, std::span<double> action) override {
-    float x[2];
-    std::memcpy(x, obs.data, sizeof(x));
-    action[0] = x[1] > x[0] ? 2 : 0;
-  }
-  std::string in_control() const override { return "towards"; }
-};
 
 class GailLearnerTest : public ::testing::Test {
  protected:
@@ -50,7 +40,7 @@ class GailLearnerTest : public ::testing::Test {
   // Episodes of the expert on Target-v0 with these env args.
   void record(const fs::path& path, const common::KeyValues& env_args, int episodes = 30) {
     const auto env = testing::toy_registry().make("Target-v0", env_args);
-    TowardsTarget expert;
+    testing::TowardsTarget expert;
     demos::DemoSet set = demos::demo_header(*env);
     demos::record_demos(*env, expert, {.episodes = episodes, .seed = 0},
                         [&](int, const demos::DemoEpisode& e) { set.episodes.push_back(e); });
